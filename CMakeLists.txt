@@ -1,0 +1,61 @@
+cmake_minimum_required(VERSION 3.25)
+project(knotstream VERSION 0.1.0 LANGUAGES CXX
+        DESCRIPTION "Live asynchronous spline compression of motion-capture marker streams")
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+# Options default on only when knotstream is the top-level project (as spdlog and fmt do).
+set(_ks_top OFF)
+if(PROJECT_IS_TOP_LEVEL)
+  set(_ks_top ON)
+endif()
+option(KNOTSTREAM_BUILD_TESTS "Build the test suite" ${_ks_top})
+option(KNOTSTREAM_BUILD_BENCH "Build the Google Benchmark programs" ${_ks_top})
+option(KNOTSTREAM_BUILD_FUZZ "Build libFuzzer targets (clang) or corpus replayers (other compilers)" ${_ks_top})
+option(KNOTSTREAM_WERROR "Treat warnings as errors" OFF)
+set(KNOTSTREAM_CORPUS_DIR "${PROJECT_SOURCE_DIR}/../shared/data/mocap"
+    CACHE PATH "Folder of real recordings the tests and benchmarks read")
+
+include(cmake/knotstream_warnings.cmake)
+
+# Dependencies: Debian packages only, found here once for every folder.
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(Boost 1.81 REQUIRED CONFIG)
+find_package(fmt REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LIBUSB REQUIRED IMPORTED_TARGET libusb-1.0)
+pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
+pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
+pkg_check_modules(SYSTEMD IMPORTED_TARGET libsystemd)
+
+if(KNOTSTREAM_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+endif()
+if(KNOTSTREAM_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+endif()
+
+# Pure libraries (no sockets, threads, clocks, files-as-I/O or logging), innermost first.
+add_subdirectory(core)
+foreach(_dir formats codec protocol client drivers sim daemon tools)
+  if(EXISTS "${PROJECT_SOURCE_DIR}/${_dir}/CMakeLists.txt")
+    add_subdirectory(${_dir})
+  endif()
+endforeach()
+
+if(KNOTSTREAM_BUILD_TESTS)
+  add_subdirectory(tests)
+endif()
+if(KNOTSTREAM_BUILD_BENCH AND EXISTS "${PROJECT_SOURCE_DIR}/bench/CMakeLists.txt")
+  add_subdirectory(bench)
+endif()
+if(KNOTSTREAM_BUILD_FUZZ AND EXISTS "${PROJECT_SOURCE_DIR}/fuzz/CMakeLists.txt")
+  add_subdirectory(fuzz)
+endif()

@@ -1,0 +1,10 @@
+# knotstream::core — vocabulary types (trajectory, vec3, result). Standard library only.
+add_library(knotstream_core
+  src/trajectory.cpp
+)
+add_library(knotstream::core ALIAS knotstream_core)
+target_include_directories(knotstream_core PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:include>)
+target_compile_features(knotstream_core PUBLIC cxx_std_20)
+knotstream_target_defaults(knotstream_core)

@@ -1,0 +1,20 @@
+#pragma once
+/// \file
+/// Reading and writing recordings by file name: the thin file-I/O helper around the pure
+/// byte-buffer readers and writers (c3d.hpp, trc.hpp, csv.hpp).
+
+#include <filesystem>
+
+#include "knotstream/core/result.hpp"
+#include "knotstream/core/trajectory.hpp"
+
+namespace knotstream::formats {
+
+/// Read a C3D (.c3d) or TRC (.trc) file, chosen by extension (case-insensitive).
+/// Errors name the file and what is wrong; never throws.
+result<trajectory> load_recording(const std::filesystem::path& path);
+
+/// Write a trajectory as C3D, TRC or CSV, chosen by extension (.c3d, .trc, .csv).
+result<void> save_recording(const trajectory& t, const std::filesystem::path& path);
+
+}  // namespace knotstream::formats

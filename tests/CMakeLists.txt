@@ -1,0 +1,8 @@
+# Tests mirror the source tree: one binary per module, each linking only that module.
+add_subdirectory(support)
+add_subdirectory(architecture)
+foreach(_dir core formats codec protocol client drivers sim daemon tools)
+  if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/${_dir}/CMakeLists.txt")
+    add_subdirectory(${_dir})
+  endif()
+endforeach()
