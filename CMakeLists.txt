@@ -16,6 +16,8 @@ option(KNOTSTREAM_BUILD_TESTS "Build the test suite" ${_ks_top})
 option(KNOTSTREAM_BUILD_BENCH "Build the Google Benchmark programs" ${_ks_top})
 option(KNOTSTREAM_BUILD_FUZZ "Build libFuzzer targets (clang) or corpus replayers (other compilers)" ${_ks_top})
 option(KNOTSTREAM_WERROR "Treat warnings as errors" OFF)
+set(KNOTSTREAM_SKIP_MODULES "" CACHE STRING
+    "Modules (folder names) to leave out of the build, e.g. while one is being rewritten")
 set(KNOTSTREAM_CORPUS_DIR "${PROJECT_SOURCE_DIR}/../shared/data/mocap"
     CACHE PATH "Folder of real recordings the tests and benchmarks read")
 
@@ -45,7 +47,7 @@ endif()
 # Pure libraries (no sockets, threads, clocks, files-as-I/O or logging), innermost first.
 add_subdirectory(core)
 foreach(_dir formats codec protocol client drivers sim daemon tools)
-  if(EXISTS "${PROJECT_SOURCE_DIR}/${_dir}/CMakeLists.txt")
+  if(EXISTS "${PROJECT_SOURCE_DIR}/${_dir}/CMakeLists.txt" AND NOT _dir IN_LIST KNOTSTREAM_SKIP_MODULES)
     add_subdirectory(${_dir})
   endif()
 endforeach()

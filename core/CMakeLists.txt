@@ -1,6 +1,7 @@
 # knotstream::core — vocabulary types (trajectory, vec3, result). Standard library only.
 add_library(knotstream_core
   src/trajectory.cpp
+  src/units.cpp
 )
 add_library(knotstream::core ALIAS knotstream_core)
 target_include_directories(knotstream_core PUBLIC
