@@ -1,0 +1,92 @@
+#pragma once
+/// \file
+/// knotstreamd's configuration: the TOML file (see systemd/knotstreamd.toml for every key with
+/// its default) and the command-line flags that override it.
+
+#include <chrono>
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <string_view>
+
+#include "knotstream/core/result.hpp"
+
+namespace knotstream::daemon {
+
+/// Where frames come from.
+enum class source_kind : std::uint8_t { replay = 0, serial = 1, usb = 2 };
+
+struct source_config {
+  source_kind kind = source_kind::replay;
+  std::filesystem::path replay_path;   ///< replay: C3D, TRC or knotstream recording
+  double replay_rate_hz = 0;           ///< replay: 0 = the recording's own rate
+  bool replay_paced = true;            ///< replay: at the rate (true) or as fast as possible
+  bool replay_loop = false;            ///< replay: start over at the end
+  std::filesystem::path serial_device; ///< serial: tty path, e.g. /dev/ttyUSB0
+  std::uint32_t serial_baud = 3'000'000;
+  std::uint16_t usb_vid = 0x1d50;      ///< usb: vendor id
+  std::uint16_t usb_pid = 0x8820;      ///< usb: product id
+  std::string usb_serial;              ///< usb: optional serial number to match
+  double device_rate_hz = 0;           ///< serial/usb: rate to set at start (0 = leave as is)
+};
+
+struct codec_config {
+  double error_bound_mm = 5.0;                       ///< ErrLim, Euclidean, millimetres
+  std::chrono::milliseconds max_latency{100};        ///< every sample covered by knots within this
+  std::chrono::milliseconds sync_interval{1000};     ///< SYNC points this often
+};
+
+struct listen_config {
+  std::string address = "127.0.0.1";  ///< loopback by default; other interfaces are explicit
+  std::uint16_t port = 7455;          ///< 0 = any free port (tests)
+  std::uint16_t metrics_port = 0;     ///< Prometheus text endpoint; 0 = off
+  std::string metrics_address = "127.0.0.1";
+};
+
+struct delivery_config {
+  std::chrono::seconds retention{60};                ///< resume buffer kept in memory
+  std::uint64_t retention_max_bytes = 64ull << 20;   ///< and at most this many bytes of it
+  std::uint32_t max_clients = 64;
+  std::uint64_t client_queue_bytes = 1ull << 20;     ///< per-client bound before live SKIPs
+  std::chrono::seconds stall_timeout{10};            ///< a client that reads nothing is dropped
+  std::chrono::seconds handshake_timeout{5};         ///< HELLO must arrive within this
+};
+
+struct spool_config {
+  std::filesystem::path directory;                   ///< empty = no spool
+  std::uint64_t rotate_bytes = 256ull << 20;
+  std::chrono::seconds rotate_interval{3600};
+  std::chrono::milliseconds flush_interval{1000};
+};
+
+struct auth_config {
+  std::filesystem::path token_file;  ///< empty = no token: only loopback clients are accepted
+};
+
+struct log_config {
+  std::string level = "info";  ///< trace, debug, info, warn, error, critical, off
+};
+
+/// The whole configuration. Plain value type.
+struct config {
+  source_config source;
+  codec_config codec;
+  listen_config listen;
+  delivery_config delivery;
+  spool_config spool;
+  auth_config auth;
+  log_config log;
+};
+
+/// Parse TOML text into a config, starting from the defaults. Unknown keys and values of the
+/// wrong type or out of range are errors naming the key (e.g. "codec.error_bound_mm: must be > 0").
+/// `origin` names the file in messages. Pure: no file access.
+result<config> parse_config(std::string_view toml_text, std::string_view origin);
+
+/// Check cross-field rules (a replay source needs a path, ...). Errors name the key.
+result<void> validate(const config& c);
+
+/// Parse "1d50:8820" into vendor and product ids.
+result<std::pair<std::uint16_t, std::uint16_t>> parse_vid_pid(std::string_view text);
+
+}  // namespace knotstream::daemon

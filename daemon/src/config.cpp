@@ -1,0 +1,277 @@
+#include "knotstream/daemon/config.hpp"
+
+#include <toml++/toml.h>
+
+#include <charconv>
+#include <cmath>
+#include <functional>
+#include <map>
+#include <sstream>
+
+#include "knotstream/core/units.hpp"
+
+namespace knotstream::daemon {
+namespace {
+
+// One handler per key: it reads the TOML node into the config or says what is wrong with it.
+using handler = std::function<result<void>(const toml::node&, config&)>;
+
+error key_error(std::string_view key, const std::string& what) {
+  return make_error(std::string(key) + ": " + what);
+}
+
+// Field accessors are written as lambdas over config& so nested structs need no pointer games.
+template <class Get>
+handler string_key(Get get) {
+  return [get](const toml::node& n, config& c) -> result<void> {
+    const auto* v = n.as_string();
+    if (v == nullptr) return make_error("must be a string");
+    get(c) = v->get();
+    return {};
+  };
+}
+
+template <class Get>
+handler path_key(Get get) {
+  return [get](const toml::node& n, config& c) -> result<void> {
+    const auto* v = n.as_string();
+    if (v == nullptr) return make_error("must be a string (a path)");
+    get(c) = std::filesystem::path(v->get());
+    return {};
+  };
+}
+
+template <class Get>
+handler bool_key(Get get) {
+  return [get](const toml::node& n, config& c) -> result<void> {
+    const auto* v = n.as_boolean();
+    if (v == nullptr) return make_error("must be true or false");
+    get(c) = v->get();
+    return {};
+  };
+}
+
+template <class Get>
+handler uint_key(Get get, std::uint64_t min, std::uint64_t max) {
+  return [get, min, max](const toml::node& n, config& c) -> result<void> {
+    const auto* v = n.as_integer();
+    if (v == nullptr) return make_error("must be an integer");
+    const std::int64_t x = v->get();
+    if (x < 0 || static_cast<std::uint64_t>(x) < min || static_cast<std::uint64_t>(x) > max) {
+      return make_error("must be between " + std::to_string(min) + " and " + std::to_string(max));
+    }
+    using T = std::remove_reference_t<decltype(get(c))>;
+    get(c) = static_cast<T>(x);
+    return {};
+  };
+}
+
+template <class Get>
+handler real_key(Get get, double min_exclusive, double max) {
+  return [get, min_exclusive, max](const toml::node& n, config& c) -> result<void> {
+    double x = 0;
+    if (const auto* f = n.as_floating_point()) x = f->get();
+    else if (const auto* i = n.as_integer()) x = static_cast<double>(i->get());
+    else return make_error("must be a number");
+    if (!std::isfinite(x) || x <= min_exclusive || x > max) {
+      std::ostringstream msg;
+      msg << "must be > " << min_exclusive << " and <= " << max;
+      return make_error(msg.str());
+    }
+    get(c) = x;
+    return {};
+  };
+}
+
+template <class Duration, class Get>
+handler duration_key(Get get, std::chrono::microseconds min, std::chrono::microseconds max) {
+  return [get, min, max](const toml::node& n, config& c) -> result<void> {
+    const auto* v = n.as_string();
+    if (v == nullptr) return make_error("must be a duration string such as \"100ms\" or \"2s\"");
+    auto d = parse_duration(v->get());
+    if (!d) return d.err();
+    if (*d < min || *d > max) return make_error("out of range");
+    get(c) = std::chrono::duration_cast<Duration>(*d);
+    if (get(c).count() == 0 && d->count() != 0) return make_error("too fine for this setting");
+    return {};
+  };
+}
+
+template <class Get>
+handler bytes_key(Get get) {
+  return [get](const toml::node& n, config& c) -> result<void> {
+    if (const auto* i = n.as_integer()) {
+      if (i->get() <= 0) return make_error("must be positive");
+      get(c) = static_cast<std::uint64_t>(i->get());
+      return {};
+    }
+    const auto* v = n.as_string();
+    if (v == nullptr) return make_error("must be a size such as 1048576, \"64MiB\" or \"512KiB\"");
+    std::string_view s = v->get();
+    std::uint64_t value = 0;
+    auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), value);
+    if (ec != std::errc{} || end == s.data()) return make_error("not a size: '" + std::string(s) + "'");
+    std::string_view unit(end, static_cast<std::size_t>(s.data() + s.size() - end));
+    while (!unit.empty() && unit.front() == ' ') unit.remove_prefix(1);
+    std::uint64_t scale = 0;
+    if (unit.empty() || unit == "B") scale = 1;
+    else if (unit == "KiB") scale = 1ull << 10;
+    else if (unit == "MiB") scale = 1ull << 20;
+    else if (unit == "GiB") scale = 1ull << 30;
+    else return make_error("unknown size unit '" + std::string(unit) + "' (use B, KiB, MiB, GiB)");
+    if (value == 0 || value > (1ull << 44) / scale) return make_error("out of range");
+    get(c) = value * scale;
+    return {};
+  };
+}
+
+const std::map<std::string, handler, std::less<>>& handlers() {
+  using std::chrono::microseconds;
+  using namespace std::chrono_literals;
+  static const std::map<std::string, handler, std::less<>> table = {
+      {"source.kind",
+       [](const toml::node& n, config& c) -> result<void> {
+         const auto* v = n.as_string();
+         if (v == nullptr) return make_error("must be \"replay\", \"serial\" or \"usb\"");
+         if (v->get() == "replay") c.source.kind = source_kind::replay;
+         else if (v->get() == "serial") c.source.kind = source_kind::serial;
+         else if (v->get() == "usb") c.source.kind = source_kind::usb;
+         else return make_error("must be \"replay\", \"serial\" or \"usb\", not \"" + v->get() + "\"");
+         return {};
+       }},
+      {"source.path", path_key([](config& c) -> auto& { return c.source.replay_path; })},
+      {"source.rate_hz", real_key([](config& c) -> auto& { return c.source.replay_rate_hz; }, -1e-300, 1000)},
+      {"source.paced", bool_key([](config& c) -> auto& { return c.source.replay_paced; })},
+      {"source.loop", bool_key([](config& c) -> auto& { return c.source.replay_loop; })},
+      {"source.device", path_key([](config& c) -> auto& { return c.source.serial_device; })},
+      {"source.baud", uint_key([](config& c) -> auto& { return c.source.serial_baud; }, 9600, 12'000'000)},
+      {"source.usb_id",
+       [](const toml::node& n, config& c) -> result<void> {
+         const auto* v = n.as_string();
+         if (v == nullptr) return make_error("must be a string \"VID:PID\" in hex, e.g. \"1d50:8820\"");
+         auto ids = parse_vid_pid(v->get());
+         if (!ids) return ids.err();
+         c.source.usb_vid = ids->first;
+         c.source.usb_pid = ids->second;
+         return {};
+       }},
+      {"source.usb_serial", string_key([](config& c) -> auto& { return c.source.usb_serial; })},
+      {"source.device_rate_hz", real_key([](config& c) -> auto& { return c.source.device_rate_hz; }, -1e-300, 1000)},
+      {"codec.error_bound", [](const toml::node& n, config& c) -> result<void> {
+         const auto* v = n.as_string();
+         if (v == nullptr) return make_error("must be a length string such as \"0.5cm\" or \"5mm\"");
+         auto mm = parse_length_mm(v->get());
+         if (!mm) return mm.err();
+         if (!(*mm > 0) || *mm > 1000) return make_error("must be > 0 and at most 1 m");
+         c.codec.error_bound_mm = *mm;
+         return {};
+       }},
+      {"codec.max_latency", duration_key<std::chrono::milliseconds>([](config& c) -> auto& { return c.codec.max_latency; }, 1ms, 60s)},
+      {"codec.sync_interval", duration_key<std::chrono::milliseconds>([](config& c) -> auto& { return c.codec.sync_interval; }, 10ms, 3600s)},
+      {"listen.address", string_key([](config& c) -> auto& { return c.listen.address; })},
+      {"listen.port", uint_key([](config& c) -> auto& { return c.listen.port; }, 0, 65535)},
+      {"listen.metrics_address", string_key([](config& c) -> auto& { return c.listen.metrics_address; })},
+      {"listen.metrics_port", uint_key([](config& c) -> auto& { return c.listen.metrics_port; }, 0, 65535)},
+      {"delivery.retention", duration_key<std::chrono::seconds>([](config& c) -> auto& { return c.delivery.retention; }, 1s, 86400s)},
+      {"delivery.retention_max_bytes", bytes_key([](config& c) -> auto& { return c.delivery.retention_max_bytes; })},
+      {"delivery.max_clients", uint_key([](config& c) -> auto& { return c.delivery.max_clients; }, 1, 4096)},
+      {"delivery.client_queue_bytes", bytes_key([](config& c) -> auto& { return c.delivery.client_queue_bytes; })},
+      {"delivery.stall_timeout", duration_key<std::chrono::seconds>([](config& c) -> auto& { return c.delivery.stall_timeout; }, 1s, 3600s)},
+      {"delivery.handshake_timeout", duration_key<std::chrono::seconds>([](config& c) -> auto& { return c.delivery.handshake_timeout; }, 1s, 600s)},
+      {"spool.directory", path_key([](config& c) -> auto& { return c.spool.directory; })},
+      {"spool.rotate_bytes", bytes_key([](config& c) -> auto& { return c.spool.rotate_bytes; })},
+      {"spool.rotate_interval", duration_key<std::chrono::seconds>([](config& c) -> auto& { return c.spool.rotate_interval; }, 1s, 7 * 86400s)},
+      {"spool.flush_interval", duration_key<std::chrono::milliseconds>([](config& c) -> auto& { return c.spool.flush_interval; }, 1ms, 3600s)},
+      {"auth.token_file", path_key([](config& c) -> auto& { return c.auth.token_file; })},
+      {"log.level",
+       [](const toml::node& n, config& c) -> result<void> {
+         const auto* v = n.as_string();
+         static const char* const levels[] = {"trace", "debug", "info", "warn", "error", "critical", "off"};
+         if (v != nullptr) {
+           for (const char* l : levels) {
+             if (v->get() == l) {
+               c.log.level = l;
+               return {};
+             }
+           }
+         }
+         return make_error("must be one of trace, debug, info, warn, error, critical, off");
+       }},
+  };
+  return table;
+}
+
+result<void> apply_table(const toml::table& table, const std::string& prefix, config& c) {
+  for (const auto& [k, node] : table) {
+    const std::string key = prefix.empty() ? std::string(k.str()) : prefix + "." + std::string(k.str());
+    if (const auto* sub = node.as_table()) {
+      if (!prefix.empty()) return key_error(key, "unexpected table (sections are one level deep)");
+      if (auto r = apply_table(*sub, key, c); !r) return r;
+      continue;
+    }
+    const auto& table_of_handlers = handlers();
+    auto it = table_of_handlers.find(key);
+    if (it == table_of_handlers.end()) return key_error(key, "unknown setting");
+    if (auto r = it->second(node, c); !r) return key_error(key, r.err().message);
+  }
+  return {};
+}
+
+}  // namespace
+
+result<std::pair<std::uint16_t, std::uint16_t>> parse_vid_pid(std::string_view text) {
+  const auto colon = text.find(':');
+  if (colon == std::string_view::npos || colon == 0 || colon + 1 >= text.size()) {
+    return make_error("'" + std::string(text) + "' is not VID:PID (hex, e.g. 1d50:8820)");
+  }
+  auto parse16 = [](std::string_view s, std::uint16_t& out) {
+    if (s.size() > 4) return false;
+    auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), out, 16);
+    return ec == std::errc{} && end == s.data() + s.size();
+  };
+  std::uint16_t vid = 0, pid = 0;
+  if (!parse16(text.substr(0, colon), vid) || !parse16(text.substr(colon + 1), pid)) {
+    return make_error("'" + std::string(text) + "' is not VID:PID (hex, e.g. 1d50:8820)");
+  }
+  return std::pair{vid, pid};
+}
+
+result<config> parse_config(std::string_view toml_text, std::string_view origin) {
+  config c;
+  // Debian's toml++ is built with exceptions: a syntax error arrives as toml::parse_error.
+  toml::table table;
+  try {
+    table = toml::parse(toml_text, origin);
+  } catch (const toml::parse_error& e) {
+    std::ostringstream msg;
+    msg << origin << ":" << e.source().begin.line << ":" << e.source().begin.column << ": "
+        << e.description();
+    return make_error(msg.str());
+  }
+  if (auto r = apply_table(table, "", c); !r) {
+    return make_error(std::string(origin) + ": " + r.err().message);
+  }
+  return c;
+}
+
+result<void> validate(const config& c) {
+  switch (c.source.kind) {
+    case source_kind::replay:
+      if (c.source.replay_path.empty()) return make_error("source.path: a replay source needs a recording");
+      break;
+    case source_kind::serial:
+      if (c.source.serial_device.empty()) return make_error("source.device: a serial source needs a tty path");
+      break;
+    case source_kind::usb:
+      break;
+  }
+  if (c.listen.metrics_port != 0 && c.listen.metrics_port == c.listen.port) {
+    return make_error("listen.metrics_port: must differ from listen.port");
+  }
+  if (c.codec.sync_interval < c.codec.max_latency) {
+    return make_error("codec.sync_interval: must be at least codec.max_latency");
+  }
+  return {};
+}
+
+}  // namespace knotstream::daemon
