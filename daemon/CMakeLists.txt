@@ -2,6 +2,8 @@
 #   knotstream_daemon: configuration (and, as it lands, the pipeline and the Asio server)
 add_library(knotstream_daemon
   src/config.cpp
+  src/delivery.cpp
+  src/retention_log.cpp
 )
 add_library(knotstream::daemon ALIAS knotstream_daemon)
 target_include_directories(knotstream_daemon PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
