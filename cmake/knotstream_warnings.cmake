@@ -3,8 +3,15 @@
 # -ffp-contract=off: the encoder proves the error bound with the decoder's own arithmetic, so both
 # must round identically on every machine; fused multiply-add would let GCC on ARM64 (where it
 # contracts by default) produce other values than x86-64. No -ffast-math anywhere.
+#
+# -fno-tree-slp-vectorize (GCC): GCC 12.2 at -O2 vectorises two adjacent double->float->double
+# roundings into lanes and drops the rounding (repro: docs/notes/gcc12-slp-float-rounding.cpp). The
+# codec's exactness depends on that rounding, so SLP vectorisation is off for all our code.
 function(knotstream_target_defaults target)
   target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -ffp-contract=off)
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    target_compile_options(${target} PRIVATE -fno-tree-slp-vectorize)
+  endif()
   if(KNOTSTREAM_WERROR)
     target_compile_options(${target} PRIVATE -Werror)
   endif()
