@@ -1,0 +1,541 @@
+// C3D reader. Hand-written rather than wrapping a library because it must read the files other
+// readers refuse (MIPS, a BKIN file whose 163-byte description trips a signed length byte) and the
+// inconsistent ones (Optotrak's header that declares 1149 frames over 29), and because it must
+// treat every byte as hostile: each length and offset is checked against the input before use,
+// and nothing is allocated that the input size cannot justify.
+#include <algorithm>
+#include <bit>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <string>
+#include <string_view>
+#include <unordered_set>
+#include <utility>
+
+#include "knotstream/formats/c3d.hpp"
+#include "units.hpp"
+
+namespace knotstream::formats {
+namespace {
+
+constexpr std::size_t k_block = 512;
+
+std::string num(std::uint64_t v) { return std::to_string(v); }
+
+// How multi-byte values are encoded for one processor type.
+struct decoder {
+  c3d_processor proc = c3d_processor::intel;
+
+  [[nodiscard]] std::uint16_t u16(const std::uint8_t* p) const {
+    if (proc == c3d_processor::mips) return std::uint16_t((p[0] << 8) | p[1]);
+    return std::uint16_t(p[0] | (p[1] << 8));
+  }
+  [[nodiscard]] std::int16_t i16(const std::uint8_t* p) const {
+    return static_cast<std::int16_t>(u16(p));
+  }
+  [[nodiscard]] float f32(const std::uint8_t* p) const { return decode_f32(proc, p); }
+
+  static float decode_f32(c3d_processor proc, const std::uint8_t* p) {
+    if (proc == c3d_processor::intel) {
+      return std::bit_cast<float>(std::uint32_t(p[0]) | (std::uint32_t(p[1]) << 8) |
+                                  (std::uint32_t(p[2]) << 16) | (std::uint32_t(p[3]) << 24));
+    }
+    if (proc == c3d_processor::mips) {
+      return std::bit_cast<float>((std::uint32_t(p[0]) << 24) | (std::uint32_t(p[1]) << 16) |
+                                  (std::uint32_t(p[2]) << 8) | std::uint32_t(p[3]));
+    }
+    // VAX F_floating: the 16-bit words are swapped relative to IEEE little-endian, and the
+    // exponent is biased by 129 rather than 127 (a factor of 4).
+    const std::uint32_t bits = std::uint32_t(p[2]) | (std::uint32_t(p[3]) << 8) |
+                               (std::uint32_t(p[0]) << 16) | (std::uint32_t(p[1]) << 24);
+    const std::uint32_t exponent = (bits >> 23) & 0xFF;
+    if (exponent == 0) {
+      // VAX zero (sign clear) or reserved operand (sign set): there is no VAX denormal.
+      return (bits & 0x80000000U) ? std::numeric_limits<float>::quiet_NaN() : 0.0F;
+    }
+    // Exponent field 255 is an ordinary VAX number; subtracting 2 from the field is an exact
+    // divide by 4 for every exponent >= 3, and the IEEE division rounds the tiny rest.
+    if (exponent >= 3) return std::bit_cast<float>(bits - (2U << 23));
+    return std::bit_cast<float>(bits) / 4.0F;
+  }
+};
+
+// ---- parameter section -----------------------------------------------------------------------
+
+struct parsed_parameters {
+  std::vector<c3d_group> groups;
+};
+
+std::size_t element_size(std::int8_t type) {
+  switch (type) {
+    case -1: return 1;
+    case 1: return 1;
+    case 2: return 2;
+    case 4: return 4;
+    default: return 0;
+  }
+}
+
+// Walk the group/parameter chain from `start` up to `limit` (exclusive). Records are linked by a
+// signed 16-bit forward offset; a zero offset or a zero name length ends the chain. Every link
+// must move forward, so the walk ends after at most (limit - start) steps.
+result<parsed_parameters> parse_parameters(std::span<const std::uint8_t> in, const decoder& dec,
+                                           std::size_t start, std::size_t limit,
+                                           std::vector<std::string>& warnings) {
+  struct pending {
+    std::int8_t group_id;
+    c3d_parameter parameter;
+  };
+  parsed_parameters out;
+  std::vector<pending> params;
+  std::size_t pos = start;
+  auto need = [&](std::size_t at, std::size_t n, const char* what) -> result<void> {
+    if (at > limit || n > limit - at) {
+      return make_error(std::string("parameter record at byte ") + num(pos) + ": " + what +
+                            " runs past the end of the parameter section (byte " + num(limit) +
+                            ")",
+                        at);
+    }
+    return {};
+  };
+  while (pos + 2 <= limit) {
+    const std::uint8_t* rec = in.data() + pos;
+    const int name_len = std::abs(int(static_cast<std::int8_t>(rec[0])));  // < 0: locked
+    const auto id = static_cast<std::int8_t>(rec[1]);
+    if (name_len == 0) break;
+    if (id == 0) {
+      warnings.push_back("parameter record at byte " + num(pos) +
+                         " has group id 0; parameter section ends there");
+      break;
+    }
+    if (auto r = need(pos + 2, std::size_t(name_len) + 2, "the name"); !r) return r.err();
+    std::string name(reinterpret_cast<const char*>(rec + 2), std::size_t(name_len));
+    const std::size_t link_at = pos + 2 + std::size_t(name_len);
+    const std::int16_t link = dec.i16(in.data() + link_at);
+    std::size_t body = link_at + 2;
+    if (id < 0) {
+      if (auto r = need(body, 1, "the description length"); !r) return r.err();
+      const std::size_t desc_len = in[body];  // unsigned: 163-byte descriptions exist (BKIN)
+      if (auto r = need(body + 1, desc_len, "the group description"); !r) return r.err();
+      c3d_group g;
+      g.name = std::string(detail::trim(name));
+      g.description.assign(reinterpret_cast<const char*>(in.data() + body + 1), desc_len);
+      g.id = static_cast<std::int8_t>(-id);
+      out.groups.push_back(std::move(g));
+    } else {
+      if (auto r = need(body, 2, "the type and dimension count"); !r) return r.err();
+      const auto type = static_cast<std::int8_t>(in[body]);
+      const std::size_t ndims = in[body + 1];
+      const std::size_t esize = element_size(type);
+      if (esize == 0) {
+        return make_error("parameter " + name + " has unknown element type " + num(std::uint64_t(
+                              std::uint8_t(type))) + " (expected -1, 1, 2 or 4)",
+                          body);
+      }
+      if (auto r = need(body + 2, ndims, "the dimensions"); !r) return r.err();
+      c3d_parameter p;
+      p.name = std::string(detail::trim(name));
+      p.type = static_cast<c3d_parameter_type>(type);
+      p.offset = pos;
+      p.dims.assign(in.data() + body + 2, in.data() + body + 2 + ndims);
+      // Up to 255 dimensions of up to 255: check against the bytes left as we multiply, so the
+      // product never overflows (count <= room before each multiply by at most 255).
+      const std::size_t data_at = body + 2 + ndims;
+      const std::uint64_t room = data_at <= limit ? (limit - data_at) / esize : 0;
+      const bool empty = std::find(p.dims.begin(), p.dims.end(), 0) != p.dims.end();
+      std::uint64_t count = empty ? 0 : 1;
+      // A scalar (no dimensions) still needs room for its one element.
+      for (std::size_t k = 0; k <= p.dims.size() && !empty; ++k) {
+        if (k < p.dims.size()) count *= p.dims[k];
+        if (count > room) {
+          return make_error("parameter " + name + " declares more data than the parameter " +
+                                "section holds (dimensions at byte " + num(body + 2) + ")",
+                            body + 2);
+        }
+      }
+      const std::uint8_t* data = in.data() + data_at;
+      if (type == -1) {
+        const std::size_t len = p.dims.empty() ? 1 : p.dims[0];
+        const std::size_t n = len == 0 ? 0 : count / len;
+        p.strings.reserve(n);
+        for (std::size_t i = 0; i < n; ++i) {
+          p.strings.emplace_back(
+              detail::trim({reinterpret_cast<const char*>(data + i * len), len}));
+        }
+      } else {
+        p.numbers.resize(count);
+        for (std::size_t i = 0; i < count; ++i) {
+          const std::uint8_t* e = data + i * esize;
+          p.numbers[i] = type == 1 ? double(e[0]) : type == 2 ? double(dec.i16(e)) : double(dec.f32(e));
+        }
+      }
+      const std::size_t desc_at = data_at + count * esize;
+      if (auto r = need(desc_at, 1, "the description length"); !r) return r.err();
+      const std::size_t desc_len = in[desc_at];
+      if (auto r = need(desc_at + 1, desc_len, "the parameter description"); !r) return r.err();
+      p.description.assign(reinterpret_cast<const char*>(in.data() + desc_at + 1), desc_len);
+      params.push_back({id, std::move(p)});
+    }
+    if (link == 0) break;
+    if (link < 0) {
+      return make_error("parameter " + name + " links backwards (offset " +
+                            std::to_string(int(link)) + "): the parameter chain would not end",
+                        link_at);
+    }
+    pos = link_at + std::size_t(link);
+  }
+  for (auto& p : params) {
+    auto it = std::find_if(out.groups.begin(), out.groups.end(),
+                           [&](const c3d_group& g) { return g.id == p.group_id; });
+    if (it == out.groups.end()) {
+      warnings.push_back("parameter " + p.parameter.name + " at byte " + num(p.parameter.offset) +
+                         " belongs to undefined group " + std::to_string(int(p.group_id)) +
+                         "; ignored");
+      continue;
+    }
+    it->parameters.push_back(std::move(p.parameter));
+  }
+  return out;
+}
+
+// A count stored as int16 is unsigned in practice (frame counts above 32767).
+std::optional<std::uint64_t> count_value(const c3d_parameter* p, std::size_t index = 0) {
+  if (p == nullptr || p->numbers.size() <= index) return std::nullopt;
+  double v = p->numbers[index];
+  if (p->type == c3d_parameter_type::int16 && v < 0) v += 65536.0;
+  if (!std::isfinite(v) || v < 0 || v > 4.0e9) return std::nullopt;
+  return std::uint64_t(v);
+}
+
+std::optional<double> real_value(const c3d_parameter* p) {
+  if (p == nullptr || p->numbers.empty()) return std::nullopt;
+  return p->numbers[0];
+}
+
+// TRIAL:ACTUAL_START_FIELD / END_FIELD: two unsigned 16-bit words, low word first.
+std::optional<std::uint64_t> field_value(const c3d_parameter* p) {
+  if (p == nullptr || p->numbers.empty()) return std::nullopt;
+  const auto lo = count_value(p, 0);
+  const auto hi = p->numbers.size() > 1 ? count_value(p, 1) : std::optional<std::uint64_t>(0);
+  if (!lo || !hi) return std::nullopt;
+  if (p->type == c3d_parameter_type::int16) return *lo + (*hi << 16);
+  return *lo;  // a float or byte field is the value itself
+}
+
+// ---- point data ------------------------------------------------------------------------------
+
+template <c3d_processor P, bool Float>
+void decode_points(const std::uint8_t* data, std::size_t frames, std::size_t points,
+                   std::size_t frame_bytes, double scale, double to_mm, trajectory& t,
+                   c3d_missing_counts& missing) {
+  constexpr std::size_t w = Float ? 4 : 2;
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const decoder dec{P};
+  for (std::size_t f = 0; f < frames; ++f) {
+    const std::uint8_t* p = data + f * frame_bytes;
+    vec3* out = t.positions_mm.data() + f * points;
+    std::uint8_t* ok = t.valid.data() + f * points;
+    for (std::size_t m = 0; m < points; ++m, p += 4 * w) {
+      double x, y, z;
+      bool residual_negative;
+      if constexpr (Float) {
+        x = decoder::decode_f32(P, p);
+        y = decoder::decode_f32(P, p + 4);
+        z = decoder::decode_f32(P, p + 8);
+        residual_negative = decoder::decode_f32(P, p + 12) < 0.0F;
+      } else {
+        x = double(dec.i16(p)) * scale;
+        y = double(dec.i16(p + 2)) * scale;
+        z = double(dec.i16(p + 4)) * scale;
+        residual_negative = dec.i16(p + 6) < 0;
+      }
+      bool valid = false;
+      if (residual_negative) {
+        ++missing.residual_negative;
+      } else if (!std::isfinite(x) || !std::isfinite(y) || !std::isfinite(z)) {
+        ++missing.nan_coordinate;
+      } else if (x == 0 && y == 0 && z == 0) {
+        ++missing.all_zero;
+      } else {
+        valid = true;
+      }
+      if (valid) {
+        out[m] = vec3{x * to_mm, y * to_mm, z * to_mm};
+        ok[m] = 1;
+      } else {
+        out[m] = vec3{nan, nan, nan};
+        ok[m] = 0;
+      }
+    }
+  }
+}
+
+template <c3d_processor P>
+void decode_points(bool is_float, const std::uint8_t* data, std::size_t frames, std::size_t points,
+                   std::size_t frame_bytes, double scale, double to_mm, trajectory& t,
+                   c3d_missing_counts& missing) {
+  if (is_float) {
+    decode_points<P, true>(data, frames, points, frame_bytes, scale, to_mm, t, missing);
+  } else {
+    decode_points<P, false>(data, frames, points, frame_bytes, scale, to_mm, t, missing);
+  }
+}
+
+}  // namespace
+
+result<c3d_file> read_c3d(std::span<const std::uint8_t> in) {
+  c3d_file file;
+  c3d_info& info = file.info;
+  trajectory& t = file.points;
+  std::vector<std::string>& warn = t.warnings;
+  info.file_bytes = in.size();
+
+  // ---- header and parameter-section prefix
+  if (in.empty()) return make_error("empty input: a C3D file holds at least a 512-byte header", 0);
+  if (in.size() < k_block) {
+    return make_error("truncated C3D header: " + num(in.size()) + " bytes, need 512", in.size());
+  }
+  if (in[1] != 0x50) {
+    return make_error("not a C3D file: header byte 1 is " + num(in[1]) + ", expected 80 (0x50)", 1);
+  }
+  info.parameter_block = in[0];
+  if (info.parameter_block == 0) {
+    return make_error("header byte 0 gives parameter block 0; blocks are numbered from 1", 0);
+  }
+  const std::size_t param_at = (std::size_t(info.parameter_block) - 1) * k_block;
+  if (param_at + 4 > in.size()) {
+    return make_error("parameter section at block " + num(info.parameter_block) + " (byte " +
+                          num(param_at) + ") lies past the end of the file (" + num(in.size()) +
+                          " bytes)",
+                      0);
+  }
+  const std::uint8_t proc_byte = in[param_at + 3];
+  if (proc_byte < 84 || proc_byte > 86) {
+    return make_error("unknown processor type " + num(proc_byte) +
+                          " (expected 84 Intel, 85 DEC or 86 MIPS)",
+                      param_at + 3);
+  }
+  info.processor = static_cast<c3d_processor>(proc_byte);
+  info.parameter_blocks = in[param_at + 2];
+  const decoder dec{info.processor};
+
+  const std::uint8_t* h = in.data();
+  const std::size_t header_points = dec.u16(h + 2);
+  info.analog_words_per_frame = dec.u16(h + 4);
+  info.header_first_frame = dec.u16(h + 6);
+  info.header_last_frame = dec.u16(h + 8);
+  const float header_scale = dec.f32(h + 12);
+  info.header_data_start = dec.u16(h + 16);
+  const float header_rate = dec.f32(h + 20);
+
+  // The chain ends where the data starts. The section's declared block count is not a bound:
+  // Dance1 declares 3 blocks and uses 10, walkingOptiTrack declares 8 and uses 2.
+  std::size_t limit = in.size();
+  if (info.header_data_start > info.parameter_block &&
+      (std::size_t(info.header_data_start) - 1) * k_block <= in.size()) {
+    limit = (std::size_t(info.header_data_start) - 1) * k_block;
+  }
+  auto parsed = parse_parameters(in, dec, param_at + 4, limit, warn);
+  if (!parsed) return parsed.err();
+  info.groups = std::move(parsed->groups);
+  if (info.group("POINT") == nullptr) {
+    return make_error("no POINT group in the parameter section", param_at);
+  }
+
+  // ---- what the parameters say, reconciled with the header
+  const auto used = count_value(info.parameter("POINT", "USED"));
+  info.point_count = used.value_or(header_points);
+  if (used && *used != header_points) {
+    warn.push_back("POINT:USED is " + num(*used) + " but header word 2 says " +
+                   num(header_points) + "; using POINT:USED");
+  }
+  const auto scale_param = real_value(info.parameter("POINT", "SCALE"));
+  info.point_scale = scale_param.value_or(header_scale);
+  if (!std::isfinite(info.point_scale)) {
+    return make_error("POINT:SCALE is not a finite number", scale_param ? 
+                      info.parameter("POINT", "SCALE")->offset : 12);
+  }
+  info.storage = info.point_scale < 0 ? c3d_storage::float32 : c3d_storage::int16;
+  if (info.storage == c3d_storage::int16 && info.point_scale == 0) {
+    warn.push_back("POINT:SCALE is 0: every int16 sample decodes to 0 and is missing");
+  }
+  const auto rate_param = real_value(info.parameter("POINT", "RATE"));
+  if (rate_param && std::isfinite(*rate_param) && *rate_param > 0) {
+    t.rate_hz = *rate_param;
+  } else if (std::isfinite(header_rate) && header_rate > 0) {
+    t.rate_hz = header_rate;
+  } else {
+    t.rate_hz = 0;
+    warn.push_back("no usable frame rate (POINT:RATE and header words 11-12); rate unknown");
+  }
+  info.analog_channels = count_value(info.parameter("ANALOG", "USED")).value_or(0);
+  info.analog_rate_hz = real_value(info.parameter("ANALOG", "RATE")).value_or(0);
+
+  // Frame count: the header (last - first + 1) unless it cannot represent the recording, in
+  // which case TRIAL:ACTUAL_START_FIELD/END_FIELD (32-bit) describe it.
+  info.parameter_frames = count_value(info.parameter("POINT", "FRAMES"));
+  info.trial_start_field = field_value(info.parameter("TRIAL", "ACTUAL_START_FIELD"));
+  info.trial_end_field = field_value(info.parameter("TRIAL", "ACTUAL_END_FIELD"));
+  const bool header_ok = info.header_last_frame >= info.header_first_frame;
+  const bool trial_ok = info.trial_start_field && info.trial_end_field &&
+                        *info.trial_end_field >= *info.trial_start_field;
+  std::int64_t first_frame = info.header_first_frame;
+  if (trial_ok && (*info.trial_end_field > 65535 || !header_ok)) {
+    first_frame = std::int64_t(*info.trial_start_field);
+    info.declared_frames = *info.trial_end_field - *info.trial_start_field + 1;
+  } else if (header_ok) {
+    info.declared_frames = std::uint64_t(info.header_last_frame) - info.header_first_frame + 1;
+    if (trial_ok && (*info.trial_start_field != info.header_first_frame ||
+                     *info.trial_end_field != info.header_last_frame)) {
+      warn.push_back("TRIAL:ACTUAL_START_FIELD/END_FIELD (" + num(*info.trial_start_field) +
+                     ".." + num(*info.trial_end_field) + ") disagree with the header (" +
+                     num(info.header_first_frame) + ".." + num(info.header_last_frame) +
+                     "); using the header");
+    }
+  } else if (info.parameter_frames) {
+    info.declared_frames = *info.parameter_frames;
+    warn.push_back("header last frame " + num(info.header_last_frame) + " is before first frame " +
+                   num(info.header_first_frame) + "; using POINT:FRAMES");
+  } else {
+    return make_error("header last frame " + num(info.header_last_frame) +
+                          " is before first frame " + num(info.header_first_frame) +
+                          " and no POINT:FRAMES or TRIAL fields give the count",
+                      8);
+  }
+  if (info.parameter_frames && *info.parameter_frames != info.declared_frames) {
+    warn.push_back("POINT:FRAMES is " + num(*info.parameter_frames) + " but the header declares " +
+                   num(info.declared_frames) + " frames (first " + std::to_string(first_frame) +
+                   "); using the header");
+  }
+  if (first_frame == 0) {
+    warn.push_back("first frame number is 0 (C3D numbers frames from 1); kept as 0");
+  }
+  t.first_frame = first_frame;
+
+  // Data start: the header word unless it is unusable, then POINT:DATA_START.
+  if (const auto* ds = info.parameter("POINT", "DATA_START")) {
+    if (auto v = count_value(ds)) info.parameter_data_start = std::uint32_t(*v);
+  }
+  auto usable_start = [&](std::uint64_t block) {
+    return block > info.parameter_block && (block - 1) * k_block <= in.size();
+  };
+  if (usable_start(info.header_data_start)) {
+    info.data_start_block = info.header_data_start;
+    if (info.parameter_data_start && *info.parameter_data_start != info.header_data_start) {
+      warn.push_back("POINT:DATA_START is " + num(*info.parameter_data_start) +
+                     " but header word 9 says " + num(info.header_data_start) +
+                     "; using the header");
+    }
+  } else if (info.parameter_data_start && usable_start(*info.parameter_data_start)) {
+    info.data_start_block = *info.parameter_data_start;
+    warn.push_back("header word 9 (data start block " + num(info.header_data_start) +
+                   ") is unusable; using POINT:DATA_START " + num(*info.parameter_data_start));
+  } else {
+    return make_error("data start block " + num(info.header_data_start) +
+                          " (header word 9) is not after the parameter section (block " +
+                          num(info.parameter_block) + ") or lies past the end of the file (" +
+                          num(in.size()) + " bytes), and POINT:DATA_START does not help",
+                      16);
+  }
+  const std::size_t data_at = (std::size_t(info.data_start_block) - 1) * k_block;
+
+  // Frames present: never trust a count the data section cannot hold.
+  const std::uint64_t word_bytes = info.storage == c3d_storage::float32 ? 4 : 2;
+  const std::uint64_t frame_words = 4 * std::uint64_t(info.point_count) + info.analog_words_per_frame;
+  info.frame_bytes = std::size_t(frame_words * word_bytes);
+  const std::size_t available = in.size() - data_at;
+  info.frames_in_file = info.frame_bytes == 0 ? info.declared_frames : available / info.frame_bytes;
+  std::uint64_t frames = info.declared_frames;
+  if (frames > info.frames_in_file) {
+    if (info.frames_in_file == 0) {
+      return make_error("data section at byte " + num(data_at) + " holds no complete frame: " +
+                            num(info.declared_frames) + " frames declared, a frame is " +
+                            num(info.frame_bytes) + " bytes (" + num(info.point_count) +
+                            " points, " + num(info.analog_words_per_frame) +
+                            " analog values), " + num(available) + " bytes left",
+                        data_at);
+    }
+    warn.push_back("the header declares " + num(info.declared_frames) +
+                   " frames but the file holds only " + num(info.frames_in_file) +
+                   " complete frames; reading " + num(info.frames_in_file));
+    frames = info.frames_in_file;
+  }
+
+  // ---- labels and units
+  const std::size_t points = info.point_count;
+  t.labels.reserve(points);
+  for (int i = 1; t.labels.size() < points; ++i) {
+    const std::string name = i == 1 ? "LABELS" : "LABELS" + std::to_string(i);
+    const auto* p = info.parameter("POINT", name);
+    // An empty LABELSn ends the list too: otherwise a hostile file of empty LABELSn makes this
+    // loop quadratic in the parameter count.
+    if (p == nullptr || p->strings.empty()) break;
+    for (const auto& s : p->strings) {
+      if (t.labels.size() == points) break;
+      t.labels.push_back(s);
+    }
+  }
+  std::size_t unnamed = 0;
+  for (std::size_t i = 0; i < points; ++i) {
+    if (i >= t.labels.size()) t.labels.emplace_back();
+    if (t.labels[i].empty()) {
+      t.labels[i] = "point_" + std::to_string(i + 1);
+      ++unnamed;
+    }
+  }
+  if (unnamed > 0) {
+    warn.push_back(num(unnamed) + " of " + num(points) +
+                   " points have no label in POINT:LABELS...; named point_<n>");
+  }
+  // A set, not a nested loop: both lists can be long in a hostile file.
+  std::unordered_set<std::string_view> computed;
+  for (const char* kind : {"ANGLES", "FORCES", "MOMENTS", "POWERS", "SCALARS", "REACTIONS"}) {
+    if (const auto* p = info.parameter("POINT", kind)) {
+      for (const auto& s : p->strings) {
+        if (!s.empty()) computed.insert(s);
+      }
+    }
+  }
+  info.model_output.assign(points, 0);
+  for (std::size_t i = 0; i < points && !computed.empty(); ++i) {
+    info.model_output[i] = computed.count(t.labels[i]) != 0 ? 1 : 0;
+  }
+  double to_mm = 1;
+  if (const auto* u = info.parameter("POINT", "UNITS"); u != nullptr && !u->strings.empty()) {
+    t.original_units = u->strings[0];
+    if (auto f = detail::mm_per_unit(t.original_units)) {
+      to_mm = *f;
+    } else {
+      warn.push_back("unknown POINT:UNITS '" + t.original_units + "'; values kept as stored");
+    }
+  } else {
+    t.original_units = "mm";
+    warn.push_back("no POINT:UNITS; assuming mm");
+  }
+
+  // ---- samples
+  t.resize(std::size_t(frames));
+  if (points > 0 && frames > 0) {
+    const std::uint8_t* data = in.data() + data_at;
+    const bool is_float = info.storage == c3d_storage::float32;
+    const double scale = std::abs(info.point_scale);
+    switch (info.processor) {
+      case c3d_processor::intel:
+        decode_points<c3d_processor::intel>(is_float, data, t.frames, points, info.frame_bytes,
+                                            scale, to_mm, t, info.missing);
+        break;
+      case c3d_processor::dec:
+        decode_points<c3d_processor::dec>(is_float, data, t.frames, points, info.frame_bytes,
+                                          scale, to_mm, t, info.missing);
+        break;
+      case c3d_processor::mips:
+        decode_points<c3d_processor::mips>(is_float, data, t.frames, points, info.frame_bytes,
+                                           scale, to_mm, t, info.missing);
+        break;
+    }
+  }
+  return file;
+}
+
+}  // namespace knotstream::formats

@@ -1,0 +1,144 @@
+// TRC: the real SprintMotion.trc, hand-written snippets with gaps, and round trips.
+#include <gtest/gtest.h>
+
+#include <string>
+
+#include "knotstream/formats/c3d.hpp"
+#include "knotstream/formats/trc.hpp"
+#include "knotstream/test/corpus.hpp"
+#include "test_files.hpp"
+
+namespace {
+
+using knotstream::trajectory;
+using knotstream::vec3;
+using knotstream::formats::read_trc;
+using knotstream::formats::write_trc;
+
+std::string read_text(const std::string& name) {
+  const auto b = knotstream::test::read_bytes(knotstream::test::corpus_file(name));
+  return {b.begin(), b.end()};
+}
+
+void expect_identical(const trajectory& a, const trajectory& b) {
+  EXPECT_EQ(a.frames, b.frames);
+  EXPECT_EQ(a.labels, b.labels);
+  EXPECT_EQ(a.rate_hz, b.rate_hz);
+  EXPECT_EQ(a.first_frame, b.first_frame);
+  ASSERT_EQ(a.valid, b.valid);
+  for (std::size_t i = 0; i < a.positions_mm.size(); ++i) {
+    if (a.valid[i]) {
+      ASSERT_EQ(a.positions_mm[i], b.positions_mm[i]) << "sample " << i;
+    }
+  }
+}
+
+TEST(Trc, ReadsSprintMotion) {
+  KNOTSTREAM_REQUIRE_CORPUS();
+  auto r = read_trc(read_text("SprintMotion.trc"));
+  ASSERT_TRUE(r.ok()) << r.err().describe();
+  const auto& t = r->points;
+  EXPECT_EQ(t.frames, 788U);
+  ASSERT_EQ(t.marker_count(), 59U);
+  EXPECT_EQ(t.rate_hz, 250.0);
+  EXPECT_EQ(t.first_frame, 1);
+  EXPECT_EQ(t.original_units, "mm");
+  EXPECT_EQ(t.labels[0], "C7");
+  EXPECT_EQ(t.labels[5], "R.Scapula");
+  EXPECT_TRUE(t.warnings.empty()) << t.warnings.front();
+  // Row 1 as printed in the file: 161.60107 69.74284 728.04388 for C7.
+  EXPECT_EQ(t.at(0, 0), (vec3{161.60107, 69.74284, 728.04388}));
+  EXPECT_EQ(t.at(0, 1), (vec3{-71.17736, 64.48978, 745.98181}));
+  for (std::size_t m = 0; m < t.marker_count(); ++m) EXPECT_EQ(t.valid_count(m), 788U);
+}
+
+TEST(Trc, SprintMotionRoundTripIsIdentical) {
+  KNOTSTREAM_REQUIRE_CORPUS();
+  auto r = read_trc(read_text("SprintMotion.trc"));
+  ASSERT_TRUE(r.ok());
+  auto text = write_trc(r->points);
+  ASSERT_TRUE(text.ok());
+  auto back = read_trc(*text);
+  ASSERT_TRUE(back.ok()) << back.err().describe();
+  EXPECT_TRUE(back->points.warnings.empty());
+  expect_identical(r->points, back->points);
+}
+
+TEST(Trc, C3dThroughTrcIsIdentical) {
+  KNOTSTREAM_REQUIRE_CORPUS();
+  // Gaps in all three conventions, metres, a 0-based first frame.
+  for (const char* name : {"pyCGM2_CGM24_Walking01.c3d", "Capture0002.c3d", "kinematics_basket_sprint.c3d"}) {
+    auto c = knotstream::formats::read_c3d(knotstream::test::read_bytes(knotstream::test::corpus_file(name)));
+    ASSERT_TRUE(c.ok());
+    auto text = write_trc(c->points);
+    ASSERT_TRUE(text.ok());
+    auto back = read_trc(*text);
+    ASSERT_TRUE(back.ok()) << back.err().describe();
+    expect_identical(c->points, back->points);
+  }
+}
+
+constexpr const char* k_small =
+    "PathFileType\t4\t(X/Y/Z)\tsmall.trc\r\n"
+    "DataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\tOrigDataRate\tOrigDataStartFrame\tOrigNumFrames\r\n"
+    "60.00\t60.00\t3\t2\tm\t60.00\t10\t3\r\n"
+    "Frame#\tTime\tA\t\t\tB\t\t\r\n"
+    "\t\tX1\tY1\tZ1\tX2\tY2\tZ2\r\n"
+    "\r\n"
+    "10\t0.000\t1.5\t2\t3\t\t\t\r\n"
+    "11\t0.017\t1.25\t2\t3\t4\t5\t6\r\n"
+    "12\t0.033\t1\t2\r\n";
+
+TEST(Trc, EmptyCellsAreMissingAndMetresBecomeMillimetres) {
+  auto r = read_trc(k_small);
+  ASSERT_TRUE(r.ok()) << r.err().describe();
+  const auto& t = r->points;
+  ASSERT_EQ(t.frames, 3U);
+  EXPECT_EQ(t.first_frame, 10);
+  EXPECT_EQ(t.rate_hz, 60.0);
+  EXPECT_EQ(t.original_units, "m");
+  EXPECT_EQ(t.labels, (std::vector<std::string>{"A", "B"}));
+  EXPECT_TRUE(t.is_valid(0, 0));
+  EXPECT_EQ(t.at(0, 0), (vec3{1500, 2000, 3000}));
+  EXPECT_FALSE(t.is_valid(0, 1));
+  EXPECT_TRUE(t.is_valid(1, 1));
+  EXPECT_EQ(t.at(1, 1), (vec3{4000, 5000, 6000}));
+  EXPECT_FALSE(t.is_valid(2, 0));  // z cell absent
+  EXPECT_FALSE(t.is_valid(2, 1));
+}
+
+TEST(Trc, MismatchedCountsAreWarnings) {
+  std::string s = k_small;
+  s.replace(s.find("\t3\t2\tm"), 6, "\t9\t5\tm");
+  auto r = read_trc(s);
+  ASSERT_TRUE(r.ok());
+  EXPECT_EQ(r->points.frames, 3U);
+  EXPECT_EQ(r->points.warnings.size(), 2U);
+}
+
+TEST(Trc, BrokenInputIsAnError) {
+  EXPECT_FALSE(read_trc("").ok());
+  EXPECT_FALSE(read_trc("hello\nworld\n").ok());
+  EXPECT_FALSE(read_trc("PathFileType\t4\n").ok());
+  std::string s = k_small;
+  s += "oops\t1\t2\t3\n";
+  auto r = read_trc(s);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.err().offset, std::string(k_small).size());
+  // Every prefix: an error or a trajectory, never a crash.
+  for (std::size_t n = 0; n < std::string(k_small).size(); ++n) {
+    auto p = read_trc(std::string_view(k_small, n));
+    if (p.ok()) {
+      EXPECT_EQ(p->points.valid.size(), p->points.frames * p->points.marker_count());
+    }
+  }
+}
+
+TEST(Trc, WriterRejectsTabsInLabels) {
+  trajectory t;
+  t.labels = {"a\tb"};
+  t.resize(1);
+  EXPECT_FALSE(write_trc(t).ok());
+}
+
+}  // namespace
