@@ -1,0 +1,91 @@
+// Encode and decode throughput of the stream codec over the corpus (22 distinct recordings), in
+// marker-samples per second (frames × markers, the raw slots). Run: build/.../bench/codec/codec_bench
+#include <benchmark/benchmark.h>
+
+#include <algorithm>
+#include <cstdlib>
+#include <filesystem>
+
+#include "knotstream/codec/compress.hpp"
+#include "knotstream/codec/offline.hpp"
+#include "knotstream/codec/stream_decoder.hpp"
+#include "knotstream/formats/load.hpp"
+
+namespace {
+
+using namespace knotstream;
+
+const std::vector<trajectory>& corpus() {
+  static const std::vector<trajectory> all = [] {
+    std::vector<trajectory> out;
+    const char* env = std::getenv("KNOTSTREAM_CORPUS_DIR");
+    const std::filesystem::path dir = env ? env : KNOTSTREAM_DEFAULT_CORPUS_DIR;
+    std::vector<std::filesystem::path> files;
+    if (std::filesystem::exists(dir))
+      for (const auto& e : std::filesystem::directory_iterator(dir)) {
+        const auto n = e.path().filename().string();
+        if (e.path().extension() != ".c3d" || (n.rfind("Eb015", 0) == 0 && n != "Eb015pr.c3d")) continue;
+        files.push_back(e.path());
+      }
+    std::sort(files.begin(), files.end());
+    for (const auto& f : files)
+      if (auto t = formats::load_recording(f)) out.push_back(std::move(*t));
+    return out;
+  }();
+  return all;
+}
+
+std::int64_t slots() {
+  std::int64_t n = 0;
+  for (const auto& t : corpus()) n += std::int64_t(t.frames * t.marker_count());
+  return n;
+}
+
+codec::compress_options options(double bound_mm) {
+  codec::compress_options o;
+  o.config.error_bound_mm = bound_mm;
+  o.config.max_latency = std::chrono::milliseconds(100);
+  return o;
+}
+
+void BM_StreamEncode(benchmark::State& state) {
+  const double bound = double(state.range(0)) / 10.0;
+  if (corpus().empty()) state.SkipWithError("corpus not found");
+  std::size_t bytes = 0;
+  for (auto _ : state) {
+    bytes = 0;
+    for (const auto& t : corpus()) {
+      auto s = codec::compress_trajectory(t, options(bound));
+      bytes += codec::encoded_bytes(*s);
+      benchmark::DoNotOptimize(s);
+    }
+  }
+  state.SetItemsProcessed(state.iterations() * slots());
+  state.counters["bytes"] = double(bytes);
+}
+BENCHMARK(BM_StreamEncode)->Arg(10)->Arg(50)->Arg(100)->Arg(200)->Unit(benchmark::kMillisecond);
+
+void BM_StreamDecode(benchmark::State& state) {
+  const double bound = double(state.range(0)) / 10.0;
+  std::vector<codec::encoded_stream> streams;
+  for (const auto& t : corpus()) streams.push_back(std::move(*codec::compress_trajectory(t, options(bound))));
+  if (corpus().empty()) state.SkipWithError("corpus not found");
+  for (auto _ : state) {
+    for (std::size_t i = 0; i < streams.size(); ++i) {
+      auto d = codec::decompress_stream(streams[i], corpus()[i].frames, {});
+      benchmark::DoNotOptimize(d);
+    }
+  }
+  state.SetItemsProcessed(state.iterations() * slots());
+}
+BENCHMARK(BM_StreamDecode)->Arg(10)->Arg(50)->Arg(100)->Arg(200)->Unit(benchmark::kMillisecond);
+
+void BM_OfflineGreedy(benchmark::State& state) {
+  const double bound = double(state.range(0)) / 10.0;
+  for (auto _ : state)
+    for (const auto& t : corpus()) benchmark::DoNotOptimize(codec::resample_offline(t, bound));
+  state.SetItemsProcessed(state.iterations() * slots());
+}
+BENCHMARK(BM_OfflineGreedy)->Arg(10)->Arg(50)->Unit(benchmark::kMillisecond);
+
+}  // namespace

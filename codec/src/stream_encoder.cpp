@@ -1,0 +1,708 @@
+// The streaming encoder: per channel, a window of uncovered samples; at each batch boundary every
+// channel commits the longest cubic Hermite segments it can prove within the bound (through
+// hermite_eval on the dequantised knots, exactly as the decoder evaluates), until every sample
+// that would otherwise exceed the latency bound is covered.
+#include <algorithm>
+#include <cmath>
+
+#include "knotstream/codec/hermite.hpp"
+#include "knotstream/codec/stream_encoder.hpp"
+#include "stream_format.hpp"
+#include "tuning.hpp"
+
+namespace knotstream::codec {
+namespace {
+
+using detail::event;
+using detail::event_kind;
+using grid3 = std::array<std::int64_t, 3>;
+
+struct pending_sample {
+  std::int64_t frame;
+  vec3 p;
+};
+
+struct channel {
+  detail::channel_state st;     // after the commits made so far
+  detail::channel_state coded;  // as the decoder knows it (advanced while coding a batch)
+  hermite_knot last;  // dequantised st (when in_run)
+  std::vector<pending_sample> pending;
+  std::vector<pending_sample> hist;  // the run's last covered samples, for tangent estimates
+  std::vector<event> events;
+  std::int64_t gap_start = 0;
+};
+
+double comp(const vec3& v, int a) { return a == 0 ? v.x : (a == 1 ? v.y : v.z); }
+
+struct basis {
+  double h00, h10, h01, h11;
+};
+basis basis_at(std::int64_t k, std::int64_t d) {
+  const double dt = double(d);
+  const double s = double(k) / dt;
+  const double s2 = s * s, s3 = s2 * s;
+  return {2.0 * s3 - 3.0 * s2 + 1.0, (s3 - 2.0 * s2 + s) * dt, 3.0 * s2 - 2.0 * s3, (s3 - s2) * dt};
+}
+
+// Solve the n×n system (n <= 4) with three right-hand sides by Gaussian elimination with partial
+// pivoting. False when singular.
+bool solve(int n, double a[4][4], double b[4][3]) {
+  for (int c = 0; c < n; ++c) {
+    int piv = c;
+    for (int r = c + 1; r < n; ++r)
+      if (std::fabs(a[r][c]) > std::fabs(a[piv][c])) piv = r;
+    if (!(std::fabs(a[piv][c]) > 1e-300)) return false;
+    if (piv != c) {
+      for (int k = 0; k < n; ++k) std::swap(a[c][k], a[piv][k]);
+      for (int k = 0; k < 3; ++k) std::swap(b[c][k], b[piv][k]);
+    }
+    for (int r = c + 1; r < n; ++r) {
+      const double f = a[r][c] / a[c][c];
+      for (int k = c; k < n; ++k) a[r][k] -= f * a[c][k];
+      for (int k = 0; k < 3; ++k) b[r][k] -= f * b[c][k];
+    }
+  }
+  for (int c = n - 1; c >= 0; --c) {
+    for (int k = 0; k < 3; ++k) {
+      double s = b[c][k];
+      for (int j = c + 1; j < n; ++j) s -= a[c][j] * b[j][k];
+      b[c][k] = s / a[c][c];
+    }
+  }
+  return true;
+}
+
+}  // namespace
+
+struct stream_encoder::impl {
+  codec_descriptor d;
+  double bound = 0, qp = 0, qv = 0;
+  std::int64_t divisor = 1, latency = 0, batch_len = 1, tangent_reach = 4;
+  std::vector<channel> ch;
+  mutable std::vector<double> scratch_w;
+  detail::models models;
+  bool reset_next = false;
+  bool started = false;
+  std::int64_t next_frame = 0;      // next frame index expected from push
+  std::int64_t batch_first = 0;     // first frame of the batch being collected
+  std::int64_t decoder_expected = 0;
+  std::int64_t batch_now = 0;       // frame at which the current batch is emitted
+  std::uint32_t batch_knots = 0;
+  std::vector<gap_event> batch_gaps;
+  encoder_stats stats;
+
+  // ---- grid helpers -------------------------------------------------------------------------
+  std::int64_t qpos(double x) const {
+    if (!std::isfinite(x)) return 0;
+    const double u = std::nearbyint(x / qp);
+    const double lim = double(detail::k_max_position_units) * 2.0;
+    return std::int64_t(std::clamp(u, -lim, lim));
+  }
+  std::int64_t qtan(double x) const {
+    if (!std::isfinite(x)) return 0;
+    const double u = std::nearbyint(x / qv);
+    const double lim = double(detail::k_max_tangent_units);
+    return std::int64_t(std::clamp(u, -lim, lim));
+  }
+  hermite_knot knot(std::int64_t frame, const grid3& p, const grid3& v) const {
+    return detail::dequantise(frame, p, v, qp, qv);
+  }
+  // The decoder's reconstruction of samples [first, first + count) against the segment a→b.
+  bool verify(const hermite_knot& a, const hermite_knot& b, const pending_sample* s,
+              std::size_t count) const {
+    for (std::size_t i = 0; i < count; ++i) {
+      const vec3 r = hermite_eval(a, b, double(s[i].frame - a.frame));
+      if (!(distance(r, s[i].p) <= bound)) return false;
+    }
+    return true;
+  }
+
+  // Tangent at frame j from a local quadratic least-squares fit over the run's samples within
+  // tangent_reach frames of j (covered history and the window s[0..m)).
+  vec3 tangent_at(const channel& c, const pending_sample* s, std::size_t m, std::int64_t j) const {
+    double s0 = 0, s1 = 0, s2 = 0, s3 = 0, s4 = 0;
+    double t0[3] = {0, 0, 0}, t1[3] = {0, 0, 0}, t2[3] = {0, 0, 0};
+    auto add = [&](const pending_sample& q) {
+      const double u = double(q.frame - j);
+      if (std::fabs(u) > double(tangent_reach)) return;
+      const double u2 = u * u;
+      s0 += 1; s1 += u; s2 += u2; s3 += u2 * u; s4 += u2 * u2;
+      for (int ax = 0; ax < 3; ++ax) {
+        const double y = comp(q.p, ax);
+        t0[ax] += y; t1[ax] += u * y; t2[ax] += u2 * y;
+      }
+    };
+    // hist and s hold consecutive frames: visit only those within reach of j.
+    for (auto it = c.hist.rbegin(); it != c.hist.rend() && it->frame >= j - tangent_reach; ++it) add(*it);
+    if (m > 0) {
+      const std::int64_t first = std::max<std::int64_t>(0, j - tangent_reach - s[0].frame);
+      const std::int64_t last = std::min<std::int64_t>(std::int64_t(m) - 1, j + tangent_reach - s[0].frame);
+      for (std::int64_t i = first; i <= last; ++i) add(s[std::size_t(i)]);
+    }
+    if (s0 < 2) return {0, 0, 0};
+    double r[3];
+    if (s0 < 3) {
+      const double det = s0 * s2 - s1 * s1;
+      if (!(std::fabs(det) > 1e-12)) return {0, 0, 0};
+      for (int ax = 0; ax < 3; ++ax) r[ax] = (s0 * t1[ax] - s1 * t0[ax]) / det;
+      return {r[0], r[1], r[2]};
+    }
+    double a[4][4] = {{s0, s1, s2, 0}, {s1, s2, s3, 0}, {s2, s3, s4, 0}, {0, 0, 0, 1}};
+    double b[4][3] = {{t0[0], t0[1], t0[2]}, {t1[0], t1[1], t1[2]}, {t2[0], t2[1], t2[2]}, {0, 0, 0}};
+    if (!solve(3, a, b)) return {0, 0, 0};
+    return {b[1][0], b[1][1], b[1][2]};
+  }
+
+  // Move each coordinate of the end knot toward its prediction as far as the bound allows. With
+  // the other values fixed, every sample's error is convex in one coordinate, so the feasible set
+  // along it is an interval containing the current value: a bisection finds its end.
+  void pull_toward(const channel& c, const pending_sample* s, std::int64_t dd, grid3& P, grid3& V) const {
+    grid3 pp{}, pv{};
+    detail::predict(c.st, dd, divisor, pp, pv);
+    const std::size_t n = std::size_t(dd);
+    auto ok = [&](const grid3& p, const grid3& v) { return verify(c.last, knot(c.last.frame + dd, p, v), s, n); };
+    for (int pass = 0; pass < k_pull_passes; ++pass) {
+      grid3& x = pass == 0 ? P : V;
+      const grid3& target = pass == 0 ? pp : pv;
+      for (std::size_t a = 0; a < 3; ++a) {
+        const std::int64_t from = x[a], to = target[a];
+        if (from == to) continue;
+        x[a] = to;
+        if (ok(P, V)) continue;
+        // Feasible at `from`, infeasible at `to`: bisect on the step count.
+        std::int64_t lo = 0, hi = detail::abs64(to - from);
+        const std::int64_t dir = to > from ? 1 : -1;
+        while (hi - lo > 1) {
+          const std::int64_t mid = lo + (hi - lo) / 2;
+          x[a] = from + dir * mid;
+          if (ok(P, V)) lo = mid; else hi = mid;
+        }
+        x[a] = from + dir * lo;
+      }
+    }
+  }
+
+  // ---- case A: extend a run from its last knot over samples s[0..dd) (frames last+1..) --------
+  bool fit_extend(const channel& c, const pending_sample* s, std::int64_t dd, std::int64_t avail, grid3& P, grid3& V, bool honest_only = false) const {
+    const hermite_knot& a = c.last;
+    grid3 pp{}, pv{};
+    detail::predict(c.st, dd, divisor, pp, pv);
+    const hermite_knot pred = knot(a.frame + dd, pp, pv);
+    const std::size_t n = std::size_t(dd);
+    {
+      // Tangent from the local fit around the knot, position by least squares given it.
+      const vec3 tv = tangent_at(c, s, std::size_t(avail), a.frame + dd);
+      grid3 cv{qtan(tv.x), qtan(tv.y), qtan(tv.z)};
+      const hermite_knot vk = knot(0, {0, 0, 0}, cv);
+      double saa1 = 0, sar1[3] = {0, 0, 0};
+      for (std::int64_t k = 1; k <= dd; ++k) {
+        const basis h = basis_at(k, dd);
+        saa1 += h.h01 * h.h01;
+        for (int ax = 0; ax < 3; ++ax) {
+          const double r = comp(s[k - 1].p, ax) - h.h00 * comp(a.position_mm, ax) -
+                           h.h10 * comp(a.tangent_mm_per_frame, ax) - h.h11 * comp(vk.tangent_mm_per_frame, ax);
+          sar1[ax] += h.h01 * r;
+        }
+      }
+      grid3 cp{qpos(sar1[0] / saa1), qpos(sar1[1] / saa1), qpos(sar1[2] / saa1)};
+      if (verify(a, knot(a.frame + dd, cp, cv), s, n)) {
+        P = cp;
+        V = cv;
+        return true;
+      }
+      if (dd == 1) {
+        const vec3& y = s[0].p;
+        grid3 sp{qpos(y.x), qpos(y.y), qpos(y.z)};
+        if (verify(a, knot(a.frame + 1, sp, cv), s, 1)) {
+          P = sp;
+          V = cv;
+          return true;
+        }
+      }
+      if (honest_only) return false;
+    }
+    // Normal equations of the two free parameters per axis, shared by x, y, z.
+    double saa = 0, sab = 0, sbb = 0, sar[3] = {0, 0, 0}, sbr[3] = {0, 0, 0};
+    for (std::int64_t k = 1; k <= dd; ++k) {
+      const basis h = basis_at(k, dd);
+      saa += h.h01 * h.h01;
+      sab += h.h01 * h.h11;
+      sbb += h.h11 * h.h11;
+      const vec3& y = s[k - 1].p;
+      for (int ax = 0; ax < 3; ++ax) {
+        const double r = comp(y, ax) - h.h00 * comp(a.position_mm, ax) - h.h10 * comp(a.tangent_mm_per_frame, ax);
+        sar[ax] += h.h01 * r;
+        sbr[ax] += h.h11 * r;
+      }
+    }
+    const double d2 = double(dd) * double(dd);
+    for (double lam : k_extend_ridge) {
+      const double l = lam * double(dd);
+      const double m00 = saa + l, m01 = sab, m11 = sbb + l * d2;
+      const double det = m00 * m11 - m01 * m01;
+      if (!(std::fabs(det) > 1e-300)) continue;
+      grid3 cp{}, cv{};
+      for (int ax = 0; ax < 3; ++ax) {
+        const double ph = comp(pred.position_mm, ax), vh = comp(pred.tangent_mm_per_frame, ax);
+        const double r0 = sar[ax] + l * ph, r1 = sbr[ax] + l * d2 * vh;
+        cp[std::size_t(ax)] = qpos((m11 * r0 - m01 * r1) / det);
+        cv[std::size_t(ax)] = qtan((m00 * r1 - m01 * r0) / det);
+      }
+      if (verify(a, knot(a.frame + dd, cp, cv), s, n)) {
+        P = cp;
+        V = cv;
+        return true;
+      }
+    }
+    if (k_lawson_iterations > 0 && dd >= 3) {
+      // Lawson's iteration toward the minimax (Chebyshev) fit: reweight samples by their error.
+      std::vector<double>& w = scratch_w;
+      w.assign(n, 1.0);
+      for (int it = 0; it < k_lawson_iterations; ++it) {
+        double waa = 0, wab = 0, wbb = 0, war[3] = {0, 0, 0}, wbr[3] = {0, 0, 0};
+        for (std::int64_t k = 1; k <= dd; ++k) {
+          const basis h = basis_at(k, dd);
+          const double wk = w[std::size_t(k - 1)];
+          waa += wk * h.h01 * h.h01;
+          wab += wk * h.h01 * h.h11;
+          wbb += wk * h.h11 * h.h11;
+          for (int ax = 0; ax < 3; ++ax) {
+            const double r = comp(s[k - 1].p, ax) - h.h00 * comp(a.position_mm, ax) - h.h10 * comp(a.tangent_mm_per_frame, ax);
+            war[ax] += wk * h.h01 * r;
+            wbr[ax] += wk * h.h11 * r;
+          }
+        }
+        const double det = waa * wbb - wab * wab;
+        if (!(std::fabs(det) > 1e-300)) break;
+        grid3 cp{}, cv{};
+        for (std::size_t ax = 0; ax < 3; ++ax) {
+          cp[ax] = qpos((wbb * war[ax] - wab * wbr[ax]) / det);
+          cv[ax] = qtan((waa * wbr[ax] - wab * war[ax]) / det);
+        }
+        const hermite_knot b = knot(a.frame + dd, cp, cv);
+        double sum = 0;
+        bool ok = true;
+        for (std::size_t i = 0; i < n; ++i) {
+          const double e = distance(hermite_eval(a, b, double(s[i].frame - a.frame)), s[i].p);
+          ok = ok && e <= bound;
+          w[i] *= e + 1e-12;
+          sum += w[i];
+        }
+        if (ok) {
+          P = cp;
+          V = cv;
+          return true;
+        }
+        for (auto& x : w) x = x / sum * double(n);
+      }
+    }
+    if (verify(a, pred, s, n)) {
+      P = pp;
+      V = pv;
+      return true;
+    }
+    if (dd == 1) {  // interpolate the one sample: always within the bound (grid step < 2e/√3)
+      const vec3& y = s[0].p;
+      grid3 cp{qpos(y.x), qpos(y.y), qpos(y.z)};
+      if (verify(a, knot(a.frame + 1, cp, pv), s, 1)) {
+        P = cp;
+        V = pv;
+        return true;
+      }
+    }
+    return false;
+  }
+
+  // ---- case B: a new run, knots at s[0] and s[dd] -------------------------------------------
+  bool fit_start(const channel& c, const pending_sample* s, std::int64_t dd, std::size_t avail, grid3& P0,
+                 grid3& V0, grid3& P1, grid3& V1) const {
+    const std::size_t n = std::size_t(dd) + 1;
+    const vec3 y0 = s[0].p, y1 = s[dd].p;
+    if (k_honest_start && dd >= 2) {
+      // Honest tangents at both ends, positions by least squares given them (2×2 per axis).
+      const vec3 t0 = tangent_at(c, s, avail, s[0].frame), t1 = tangent_at(c, s, avail, s[0].frame + dd);
+      grid3 v0{qtan(t0.x), qtan(t0.y), qtan(t0.z)}, v1{qtan(t1.x), qtan(t1.y), qtan(t1.z)};
+      const hermite_knot k0 = knot(0, {0, 0, 0}, v0), k1 = knot(0, {0, 0, 0}, v1);
+      double s00 = 0, s01 = 0, s11 = 0, r0[3] = {0, 0, 0}, r1[3] = {0, 0, 0};
+      for (std::int64_t k = 0; k <= dd; ++k) {
+        const basis h = basis_at(k, dd);
+        s00 += h.h00 * h.h00;
+        s01 += h.h00 * h.h01;
+        s11 += h.h01 * h.h01;
+        for (int ax = 0; ax < 3; ++ax) {
+          const double r = comp(s[k].p, ax) - h.h10 * comp(k0.tangent_mm_per_frame, ax) - h.h11 * comp(k1.tangent_mm_per_frame, ax);
+          r0[ax] += h.h00 * r;
+          r1[ax] += h.h01 * r;
+        }
+      }
+      const double det = s00 * s11 - s01 * s01;
+      if (std::fabs(det) > 1e-300) {
+        grid3 p0{}, p1{};
+        for (std::size_t ax = 0; ax < 3; ++ax) {
+          p0[ax] = qpos((s11 * r0[ax] - s01 * r1[ax]) / det);
+          p1[ax] = qpos((s00 * r1[ax] - s01 * r0[ax]) / det);
+        }
+        if (verify(knot(s[0].frame, p0, v0), knot(s[0].frame + dd, p1, v1), s, n)) {
+          P0 = p0; V0 = v0; P1 = p1; V1 = v1;
+          return true;
+        }
+      }
+      return false;
+    }
+    const vec3 chord = (1.0 / double(dd)) * (y1 - y0);
+    const double d2 = double(dd) * double(dd);
+    for (double lam : k_start_ridge) {
+      const double l = lam * double(n);
+      double a[4][4] = {}, b[4][3] = {};
+      for (std::int64_t k = 0; k <= dd; ++k) {
+        const basis h = basis_at(k, dd);
+        const double col[4] = {h.h00, h.h10, h.h01, h.h11};
+        for (int i = 0; i < 4; ++i) {
+          for (int j = 0; j < 4; ++j) a[i][j] += col[i] * col[j];
+          for (int ax = 0; ax < 3; ++ax) b[i][ax] += col[i] * comp(s[k].p, ax);
+        }
+      }
+      const double w[4] = {l, l * d2, l, l * d2};
+      for (int ax = 0; ax < 3; ++ax) {
+        const double prior[4] = {comp(y0, ax), comp(chord, ax), comp(y1, ax), comp(chord, ax)};
+        for (int i = 0; i < 4; ++i) b[i][ax] += w[i] * prior[i];
+      }
+      for (int i = 0; i < 4; ++i) a[i][i] += w[i];
+      if (!solve(4, a, b)) continue;
+      grid3 p0{}, v0{}, p1{}, v1{};
+      for (std::size_t ax = 0; ax < 3; ++ax) {
+        p0[ax] = qpos(b[0][ax]);
+        v0[ax] = qtan(b[1][ax]);
+        p1[ax] = qpos(b[2][ax]);
+        v1[ax] = qtan(b[3][ax]);
+      }
+      if (verify(knot(s[0].frame, p0, v0), knot(s[0].frame + dd, p1, v1), s, n)) {
+        P0 = p0; V0 = v0; P1 = p1; V1 = v1;
+        return true;
+      }
+    }
+    // Interpolate both ends with the chord as tangent: always feasible for one frame.
+    grid3 p0{qpos(y0.x), qpos(y0.y), qpos(y0.z)}, p1{qpos(y1.x), qpos(y1.y), qpos(y1.z)};
+    grid3 v{qtan(chord.x), qtan(chord.y), qtan(chord.z)};
+    if (verify(knot(s[0].frame, p0, v), knot(s[0].frame + dd, p1, v), s, n)) {
+      P0 = p0; V0 = v; P1 = p1; V1 = v;
+      return true;
+    }
+    return false;
+  }
+
+  // ---- commits --------------------------------------------------------------------------------
+  void emit_start(channel& c, std::size_t index, std::int64_t frame, const grid3& p, const grid3& v) {
+    if (c.gap_start <= frame - 1) batch_gaps.push_back({std::uint32_t(index), c.gap_start, frame - 1});
+    c.events.push_back({event_kind::start, frame, p, v});
+    c.st.in_run = true;
+    c.st.has_last = true;
+    c.st.last_frame = frame;
+    c.st.p = p;
+    c.st.v = v;
+    c.last = knot(frame, p, v);
+    ++stats.runs;
+    ++stats.knots;
+    ++batch_knots;
+  }
+  void emit_knot(channel& c, std::int64_t frame, const grid3& p, const grid3& v) {
+    c.events.push_back({event_kind::knot, frame, p, v});
+    c.st.last_frame = frame;
+    c.st.p = p;
+    c.st.v = v;
+    c.last = knot(frame, p, v);
+    ++stats.knots;
+    ++batch_knots;
+  }
+  void remember(channel& c, const pending_sample* s, std::size_t n) {
+    c.hist.insert(c.hist.end(), s, s + n);
+    const std::size_t keep = std::size_t(tangent_reach) + 1;
+    if (c.hist.size() > keep) c.hist.erase(c.hist.begin(), c.hist.end() - std::ptrdiff_t(keep));
+  }
+  void emit_end(channel& c) {
+    c.hist.clear();
+    c.events.push_back({event_kind::end, c.st.last_frame, {}, {}});
+    c.st.in_run = false;
+    c.gap_start = c.st.last_frame + 1;
+  }
+  void note_latency(std::int64_t sample_frame) {
+    const auto lat = std::uint32_t(std::max<std::int64_t>(0, batch_now - sample_frame));
+    stats.max_latency_frames = std::max(stats.max_latency_frames, lat);
+  }
+
+  // Largest d in [1, avail] for which fit_extend succeeds (bisection; d = 1 always fits).
+  std::int64_t longest(const channel& c, const pending_sample* s, std::int64_t avail, grid3& bp, grid3& bv,
+                       bool honest) const {
+    grid3 P{}, V{};
+    if (fit_extend(c, s, avail, avail, P, V, honest)) {
+      bp = P;
+      bv = V;
+      return avail;
+    }
+    std::int64_t lo = 0, hi = avail;
+    while (hi - lo > 1) {
+      const std::int64_t mid = lo + (hi - lo) / 2;
+      if (fit_extend(c, s, mid, avail, P, V, honest)) {
+        lo = mid;
+        bp = P;
+        bv = V;
+      } else {
+        hi = mid;
+      }
+    }
+    if (lo == 0) {
+      const bool ok = fit_extend(c, s, 1, avail, bp, bv, honest);
+      (void)ok;  // one frame always fits (grid step < 2·bound/√3)
+      lo = 1;
+    }
+    return lo;
+  }
+
+  // Extend the run over s[0..m) until its last knot reaches `target`; returns samples consumed.
+  std::size_t extend(channel& c, const pending_sample* s, std::size_t m, std::int64_t target) {
+    std::size_t used = 0;
+    while (c.st.last_frame < target && used < m) {
+      const std::int64_t avail = std::int64_t(m - used);
+      grid3 bp{}, bv{};
+      // Longest segment with an honestly estimated end tangent, then with any candidate; the
+      // second wins only when clearly longer (a distorted tangent shortens the next segments).
+      grid3 hp{}, hv{};
+      const std::int64_t dh = longest(c, s + used, avail, hp, hv, true);
+      std::int64_t best = dh;
+      bp = hp;
+      bv = hv;
+      if (k_general_margin >= 0 && dh < avail) {
+        grid3 gp{}, gv{};
+        const std::int64_t dg = longest(c, s + used, avail, gp, gv, false);
+        if (dg > dh + k_general_margin) {
+          best = dg;
+          bp = gp;
+          bv = gv;
+        }
+      }
+      if (k_pull_to_prediction) pull_toward(c, s + used, best, bp, bv);
+      note_latency(s[used].frame);
+      emit_knot(c, c.st.last_frame + best, bp, bv);
+      remember(c, s + used, std::size_t(best));
+      used += std::size_t(best);
+    }
+    return used;
+  }
+
+  // Start a run at s[0] over s[0..m); returns samples consumed (>= 1).
+  std::size_t start_run(channel& c, std::size_t index, const pending_sample* s, std::size_t m) {
+    note_latency(s[0].frame);
+    if (m == 1) {
+      const vec3& y = s[0].p;
+      emit_start(c, index, s[0].frame, {qpos(y.x), qpos(y.y), qpos(y.z)}, {0, 0, 0});
+      remember(c, s, 1);
+      return 1;
+    }
+    grid3 p0{}, v0{}, p1{}, v1{};
+    std::int64_t best = 0;
+    const std::int64_t avail = std::int64_t(m) - 1;
+    if (fit_start(c, s, avail, m, p0, v0, p1, v1)) {
+      best = avail;
+    } else {
+      std::int64_t lo = 0, hi = avail;
+      grid3 a0{}, b0{}, a1{}, b1{};
+      while (hi - lo > 1) {
+        const std::int64_t mid = lo + (hi - lo) / 2;
+        if (fit_start(c, s, mid, m, a0, b0, a1, b1)) {
+          lo = mid;
+          p0 = a0; v0 = b0; p1 = a1; v1 = b1;
+        } else {
+          hi = mid;
+        }
+      }
+      if (lo == 0) {
+        const bool ok = fit_start(c, s, 1, m, p0, v0, p1, v1);
+        (void)ok;
+        lo = 1;
+      }
+      best = lo;
+    }
+    emit_start(c, index, s[0].frame, p0, v0);
+    emit_knot(c, s[0].frame + best, p1, v1);
+    remember(c, s, std::size_t(best) + 1);
+    return std::size_t(best) + 1;
+  }
+
+  // Commit what the latency bound requires of one channel at boundary `now`; `must` is the last
+  // frame that has to be covered in this batch (everything when final).
+  void process(channel& c, std::size_t index, std::int64_t now, std::int64_t must, bool final) {
+    auto& pend = c.pending;
+    std::size_t i = 0;
+    for (;;) {
+      if (c.st.in_run) {
+        std::size_t j = i;
+        while (j < pend.size() && pend[j].frame == c.st.last_frame + 1 + std::int64_t(j - i)) ++j;
+        const std::int64_t run_last = j > i ? pend[j - 1].frame : c.st.last_frame;
+        const bool open = !final && j == pend.size() && run_last == now;
+        if (open) {
+          i += extend(c, pend.data() + i, j - i, must);
+          break;
+        }
+        i += extend(c, pend.data() + i, j - i, run_last);
+        emit_end(c);
+        continue;
+      }
+      if (i == pend.size()) break;
+      std::size_t j = i + 1;
+      while (j < pend.size() && pend[j].frame == pend[i].frame + std::int64_t(j - i)) ++j;
+      const bool open = !final && j == pend.size() && pend[j - 1].frame == now;
+      if (open && pend[i].frame > must) break;
+      i += start_run(c, index, pend.data() + i, j - i);
+    }
+    pend.erase(pend.begin(), pend.begin() + std::ptrdiff_t(i));
+  }
+
+  void emit_batch(std::int64_t now, bool final, std::vector<batch>& out) {
+    batch_now = now;
+    const std::int64_t must = final ? now : now + batch_len - latency - 1;
+    batch_knots = 0;
+    batch_gaps.clear();
+    for (std::size_t k = 0; k < ch.size(); ++k) process(ch[k], k, now, must, final);
+    if (final) {
+      for (std::size_t k = 0; k < ch.size(); ++k)
+        if (!ch[k].st.in_run && ch[k].gap_start <= now)
+          batch_gaps.push_back({std::uint32_t(k), ch[k].gap_start, now});
+    }
+    batch b;
+    b.first_frame = batch_first;
+    b.last_frame = now;
+    b.resets_models = reset_next;
+    b.knots = batch_knots;
+    b.gaps = std::move(batch_gaps);
+    batch_gaps = {};
+    auto& pl = b.payload;
+    detail::put_varint(pl, std::uint64_t(batch_first - decoder_expected));
+    detail::put_varint(pl, (std::uint64_t(now - batch_first + 1) << 1) | (reset_next ? 1u : 0u));
+    if (reset_next) models = detail::models{};
+    detail::rc_encoder rc(pl);
+    rc.set_start(pl.size());
+    for (auto& c : ch) {
+      detail::code_channel(rc, models, c.coded, batch_first, now, divisor, c.events, c.events.size());
+      c.events.clear();
+    }
+    rc.finish();
+    stats.payload_bytes += pl.size();
+    ++stats.batches;
+    out.push_back(std::move(b));
+    reset_next = false;
+    decoder_expected = now + 1;
+    batch_first = now + 1;
+  }
+};
+
+
+stream_encoder::stream_encoder(std::unique_ptr<impl> p) : impl_(std::move(p)) {}
+stream_encoder::stream_encoder(stream_encoder&&) noexcept = default;
+stream_encoder& stream_encoder::operator=(stream_encoder&&) noexcept = default;
+stream_encoder::~stream_encoder() = default;
+
+result<stream_encoder> stream_encoder::create(const encoder_config& cfg) {
+  if (!(std::isfinite(cfg.rate_hz) && cfg.rate_hz > 0)) return make_error("rate must be positive");
+  if (cfg.max_latency.count() < 0) return make_error("latency must not be negative");
+  auto p = std::make_unique<impl>();
+  const double lat_frames = double(cfg.max_latency.count()) * cfg.rate_hz / 1e6;
+  if (!(lat_frames <= 65535.0)) return make_error("latency too long for this rate");
+  p->latency = std::int64_t(std::floor(lat_frames + 1e-9));
+  std::int64_t b = cfg.batch_frames == 0 ? p->latency : std::int64_t(cfg.batch_frames);
+  b = std::clamp<std::int64_t>(b, 1, std::max<std::int64_t>(1, p->latency));
+  p->batch_len = b;
+  codec_descriptor& d = p->d;
+  d.error_bound_mm = cfg.error_bound_mm;
+  d.position_step_mm = cfg.error_bound_mm * k_position_step_factor;
+  d.tangent_divisor = std::uint32_t(std::clamp<std::int64_t>(
+      std::int64_t(std::llround(k_tangent_divisor_per_frame * double(std::clamp<std::int64_t>(p->latency, 1, k_tangent_divisor_latency_cap)))), 1, 65536));
+  d.rate_hz = cfg.rate_hz;
+  d.channel_count = cfg.channel_count;
+  d.max_latency_frames = std::uint32_t(p->latency);
+  d.batch_frames = std::uint32_t(b);
+  d.first_frame_number = cfg.first_frame_number;
+  if (auto v = validate(d); !v) return v.err();
+  p->bound = d.error_bound_mm;
+  p->qp = d.position_step_mm;
+  p->qv = d.tangent_step();
+  p->divisor = d.tangent_divisor;
+  p->tangent_reach = std::clamp<std::int64_t>(std::llround(k_tangent_reach_per_latency * double(p->latency)), 2, 16);
+  p->ch.resize(cfg.channel_count);
+  return stream_encoder(std::move(p));
+}
+
+const codec_descriptor& stream_encoder::descriptor() const { return impl_->d; }
+const encoder_stats& stream_encoder::stats() const { return impl_->stats; }
+
+result<void> stream_encoder::push(std::int64_t frame_index, std::span<const vec3> positions_mm,
+                                  std::span<const std::uint8_t> valid, std::vector<batch>& out) {
+  impl& m = *impl_;
+  if (positions_mm.size() != m.ch.size() || valid.size() != m.ch.size())
+    return make_error("frame has " + std::to_string(positions_mm.size()) + " markers, stream has " +
+                      std::to_string(m.ch.size()));
+  if (frame_index < 0) return make_error("negative frame index");
+  if (m.started && frame_index < m.next_frame) return make_error("frame index did not increase");
+  if (frame_index > (std::int64_t(1) << 52)) return make_error("frame index too large");
+  if (!m.started) {
+    m.started = true;
+    m.batch_first = frame_index;
+    for (auto& c : m.ch) c.gap_start = frame_index;
+  } else if (frame_index > m.next_frame) {
+    // Skipped frames: every marker was missing. Close the batch collected so far right away.
+    if (m.batch_first <= m.next_frame - 1) m.emit_batch(m.next_frame - 1, false, out);
+    m.stats.frames += std::uint64_t(frame_index - m.next_frame);
+    m.batch_first = frame_index;
+  }
+  const double lim = double(detail::k_max_position_units) * m.qp;
+  for (std::size_t k = 0; k < m.ch.size(); ++k) {
+    if (!valid[k]) continue;
+    const vec3& p = positions_mm[k];
+    if (!p.finite()) continue;
+    if (!(std::fabs(p.x) < lim && std::fabs(p.y) < lim && std::fabs(p.z) < lim)) {
+      ++m.stats.out_of_range;
+      continue;
+    }
+    m.ch[k].pending.push_back({frame_index, p});
+    ++m.stats.valid_samples;
+  }
+  ++m.stats.frames;
+  m.next_frame = frame_index + 1;
+  if (frame_index - m.batch_first + 1 >= m.batch_len) m.emit_batch(frame_index, false, out);
+  return {};
+}
+
+result<void> stream_encoder::push(const frame& f, std::vector<batch>& out) {
+  std::vector<std::uint8_t> valid(f.positions_mm.size());
+  if (f.status.size() != f.positions_mm.size()) return make_error("frame status/positions size mismatch");
+  for (std::size_t k = 0; k < valid.size(); ++k) valid[k] = f.valid(k) ? 1 : 0;
+  if (f.counter > (std::uint64_t(1) << 52)) return make_error("frame counter too large");
+  return push(std::int64_t(f.counter), f.positions_mm, valid, out);
+}
+
+void stream_encoder::finish(std::vector<batch>& out) {
+  impl& m = *impl_;
+  if (!m.started) return;
+  if (m.batch_first <= m.next_frame - 1) m.emit_batch(m.next_frame - 1, true, out);
+  else {
+    // Nothing pending in a new batch, but runs may still be open: close them in an empty batch.
+    bool open = false;
+    for (auto& c : m.ch) open = open || c.st.in_run || !c.pending.empty();
+    if (open) {
+      m.batch_first = m.next_frame - 1 + 1;
+      m.emit_batch(m.next_frame - 1, true, out);
+    }
+  }
+}
+
+std::vector<std::uint8_t> stream_encoder::sync_state() {
+  impl& m = *impl_;
+  std::vector<std::uint8_t> out;
+  out.push_back(k_codec_version);
+  detail::put_varint(out, std::uint64_t(m.decoder_expected));
+  detail::put_varint(out, m.ch.size());
+  for (auto& c : m.ch) detail::write_channel_state(out, c.coded, m.decoder_expected);
+  m.reset_next = true;
+  return out;
+}
+
+}  // namespace knotstream::codec

@@ -1,0 +1,218 @@
+#pragma once
+// The stream codec's bitstream grammar, shared by encoder and decoder (one template per syntax
+// element, direction chosen by the range coder type). Layout described in docs/resampling.md.
+
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include "knotstream/codec/descriptor.hpp"
+#include "knotstream/codec/hermite.hpp"
+#include "range_coder.hpp"
+
+namespace knotstream::codec::detail {
+
+// Encoder input range in grid steps: beyond it the rounding error of int × step could exceed the
+// slack between the step and 2·bound/√3, so a one-frame segment would no longer always fit.
+inline constexpr std::int64_t k_max_position_units = std::int64_t(1) << 44;
+inline constexpr std::int64_t k_max_tangent_units = std::int64_t(1) << 36;   // encoder clamp
+inline constexpr std::int64_t k_decoder_position_limit = std::int64_t(1) << 52;
+inline constexpr std::int64_t k_decoder_tangent_limit = std::int64_t(1) << 40;
+inline constexpr std::int64_t k_max_residual = std::int64_t(1) << 61;
+inline constexpr std::int64_t k_max_dt = std::int64_t(1) << 20;
+inline constexpr unsigned k_activity_classes = 8;
+
+/// Event kinds within a channel's batch record.
+enum class event_kind : std::uint8_t { start = 0, knot = 1, end = 2 };
+
+struct event {
+  event_kind kind = event_kind::knot;
+  std::int64_t frame = 0;
+  std::array<std::int64_t, 3> p{};
+  std::array<std::int64_t, 3> v{};
+};
+
+/// What encoder and decoder both know about a channel after the last committed event.
+struct channel_state {
+  bool in_run = false;
+  bool has_last = false;      // p holds the last knot of some earlier run (run-start prediction)
+  std::int64_t last_frame = -1;
+  std::array<std::int64_t, 3> p{};
+  std::array<std::int64_t, 3> v{};
+  std::uint8_t act_p = 0, act_v = 0;     // activity classes (context selection)
+};
+
+/// Adaptive models; reset to this initial state at every sync point.
+struct models {
+  std::array<std::array<bit_model, 2>, 2> has_event{};  // [in_run][not first event]
+  bit_model is_end{};
+  std::array<uint_model, 2> knot_back{};  // [not first event of the channel in this batch]
+  uint_model back{};
+  std::array<std::array<int_model, 3>, k_activity_classes> pos{};  // [activity][axis]
+  std::array<std::array<int_model, 3>, k_activity_classes> tan{};
+  std::array<int_model, 3> start_pos{};
+  std::array<int_model, 3> start_abs{};
+  std::array<int_model, 3> start_tan{};
+};
+
+inline std::int64_t abs64(std::int64_t x) { return x < 0 ? -x : x; }
+
+/// Round-half-away-from-zero of a / d, d > 0.
+inline std::int64_t div_round(std::int64_t a, std::int64_t d) {
+  return a >= 0 ? (a + d / 2) / d : -((-a + d / 2) / d);
+}
+
+/// The knot the decoder reconstructs from grid values.
+inline hermite_knot dequantise(std::int64_t frame, const std::array<std::int64_t, 3>& p,
+                               const std::array<std::int64_t, 3>& v, double qp, double qv) {
+  return {frame,
+          {double(p[0]) * qp, double(p[1]) * qp, double(p[2]) * qp},
+          {double(v[0]) * qv, double(v[1]) * qv, double(v[2]) * qv}};
+}
+
+/// Predicted end-knot grid values of a segment of `dt` frames from the channel state.
+inline void predict(const channel_state& st, std::int64_t dt, std::int64_t divisor,
+                    std::array<std::int64_t, 3>& p, std::array<std::int64_t, 3>& v) {
+  // Linear: the last knot's tangent carried over dt. Measured better than extrapolating the
+  // acceleration from the last two tangents (docs/resampling.md).
+  for (int a = 0; a < 3; ++a) {
+    v[a] = st.v[a];
+    p[a] = st.p[a] + div_round(st.v[a] * dt, divisor);
+  }
+}
+
+/// Activity class of a channel from its last residuals: the bit length of their sum, capped.
+inline std::uint8_t activity(const std::array<std::int64_t, 3>& r) {
+  const std::uint64_t sum = std::uint64_t(abs64(r[0])) + std::uint64_t(abs64(r[1])) + std::uint64_t(abs64(r[2]));
+  const unsigned bits = sum == 0 ? 0u : unsigned(64 - __builtin_clzll(sum));
+  return std::uint8_t(bits < k_activity_classes - 1 ? bits : k_activity_classes - 1);
+}
+
+/// Code one channel's events of a batch. Decoding appends to `evs` (at most max_events) and
+/// returns false on malformed input. `st` is advanced in both directions.
+template <class RC>
+bool code_channel(RC& rc, models& m, channel_state& st, std::int64_t batch_first,
+                  std::int64_t batch_last, std::int64_t divisor, std::vector<event>& evs,
+                  std::size_t max_events) {
+  std::size_t i = 0;
+  for (;; ++i) {
+    KS_CAT(0);
+    unsigned has = RC::encoding ? unsigned(i < evs.size()) : 0u;
+    rc.bit(m.has_event[st.in_run ? 1 : 0][i == 0 ? 0 : 1], has);
+    if (!has) return true;
+    if constexpr (!RC::encoding) {
+      if (i >= max_events) return false;
+      evs.emplace_back();
+    }
+    event& e = evs[i];
+    if (!st.in_run) {
+      e.kind = event_kind::start;
+      KS_CAT(1);
+      std::uint64_t back = RC::encoding ? std::uint64_t(batch_last - e.frame) : 0;
+      code_uint(rc, m.back, back);
+      if constexpr (!RC::encoding) {
+        if (back > std::uint64_t(k_max_dt) + std::uint64_t(batch_last - batch_first)) return false;
+        e.frame = batch_last - std::int64_t(back);
+        if (st.has_last && e.frame <= st.last_frame + 1) return false;  // a gap separates runs
+        if (e.frame < 0) return false;
+      }
+      unsigned prev_zero = 2;
+      for (int a = 0; a < 3; ++a) {
+        const std::int64_t base = st.has_last ? st.p[a] : 0;
+        std::int64_t r = RC::encoding ? e.p[a] - base : 0;
+        code_int(rc, st.has_last ? m.start_pos[a] : m.start_abs[a], prev_zero, r);
+        if constexpr (!RC::encoding) {
+          if (abs64(r) > k_max_residual) return false;
+          e.p[a] = base + r;
+          if (abs64(e.p[a]) > k_decoder_position_limit) return false;
+        }
+        prev_zero = r == 0 ? 1u : 0u;
+      }
+      prev_zero = 2;
+      for (int a = 0; a < 3; ++a) {
+        std::int64_t r = RC::encoding ? e.v[a] : 0;
+        code_int(rc, m.start_tan[a], prev_zero, r);
+        if constexpr (!RC::encoding) {
+          if (abs64(r) > k_decoder_tangent_limit) return false;
+          e.v[a] = r;
+        }
+        prev_zero = r == 0 ? 1u : 0u;
+      }
+      st.in_run = true;
+      st.has_last = true;
+      st.last_frame = e.frame;
+      st.p = e.p;
+      st.v = e.v;
+      continue;
+    }
+    unsigned is_end = RC::encoding ? unsigned(e.kind == event_kind::end) : 0u;
+    rc.bit(m.is_end, is_end);
+    if (is_end) {
+      e.kind = event_kind::end;
+      e.frame = st.last_frame;
+      st.in_run = false;
+      continue;
+    }
+    e.kind = event_kind::knot;
+    KS_CAT(2);
+    // Knot time as its distance back from the batch's last frame: knots cluster at the batch end.
+    std::uint64_t back = RC::encoding ? std::uint64_t(batch_last - e.frame) : 0;
+    code_uint(rc, m.knot_back[i == 0 ? 0 : 1], back);
+    if constexpr (!RC::encoding) {
+      if (back > std::uint64_t(k_max_dt)) return false;
+      e.frame = batch_last - std::int64_t(back);
+      if (e.frame <= st.last_frame || e.frame - st.last_frame > k_max_dt) return false;
+    }
+    const std::int64_t dt = e.frame - st.last_frame;
+    std::array<std::int64_t, 3> pp{}, pv{};
+    predict(st, dt, divisor, pp, pv);
+    KS_CAT(3);
+    // Tried and measured worse: predicting these residuals from the previous channel's at the same
+    // knot (53.0x against 55.4x at 0.5 cm), or using them as context (55.0x); docs/resampling.md.
+    unsigned prev_zero = 2;
+    std::array<std::int64_t, 3> rp{}, rv{};
+    for (int a = 0; a < 3; ++a) {
+      std::int64_t r = RC::encoding ? e.p[a] - pp[a] : 0;
+      code_int(rc, m.pos[st.act_p][a], prev_zero, r);
+      rp[a] = r;
+      if constexpr (!RC::encoding) {
+        if (abs64(r) > k_max_residual) return false;
+        e.p[a] = pp[a] + r;
+        if (abs64(e.p[a]) > k_decoder_position_limit) return false;
+      }
+      prev_zero = r == 0 ? 1u : 0u;
+    }
+    prev_zero = 2;
+    KS_CAT(4);
+    for (int a = 0; a < 3; ++a) {
+      std::int64_t r = RC::encoding ? e.v[a] - pv[a] : 0;
+      code_int(rc, m.tan[st.act_v][a], prev_zero, r);
+      rv[a] = r;
+      if constexpr (!RC::encoding) {
+        if (abs64(r) > k_max_residual) return false;
+        e.v[a] = pv[a] + r;
+        if (abs64(e.v[a]) > k_decoder_tangent_limit) return false;
+      }
+      prev_zero = r == 0 ? 1u : 0u;
+    }
+    st.last_frame = e.frame;
+    st.p = e.p;
+    st.v = e.v;
+    st.act_p = activity(rp);
+    st.act_v = activity(rv);
+  }
+}
+
+/// Sync-point body: plain varints (see docs/resampling.md).
+inline void write_channel_state(std::vector<std::uint8_t>& out, const channel_state& st,
+                                std::int64_t next_frame) {
+  const unsigned flags = (st.in_run ? 1u : 0u) | (st.has_last ? 2u : 0u);
+  out.push_back(std::uint8_t(flags));
+  if (!st.has_last) return;
+  out.push_back(std::uint8_t(st.act_p | (st.act_v << 4)));
+  put_varint(out, std::uint64_t(next_frame - st.last_frame));
+  for (int a = 0; a < 3; ++a) put_varint(out, zigzag(st.p[a]));
+  for (int a = 0; a < 3; ++a) put_varint(out, zigzag(st.v[a]));
+}
+
+}  // namespace knotstream::codec::detail

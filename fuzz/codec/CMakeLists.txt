@@ -1,0 +1,4 @@
+knotstream_add_fuzzer(codec_decoder_fuzzer
+  SOURCES decoder_fuzzer.cpp
+  LIBS knotstream::codec
+  INPUTS ${CMAKE_CURRENT_SOURCE_DIR}/corpus)

@@ -1,0 +1,38 @@
+// Fuzz the stream decoder: the first byte picks a channel count, the rest is split into records
+// (2-byte little-endian length + bytes); odd records are sync points, even ones batches. Every
+// decoded sample is then evaluated, so malformed knots must never crash or hang.
+#include <cstddef>
+#include <cstdint>
+#include <span>
+
+#include "knotstream/codec/stream_decoder.hpp"
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  if (size < 1) return 0;
+  knotstream::codec::codec_descriptor d;
+  d.error_bound_mm = 1;
+  d.position_step_mm = 1.1;
+  d.tangent_divisor = 3;
+  d.rate_hz = 100;
+  d.channel_count = 1u + data[0] % 8u;
+  d.max_latency_frames = 10;
+  d.batch_frames = 10;
+  auto dec = knotstream::codec::stream_decoder::create(d);
+  if (!dec) return 0;
+  std::span<const std::uint8_t> in(data + 1, size - 1);
+  for (unsigned rec = 0; in.size() >= 2; ++rec) {
+    const std::size_t n = std::size_t(in[0]) | (std::size_t(in[1]) << 8);
+    in = in.subspan(2);
+    const auto body = in.first(n < in.size() ? n : in.size());
+    in = in.subspan(body.size());
+    if (rec % 2 == 1) {
+      (void)dec->apply_sync(body);
+    } else {
+      (void)dec->decode_batch(body);
+    }
+  }
+  const std::int64_t last = dec->decoded_through();
+  for (std::uint32_t c = 0; c < d.channel_count; ++c)
+    for (std::int64_t f = 0; f <= last && f < 4096; ++f) (void)dec->sample(c, f);
+  return 0;
+}

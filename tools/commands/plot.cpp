@@ -1,0 +1,133 @@
+// `knotstream plot IN --marker LABEL --err 0.5cm -o fig.svg`: the paper's Figure 2 for one marker:
+// original samples, knots and the reconstructed curve, one panel per axis against time. The SVG is
+// written directly (no plotting library).
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <limits>
+#include <string>
+
+#include "command.hpp"
+#include "knotstream/codec/compress.hpp"
+#include "knotstream/codec/offline.hpp"
+#include "knotstream/codec/stream_decoder.hpp"
+#include "knotstream/formats/load.hpp"
+
+namespace knotstream::tools {
+double parse_length_mm(const std::string& text);       // report.cpp
+std::int64_t parse_latency_us(const std::string& text);  // report.cpp
+}  // namespace knotstream::tools
+
+namespace {
+
+using namespace knotstream;
+
+struct plot_args {
+  std::string input, marker, err = "0.5cm", latency = "100ms", output = "fig.svg", mode = "stream";
+};
+
+double axis_of(const vec3& v, int a) { return a == 0 ? v.x : a == 1 ? v.y : v.z; }
+
+void run_plot(const plot_args& a) {
+  auto t = formats::load_recording(a.input);
+  if (!t) throw tools::command_error(t.err().describe());
+  const auto it = std::find(t->labels.begin(), t->labels.end(), a.marker);
+  if (it == t->labels.end()) throw tools::command_error("no marker labelled '" + a.marker + "' in " + a.input);
+  const std::size_t m = std::size_t(it - t->labels.begin());
+  const double mm = tools::parse_length_mm(a.err);
+  const double rate = t->rate_hz > 0 ? t->rate_hz : 1.0;
+
+  // Curve points (time s, position) per run, and knots (time s, position).
+  std::vector<std::vector<std::pair<double, vec3>>> curves;
+  std::vector<std::pair<double, vec3>> knots;
+  if (a.mode == "stream") {
+    codec::compress_options o;
+    o.config.error_bound_mm = mm;
+    o.config.max_latency = std::chrono::microseconds(tools::parse_latency_us(a.latency));
+    auto s = codec::compress_trajectory(*t, o);
+    if (!s) throw tools::command_error(s.err().describe());
+    auto dec = codec::stream_decoder::create(s->descriptor);
+    if (!dec) throw tools::command_error(dec.err().describe());
+    for (const auto& r : s->records)
+      if (r.type == codec::stream_record::kind::batch) {
+        if (auto k = dec->decode_batch(r.bytes); !k) throw tools::command_error(k.err().describe());
+      }
+    for (const auto& run : dec->runs(m)) {
+      curves.emplace_back();
+      const double f0 = double(run.knots.front().frame), f1 = double(run.knots.back().frame);
+      for (double f = f0; f <= f1 + 1e-9; f += 0.25)
+        if (auto p = dec->evaluate(m, std::min(f, f1))) curves.back().push_back({f / rate, *p});
+      for (const auto& k : run.knots) knots.push_back({double(k.frame) / rate, k.position_mm});
+    }
+  } else if (a.mode == "offline") {
+    const auto off = codec::resample_offline(*t, mm);
+    const auto rec = codec::reconstruct_offline(*t, off);
+    for (const auto& run : off.runs) {
+      if (run.channel != m) continue;
+      curves.emplace_back();
+      for (auto f = run.knot_frames.front(); f <= run.knot_frames.back(); ++f)
+        curves.back().push_back({double(f) / rate, rec.at(std::size_t(f), m)});
+      for (auto f : run.knot_frames) knots.push_back({double(f) / rate, t->at(std::size_t(f), m)});
+    }
+  } else {
+    throw tools::command_error("--mode must be stream or offline", 2);
+  }
+
+  const double W = 900, H = 220, left = 70, right = 20, top = 30, gap = 40;
+  const double total_h = top + 3 * (H + gap);
+  std::string svg = fmt::format(
+      "<svg xmlns='http://www.w3.org/2000/svg' width='{}' height='{}' font-family='sans-serif' font-size='12'>\n"
+      "<rect width='100%' height='100%' fill='white'/>\n"
+      "<text x='{}' y='18' font-size='14'>{} — marker {}, ErrLim {:.2f} mm, {} mode: {} knots</text>\n",
+      W, total_h, left, a.input, a.marker, mm, a.mode, knots.size());
+  const double t_max = std::max(1e-9, double(t->frames) / rate);
+  for (int ax = 0; ax < 3; ++ax) {
+    double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+    for (std::size_t f = 0; f < t->frames; ++f)
+      if (t->is_valid(f, m) && t->at(f, m).finite()) {
+        lo = std::min(lo, axis_of(t->at(f, m), ax));
+        hi = std::max(hi, axis_of(t->at(f, m), ax));
+      }
+    if (!(hi >= lo)) lo = 0, hi = 1;
+    if (hi - lo < 1e-9) hi = lo + 1;
+    const double y0 = top + ax * (H + gap);
+    auto X = [&](double ts) { return left + (W - left - right) * ts / t_max; };
+    auto Y = [&](double v) { return y0 + H - H * (v - lo) / (hi - lo); };
+    svg += fmt::format("<rect x='{}' y='{}' width='{}' height='{}' fill='none' stroke='#888'/>\n", left, y0, W - left - right, H);
+    svg += fmt::format("<text x='8' y='{}'>{} (mm)</text><text x='8' y='{}'>{:.1f}</text><text x='8' y='{}'>{:.1f}</text>\n",
+                       y0 + H / 2, "xyz"[ax], y0 + 12, hi, y0 + H, lo);
+    for (std::size_t f = 0; f < t->frames; ++f)
+      if (t->is_valid(f, m) && t->at(f, m).finite())
+        svg += fmt::format("<circle cx='{:.2f}' cy='{:.2f}' r='1.6' fill='#999'/>\n", X(double(f) / rate), Y(axis_of(t->at(f, m), ax)));
+    for (const auto& c : curves) {
+      svg += "<polyline fill='none' stroke='#1f5fbf' stroke-width='1.2' points='";
+      for (const auto& [ts, p] : c) svg += fmt::format("{:.2f},{:.2f} ", X(ts), Y(axis_of(p, ax)));
+      svg += "'/>\n";
+    }
+    for (const auto& [ts, p] : knots)
+      svg += fmt::format("<rect x='{:.2f}' y='{:.2f}' width='5' height='5' fill='#d62728'/>\n", X(ts) - 2.5, Y(axis_of(p, ax)) - 2.5);
+  }
+  svg += fmt::format("<text x='{}' y='{}'>time (s); grey: samples, blue: reconstruction, red: knots</text>\n</svg>\n", left, total_h - 8);
+  std::ofstream f(a.output, std::ios::binary);
+  if (!f) throw tools::command_error("cannot write " + a.output);
+  f << svg;
+  if (!f) throw tools::command_error("error writing " + a.output);
+}
+
+void setup_plot(CLI::App& app) {
+  auto args = std::make_shared<plot_args>();
+  auto* cmd = app.add_subcommand("plot", "Plot one marker's samples, knots and reconstruction as SVG (the paper's Figure 2)");
+  cmd->add_option("input", args->input, "C3D or TRC recording")->required();
+  cmd->add_option("--marker", args->marker, "marker label")->required();
+  cmd->add_option("--err", args->err, "error bound (e.g. 0.5cm, 5mm)");
+  cmd->add_option("--max-latency", args->latency, "stream latency bound (e.g. 100ms)");
+  cmd->add_option("--mode", args->mode, "stream or offline");
+  cmd->add_option("-o,--output", args->output, "SVG file to write");
+  cmd->callback([args] { run_plot(*args); });
+}
+
+KNOTSTREAM_REGISTER_COMMAND("plot", setup_plot);
+
+}  // namespace

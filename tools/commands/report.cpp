@@ -1,0 +1,208 @@
+// `knotstream report FILES... [--err 0.1,0.5,1,1.5,2] [--latency 100ms] [--json]`: the paper's
+// Table 1 for the stream codec and the paper's offline and synchronous algorithms, per file and in
+// aggregate: knots, the paper's CR, bytes and byte ratio against float32 xyz, errors, latency and
+// speed. Bytes are codec::encoded_bytes (descriptor + batch payloads + sync points).
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "command.hpp"
+#include "knotstream/codec/compress.hpp"
+#include "knotstream/codec/offline.hpp"
+#include "knotstream/formats/load.hpp"
+
+namespace knotstream::tools {
+
+/// "0.5cm", "5mm", "0.5" (cm, the paper's unit) → millimetres. Throws command_error.
+double parse_length_mm(const std::string& text) {
+  std::size_t used = 0;
+  double v = 0;
+  try {
+    v = std::stod(text, &used);
+  } catch (const std::exception&) {
+    throw command_error("not a length: '" + text + "'", 2);
+  }
+  const std::string unit = text.substr(used);
+  if (unit.empty() || unit == "cm") v *= 10;
+  else if (unit == "m") v *= 1000;
+  else if (unit != "mm") throw command_error("unknown unit in '" + text + "' (cm, mm or m)", 2);
+  if (!(v > 0) || !std::isfinite(v)) throw command_error("length must be positive: '" + text + "'", 2);
+  return v;
+}
+
+/// "100ms", "0.1s", "1frame" style durations → microseconds (frames need the rate: returns -n).
+std::int64_t parse_latency_us(const std::string& text) {
+  std::size_t used = 0;
+  double v = 0;
+  try {
+    v = std::stod(text, &used);
+  } catch (const std::exception&) {
+    throw command_error("not a duration: '" + text + "'", 2);
+  }
+  const std::string unit = text.substr(used);
+  if (unit == "ms" || unit.empty()) return std::int64_t(std::llround(v * 1000));
+  if (unit == "s") return std::int64_t(std::llround(v * 1e6));
+  if (unit == "us") return std::int64_t(std::llround(v));
+  throw command_error("unknown unit in '" + text + "' (ms, s or us)", 2);
+}
+
+}  // namespace knotstream::tools
+
+namespace {
+
+using namespace knotstream;
+using nlohmann::json;
+
+struct report_args {
+  std::vector<std::string> files;
+  std::string err = "0.1,0.5,1,1.5,2";
+  std::string latency = "100ms";
+  bool json_out = false;
+  bool no_sync = false;
+};
+
+struct row {  // one file × bound
+  double raw_bytes = 0, frames = 0, markers = 0;
+  // stream
+  double s_knots = 0, s_bytes = 0, s_max = 0, s_rms2 = 0, s_samples = 0, s_lat_ms = 0, enc_s = 0, dec_s = 0;
+  std::size_t s_viol = 0;
+  // offline / sync
+  double o_knots = 0, o_max = 0, k_frames = 0, k_max = 0;
+};
+
+double paper_cr_async(double markers, double frames, double units) { return units > 0 ? (markers + 1) * frames / units : 0; }
+
+void run_report(const report_args& a) {
+  std::vector<double> bounds_cm;
+  for (std::size_t p = 0; p <= a.err.size();) {
+    const std::size_t q = std::min(a.err.find(',', p), a.err.size());
+    bounds_cm.push_back(tools::parse_length_mm(a.err.substr(p, q - p)) / 10.0);
+    p = q + 1;
+  }
+  const std::int64_t lat_us = tools::parse_latency_us(a.latency);
+  json out = json::object();
+  out["latency_us"] = lat_us;
+  out["files"] = json::array();
+  std::vector<row> total(bounds_cm.size());
+  for (const auto& file : a.files) {
+    auto t = formats::load_recording(file);
+    if (!t) throw tools::command_error(t.err().describe());
+    json jf = {{"file", file}, {"frames", t->frames}, {"markers", t->marker_count()}, {"rate_hz", t->rate_hz}, {"bounds", json::array()}};
+    for (std::size_t b = 0; b < bounds_cm.size(); ++b) {
+      const double mm = bounds_cm[b] * 10;
+      row r;
+      r.frames = double(t->frames);
+      r.markers = double(t->marker_count());
+      r.raw_bytes = r.frames * r.markers * 12;
+      codec::compress_options o;
+      o.config.error_bound_mm = mm;
+      o.config.max_latency = std::chrono::microseconds(lat_us);
+      const auto t0 = std::chrono::steady_clock::now();
+      auto s = codec::compress_trajectory(*t, o);
+      const auto t1 = std::chrono::steady_clock::now();
+      if (!s) throw tools::command_error(s.err().describe());
+      auto d = codec::decompress_stream(*s, t->frames, t->labels);
+      const auto t2 = std::chrono::steady_clock::now();
+      if (!d) throw tools::command_error(d.err().describe());
+      const auto e = codec::compare(*t, *d, mm);
+      r.s_knots = double(s->stats.knots);
+      r.s_bytes = double(codec::encoded_bytes(*s));
+      r.s_max = e.max_mm;
+      r.s_rms2 = e.rms_mm * e.rms_mm * double(e.samples);
+      r.s_samples = double(e.samples);
+      r.s_viol = e.violations + e.validity_mismatches;
+      r.s_lat_ms = t->rate_hz > 0 ? double(s->stats.max_latency_frames) * 1000.0 / t->rate_hz : 0;
+      r.enc_s = std::chrono::duration<double>(t1 - t0).count();
+      r.dec_s = std::chrono::duration<double>(t2 - t1).count();
+      const auto off = codec::resample_offline(*t, mm);
+      r.o_knots = double(off.total_knots);
+      r.o_max = off.max_error_mm;
+      if (!a.no_sync) {
+        const auto sy = codec::resample_sync(*t, mm);
+        r.k_frames = double(sy.key_frames.size());
+        r.k_max = sy.max_error_mm;
+      }
+      auto& T = total[b];
+      T.raw_bytes += r.raw_bytes;
+      T.frames += r.frames;
+      T.s_knots += r.s_knots;
+      T.s_bytes += r.s_bytes;
+      T.s_max = std::max(T.s_max, r.s_max);
+      T.s_rms2 += r.s_rms2;
+      T.s_samples += r.s_samples;
+      T.s_viol += r.s_viol;
+      T.s_lat_ms = std::max(T.s_lat_ms, r.s_lat_ms);
+      T.enc_s += r.enc_s;
+      T.dec_s += r.dec_s;
+      T.o_knots += r.o_knots;
+      T.o_max = std::max(T.o_max, r.o_max);
+      T.k_frames += r.k_frames;
+      T.markers += r.markers * r.frames;  // for the aggregate CR: Σ (N+1)·frames below
+      const double slots = r.frames * r.markers;
+      jf["bounds"].push_back({{"err_cm", bounds_cm[b]},
+                              {"stream", {{"knots", r.s_knots}, {"paper_cr", paper_cr_async(r.markers, r.frames, 3 * r.s_knots)},
+                                          {"bytes", r.s_bytes}, {"byte_ratio", r.raw_bytes / r.s_bytes},
+                                          {"max_error_mm", r.s_max}, {"rms_error_mm", e.rms_mm}, {"violations", r.s_viol},
+                                          {"max_latency_ms", r.s_lat_ms}, {"encode_msamples_s", slots / r.enc_s / 1e6},
+                                          {"decode_msamples_s", slots / r.dec_s / 1e6}}},
+                              {"offline", {{"knots", r.o_knots}, {"paper_cr", off.paper_cr}, {"max_error_mm", r.o_max}}},
+                              {"sync", {{"key_frames", r.k_frames}, {"paper_cr", r.k_frames > 0 ? r.frames / r.k_frames : 0}, {"max_error_mm", r.k_max}}}});
+      if (!a.json_out) {
+        if (b == 0) std::printf("%s  (%zu frames, %zu markers, %.3f Hz)\n", file.c_str(), t->frames, t->marker_count(), t->rate_hz);
+        std::printf("  %4.1f cm  stream %7.0f knots CR %6.2f  %9.0f B %7.1fx  max %6.3f rms %6.3f mm  viol %zu  lat %5.1f ms | "
+                    "offline CR %6.2f | sync CR %6.2f\n",
+                    bounds_cm[b], r.s_knots, paper_cr_async(r.markers, r.frames, 3 * r.s_knots), r.s_bytes,
+                    r.raw_bytes / r.s_bytes, r.s_max, e.rms_mm, r.s_viol, r.s_lat_ms, off.paper_cr,
+                    r.k_frames > 0 ? r.frames / r.k_frames : 0.0);
+      }
+    }
+    out["files"].push_back(jf);
+  }
+  out["aggregate"] = json::array();
+  if (!a.json_out) {
+    std::printf("\nAggregate over %zu files (latency %lld us)\n", a.files.size(), static_cast<long long>(lat_us));
+    std::printf("  bound   stream knots  stream CR  bytes       byte ratio  max err mm  rms mm  viol  max lat ms  enc Ms/s  dec Ms/s  offline CR  sync CR\n");
+  }
+  for (std::size_t b = 0; b < bounds_cm.size(); ++b) {
+    const auto& T = total[b];
+    // Σ(N+1)·frames = Σ N·frames + Σ frames.
+    const double units = T.markers + T.frames;
+    const double slots = T.raw_bytes / 12;
+    const double s_cr = T.s_knots > 0 ? units / (3 * T.s_knots) : 0;
+    const double o_cr = T.o_knots > 0 ? units / (2 * T.o_knots) : 0;
+    const double k_cr = T.k_frames > 0 ? T.frames / T.k_frames : 0;
+    const double rms = T.s_samples > 0 ? std::sqrt(T.s_rms2 / T.s_samples) : 0;
+    out["aggregate"].push_back({{"err_cm", bounds_cm[b]}, {"stream_knots", T.s_knots}, {"stream_paper_cr", s_cr},
+                                {"bytes", T.s_bytes}, {"byte_ratio", T.raw_bytes / T.s_bytes}, {"max_error_mm", T.s_max},
+                                {"rms_error_mm", rms}, {"violations", T.s_viol}, {"max_latency_ms", T.s_lat_ms},
+                                {"encode_msamples_s", slots / T.enc_s / 1e6}, {"decode_msamples_s", slots / T.dec_s / 1e6},
+                                {"offline_paper_cr", o_cr}, {"sync_paper_cr", k_cr}});
+    if (!a.json_out)
+      std::printf("  %4.1f cm  %12.0f  %9.2f  %10.0f  %10.2fx  %10.3f  %6.3f  %4zu  %10.1f  %8.1f  %8.1f  %10.2f  %7.2f\n",
+                  bounds_cm[b], T.s_knots, s_cr, T.s_bytes, T.raw_bytes / T.s_bytes, T.s_max, rms, T.s_viol,
+                  T.s_lat_ms, slots / T.enc_s / 1e6, slots / T.dec_s / 1e6, o_cr, k_cr);
+  }
+  if (a.json_out) std::printf("%s\n", out.dump(2).c_str());
+  for (const auto& T : total)
+    if (T.s_viol != 0) throw tools::command_error("error-bound violations found", 3);
+}
+
+void setup_report(CLI::App& app) {
+  auto args = std::make_shared<report_args>();
+  auto* cmd = app.add_subcommand("report", "Compression report (the paper's Table 1): stream, offline and sync modes");
+  cmd->add_option("files", args->files, "C3D or TRC recordings")->required();
+  cmd->add_option("--err", args->err, "error bounds, comma-separated (cm unless suffixed mm/m)");
+  cmd->add_option("--max-latency,--latency", args->latency, "stream latency bound (e.g. 100ms)");
+  cmd->add_flag("--json", args->json_out, "print JSON instead of tables");
+  cmd->add_flag("--no-sync", args->no_sync, "skip the synchronous baseline (slow on large files)");
+  cmd->callback([args] { run_report(*args); });
+}
+
+KNOTSTREAM_REGISTER_COMMAND("report", setup_report);
+
+}  // namespace
