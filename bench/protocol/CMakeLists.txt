@@ -1,0 +1,1 @@
+knotstream_add_bench(protocol_bench SOURCES protocol_bench.cpp LIBS knotstream::protocol)

@@ -1,0 +1,33 @@
+# knotstream::client — the Asio client of a knotstream server (handshake, subscribe, resume with
+# backoff, heartbeats) and recording files on disk. The shell around knotstream::protocol.
+find_package(OpenSSL REQUIRED)
+find_package(Threads REQUIRED)
+
+add_library(knotstream_client
+  src/auth.cpp
+  src/connection.cpp
+  src/recording_file.cpp
+)
+add_library(knotstream::client ALIAS knotstream_client)
+target_include_directories(knotstream_client PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:include>)
+target_link_libraries(knotstream_client
+  PUBLIC knotstream::protocol Boost::headers Threads::Threads
+  PRIVATE OpenSSL::Crypto)
+target_compile_features(knotstream_client PUBLIC cxx_std_20)
+set_target_properties(knotstream_client PROPERTIES EXPORT_NAME client)
+knotstream_target_defaults(knotstream_client)
+
+include(${PROJECT_SOURCE_DIR}/cmake/knotstream_package.cmake)
+
+# knotstream::client_samples — reconstructed frames from session records, through the codec's
+# stream decoder. Separate so that knotstream::client (and its package) does not need the codec.
+if(TARGET knotstream::codec)
+  add_library(knotstream_client_samples src/sample_decoder.cpp)
+  add_library(knotstream::client_samples ALIAS knotstream_client_samples)
+  target_include_directories(knotstream_client_samples PUBLIC
+    $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+  target_link_libraries(knotstream_client_samples PUBLIC knotstream::protocol PRIVATE knotstream::codec)
+  knotstream_target_defaults(knotstream_client_samples)
+endif()

@@ -1,0 +1,59 @@
+#pragma once
+/// \file
+/// sample_decoder: turns the records of a session (from a connection or a recording file) into
+/// reconstructed frames, through the codec's stream decoder. Pure (no I/O); lives in the
+/// separate target knotstream::client_samples so that knotstream::client itself does not depend
+/// on the codec.
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "knotstream/core/result.hpp"
+#include "knotstream/core/vec3.hpp"
+#include "knotstream/protocol/records.hpp"
+
+namespace knotstream::client {
+
+/// One reconstructed frame: every channel's position, with validity.
+struct decoded_frame {
+  std::uint64_t frame = 0;               ///< device frame number
+  std::vector<vec3> positions_mm;        ///< one per channel (unspecified where invalid)
+  std::vector<std::uint8_t> valid;       ///< one per channel: 1 reconstructed, 0 not seen
+};
+
+/// Statistics of a sample_decoder.
+struct sample_decoder_stats {
+  std::uint64_t batches = 0;           ///< KNOTS payloads decoded
+  std::uint64_t batches_unusable = 0;  ///< KNOTS received while no decoder state was valid
+  std::uint64_t frames = 0;            ///< frames emitted
+  std::uint64_t syncs_applied = 0;
+};
+
+/// Feed it every record in order; it emits each frame once that frame's reconstruction is
+/// final (the codec's latency bound has passed, or the session ended). After a SKIP it waits
+/// for the next SYNC. Not synchronised; never throws except std::bad_alloc.
+class sample_decoder {
+ public:
+  sample_decoder();
+  ~sample_decoder();
+  sample_decoder(sample_decoder&&) noexcept;
+  sample_decoder& operator=(sample_decoder&&) noexcept;
+
+  /// Account for one record; frames that became final are appended to `out`. Errors: a codec
+  /// descriptor, sync state or payload the codec rejects (the decoder then waits for a SYNC).
+  result<void> on_record(const protocol::record& r, std::vector<decoded_frame>& out);
+  /// Emit every decoded frame not yet emitted (at the end of a stream or file).
+  void finish(std::vector<decoded_frame>& out);
+
+  /// Labels of the current descriptor.
+  [[nodiscard]] const std::vector<std::string>& labels() const;
+  [[nodiscard]] const sample_decoder_stats& stats() const;
+
+ private:
+  struct impl;
+  std::unique_ptr<impl> impl_;
+};
+
+}  // namespace knotstream::client

@@ -1,0 +1,112 @@
+#include "knotstream/client/sample_decoder.hpp"
+
+#include <optional>
+
+#include "knotstream/codec/stream_decoder.hpp"
+
+namespace knotstream::client {
+
+namespace proto = knotstream::protocol;
+
+struct sample_decoder::impl {
+  std::optional<codec::stream_decoder> decoder;
+  std::vector<std::string> labels;
+  bool usable = false;                   // decoder state matches the stream
+  std::optional<std::int64_t> next;      // next frame to emit
+  std::int64_t latency = 0;              // codec max_latency_frames
+  sample_decoder_stats stats;
+
+  void emit_through(std::int64_t last, std::vector<decoded_frame>& out) {
+    if (!decoder || !next) return;
+    const std::size_t channels = labels.size();
+    for (; *next <= last; ++*next) {
+      decoded_frame f;
+      f.frame = static_cast<std::uint64_t>(*next);
+      f.positions_mm.resize(channels);
+      f.valid.resize(channels, 0);
+      for (std::size_t c = 0; c < channels; ++c) {
+        if (auto p = decoder->sample(c, *next)) {
+          f.positions_mm[c] = *p;
+          f.valid[c] = 1;
+        }
+      }
+      out.push_back(std::move(f));
+      ++stats.frames;
+    }
+    // Bounded memory: runs that ended before the next frame are no longer needed.
+    decoder->discard_before(*next);
+  }
+
+  void flush(std::vector<decoded_frame>& out) {
+    if (decoder) emit_through(decoder->decoded_through(), out);
+  }
+};
+
+sample_decoder::sample_decoder() : impl_(std::make_unique<impl>()) {}
+sample_decoder::~sample_decoder() = default;
+sample_decoder::sample_decoder(sample_decoder&&) noexcept = default;
+sample_decoder& sample_decoder::operator=(sample_decoder&&) noexcept = default;
+
+const std::vector<std::string>& sample_decoder::labels() const { return impl_->labels; }
+const sample_decoder_stats& sample_decoder::stats() const { return impl_->stats; }
+
+void sample_decoder::finish(std::vector<decoded_frame>& out) { impl_->flush(out); }
+
+result<void> sample_decoder::on_record(const proto::record& r, std::vector<decoded_frame>& out) {
+  auto& s = *impl_;
+  if (const auto* d = std::get_if<proto::descriptor>(&r.body)) {
+    s.flush(out);
+    auto created = codec::stream_decoder::create(d->codec_descriptor);
+    if (!created) {
+      s.decoder.reset();
+      s.usable = false;
+      return make_error("codec descriptor: " + created.err().describe());
+    }
+    s.decoder.emplace(std::move(*created));
+    s.labels = d->labels;
+    s.latency = std::int64_t(s.decoder->descriptor().max_latency_frames);
+    // A fresh decoder matches a fresh encoder: valid for a stream that starts here. A late
+    // joiner gets a SKIP next, which waits for the SYNC.
+    s.usable = true;
+    s.next = static_cast<std::int64_t>(d->first_frame);
+    return {};
+  }
+  if (std::holds_alternative<proto::skip>(r.body)) {
+    s.flush(out);
+    s.usable = false;
+    return {};
+  }
+  if (const auto* y = std::get_if<proto::sync>(&r.body)) {
+    if (!s.decoder) return {};
+    const bool was_usable = s.usable;
+    if (auto ok = s.decoder->apply_sync(y->state); !ok) {
+      s.usable = false;
+      return make_error("sync state: " + ok.err().describe());
+    }
+    s.usable = true;
+    ++s.stats.syncs_applied;
+    // A decoder that was in step keeps emitting where it was (frames before the SYNC may still
+    // be waiting for their latency); one that was not starts at the SYNC's frame.
+    const auto frame = static_cast<std::int64_t>(y->frame);
+    if (!was_usable || !s.next) s.next = frame;
+    return {};
+  }
+  if (const auto* k = std::get_if<proto::knots>(&r.body)) {
+    if (!s.decoder || !s.usable) {
+      ++s.stats.batches_unusable;
+      return {};
+    }
+    if (auto ok = s.decoder->decode_batch(k->payload); !ok) {
+      s.usable = false;
+      return make_error("knots payload: " + ok.err().describe());
+    }
+    ++s.stats.batches;
+    if (!s.next) s.next = static_cast<std::int64_t>(k->frame_begin);
+    s.emit_through(s.decoder->decoded_through() - s.latency, out);
+    return {};
+  }
+  if (std::holds_alternative<proto::end>(r.body)) s.flush(out);
+  return {};
+}
+
+}  // namespace knotstream::client

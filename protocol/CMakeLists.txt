@@ -1,0 +1,20 @@
+# knotstream::protocol — the wire protocol and recording format (docs/protocol.md). Pure: no
+# sockets, threads, clocks or files; encoders append to caller buffers, decoders take bytes.
+add_library(knotstream_protocol
+  src/body_parser.cpp
+  src/crc32c.cpp
+  src/encoder.cpp
+  src/handshake.cpp
+  src/records.cpp
+  src/recording.cpp
+  src/session_validator.cpp
+  src/stream_decoder.cpp
+)
+add_library(knotstream::protocol ALIAS knotstream_protocol)
+target_include_directories(knotstream_protocol PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:include>)
+target_link_libraries(knotstream_protocol PUBLIC knotstream::core)
+target_compile_features(knotstream_protocol PUBLIC cxx_std_20)
+set_target_properties(knotstream_protocol PROPERTIES EXPORT_NAME protocol)
+knotstream_target_defaults(knotstream_protocol)

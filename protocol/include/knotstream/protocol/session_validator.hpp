@@ -1,0 +1,42 @@
+#pragma once
+/// \file
+/// session_validator: the cross-record rules of spec §6 (sequence numbers, descriptor epochs).
+
+#include <cstdint>
+#include <optional>
+
+#include "knotstream/core/result.hpp"
+#include "knotstream/protocol/records.hpp"
+
+namespace knotstream::protocol {
+
+/// Checks a sequence of decoded records against spec §6: strictly increasing, contiguous
+/// sequence numbers unless a SKIP announces the hole; epochs; nothing epoch-bound before a
+/// DESCRIPTOR; GAP channel within the channel count; KNOTS frame ranges not going back.
+///
+/// Plain value type (copy it to carry the state across a reconnection); not synchronised.
+class session_validator {
+ public:
+  /// Check `m` and, when valid, account for it. On error the state is unchanged.
+  result<void> check(const message& m);
+
+  /// The last accepted session record's seq, if any.
+  [[nodiscard]] std::optional<std::uint64_t> last_seq() const { return last_seq_; }
+  /// The current session (from the last DESCRIPTOR), if any.
+  [[nodiscard]] const std::optional<session_id>& session() const { return session_; }
+  /// The current descriptor epoch, if a DESCRIPTOR was seen.
+  [[nodiscard]] std::optional<std::uint32_t> epoch() const { return epoch_; }
+  /// The current channel count, if a DESCRIPTOR was seen.
+  [[nodiscard]] std::optional<std::uint16_t> channel_count() const { return channels_; }
+
+ private:
+  std::optional<session_id> session_;
+  std::optional<std::uint32_t> epoch_;
+  std::optional<std::uint16_t> channels_;
+  std::optional<std::uint64_t> last_seq_;
+  std::optional<std::uint64_t> pending_skip_end_;  ///< a SKIP starting at last_seq_+1 ends here
+  std::optional<std::uint64_t> knots_frame_end_;   ///< within the current epoch
+  bool ended_ = false;                             ///< END seen for the current session
+};
+
+}  // namespace knotstream::protocol

@@ -1,0 +1,38 @@
+# One translation unit per public header (each compiles on its own); sample_decoder.hpp is
+# checked by client_samples_tests below.
+file(GLOB _ks_client_headers RELATIVE ${PROJECT_SOURCE_DIR}/client/include
+     ${PROJECT_SOURCE_DIR}/client/include/knotstream/client/*.hpp)
+set(_ks_client_header_tus "")
+foreach(_h IN LISTS _ks_client_headers)
+  string(MAKE_C_IDENTIFIER "${_h}" _id)
+  set(_tu ${CMAKE_CURRENT_BINARY_DIR}/header_check/${_id}.cpp)
+  file(CONFIGURE OUTPUT ${_tu} CONTENT "#include \"${_h}\"\n")
+  list(APPEND _ks_client_header_tus ${_tu})
+endforeach()
+
+knotstream_add_test(client_tests
+  SOURCES connection_test.cpp recording_file_test.cpp ${_ks_client_header_tus}
+  LIBS knotstream::client)
+
+# The CMake package: stage an install of core/protocol/client and build a consumer project
+# against it with find_package(knotstream).
+add_test(NAME package.find_package_consumer
+         COMMAND ${CMAKE_COMMAND}
+                 -DBUILD_DIR=${PROJECT_BINARY_DIR}
+                 -DSTAGE=${CMAKE_CURRENT_BINARY_DIR}/package_stage
+                 -DCONSUMER_SOURCE=${PROJECT_SOURCE_DIR}/tests/consumer
+                 -DCONSUMER_BUILD=${CMAKE_CURRENT_BINARY_DIR}/package_consumer
+                 -DCXX=${CMAKE_CXX_COMPILER}
+                 "-DCXX_FLAGS=${CMAKE_CXX_FLAGS}"
+                 "-DLINKER_FLAGS=${CMAKE_EXE_LINKER_FLAGS}"
+                 -DBUILD_TYPE=${CMAKE_BUILD_TYPE}
+                 -DGENERATOR=${CMAKE_GENERATOR}
+                 -P ${PROJECT_SOURCE_DIR}/tests/consumer/run_consumer_test.cmake)
+set_tests_properties(package.find_package_consumer PROPERTIES TIMEOUT 300)
+
+# Frames reconstructed through the codec: needs the codec (and, for the real session, formats).
+if(TARGET knotstream::client_samples AND TARGET knotstream::formats)
+  knotstream_add_test(client_samples_tests
+    SOURCES sample_decoder_test.cpp real_session_test.cpp
+    LIBS knotstream::client_samples knotstream::client knotstream::codec knotstream::formats)
+endif()

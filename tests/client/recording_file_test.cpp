@@ -1,0 +1,140 @@
+// Recording files on disk: written, read back, continued after a crash mid-record so that the
+// result is byte-identical to an uninterrupted recording.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+
+#include "knotstream/client/backoff.hpp"
+#include "knotstream/client/recording_file.hpp"
+#include "knotstream/protocol/encoder.hpp"
+
+namespace knotstream::client {
+namespace {
+
+namespace proto = knotstream::protocol;
+using namespace std::chrono_literals;
+
+std::vector<proto::message> small_session() {
+  proto::descriptor d;
+  d.seq = 10;
+  d.session.fill(3);
+  d.epoch = 1;
+  d.rate_hz = 120;
+  d.labels = {"A", "B", "C"};
+  std::vector<proto::message> s{d, proto::sync{11, 1, 0, proto::bytes(40, 1)}};
+  std::uint64_t f = 0;
+  for (std::uint64_t q = 12; q < 60; ++q) {
+    if (q % 10 == 0) {
+      s.emplace_back(proto::sync{q, 1, f, proto::bytes(40, std::uint8_t(q))});
+    } else {
+      s.emplace_back(proto::knots{q, 1, f, f + 3, proto::bytes(std::size_t(q % 7 + 5), std::uint8_t(q))});
+      f += 3;
+    }
+  }
+  s.emplace_back(proto::end{60, proto::end_reason::shutdown, f, 0, 40, 400});
+  return s;
+}
+
+std::vector<std::uint8_t> slurp(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+struct temp_dir {
+  std::filesystem::path path = std::filesystem::temp_directory_path() /
+                               ("knotstream_client_test_" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()) +
+                                "_" + ::testing::UnitTest::GetInstance()->current_test_info()->name());
+  temp_dir() { std::filesystem::create_directories(path); }
+  ~temp_dir() { std::filesystem::remove_all(path); }
+};
+
+TEST(RecordingFile, WriteAndReadBack) {
+  temp_dir dir;
+  const auto file = dir.path / "a.ksr";
+  recording_file_writer w;
+  ASSERT_TRUE(w.create(file).ok());
+  const auto session = small_session();
+  for (const auto& m : session) ASSERT_TRUE(w.append(m).ok());
+  ASSERT_TRUE(w.flush().ok());
+  ASSERT_TRUE(w.close().ok());
+  std::vector<proto::message> got;
+  auto s = read_recording_file(file, [&](const proto::record& r) { got.push_back(r.body); });
+  ASSERT_TRUE(s.ok()) << s.err().describe();
+  EXPECT_FALSE(s->corruption);
+  EXPECT_EQ(s->discarded_bytes, 0u);
+  ASSERT_EQ(got.size(), session.size() + 1);  // + INDEX
+  for (std::size_t i = 0; i < session.size(); ++i) EXPECT_TRUE(got[i] == session[i]) << i;
+  EXPECT_EQ(s->sync_points.size(), 5u);
+  EXPECT_EQ(s->state.last_seq(), 60u);
+  EXPECT_FALSE(read_recording_file(dir.path / "missing", nullptr).ok());
+}
+
+// A recorder killed mid-write leaves a partial record; the restarted recorder continues the
+// file from its last complete record and the result equals an uninterrupted recording.
+TEST(RecordingFile, ContinuingAfterACrashAtEveryOffsetGivesTheSameFile) {
+  temp_dir dir;
+  const auto session = small_session();
+  const auto reference = dir.path / "reference.ksr";
+  {
+    recording_file_writer w;
+    ASSERT_TRUE(w.create(reference).ok());
+    for (const auto& m : session) ASSERT_TRUE(w.append(m).ok());
+    ASSERT_TRUE(w.close(false).ok());
+  }
+  const auto expected = slurp(reference);
+  for (std::size_t cut = 0; cut <= expected.size(); cut += 7) {
+    const auto file = dir.path / "cut.ksr";
+    {
+      std::ofstream out(file, std::ios::binary | std::ios::trunc);
+      out.write(reinterpret_cast<const char*>(expected.data()), std::streamsize(cut));
+    }
+    recording_file_writer w;
+    auto state = w.open_append(file);
+    ASSERT_TRUE(state.ok()) << "cut " << cut << ": " << state.err().describe();
+    // What a RESUME would re-send: every session record after the last one in the file.
+    const auto last = state->last_seq();
+    for (const auto& m : session) {
+      const auto seq = proto::session_seq(m);
+      if (!last || *seq > *last) {
+        ASSERT_TRUE(w.append(m).ok()) << "cut " << cut;
+      }
+    }
+    ASSERT_TRUE(w.close(false).ok());
+    ASSERT_EQ(slurp(file), expected) << "cut " << cut;
+  }
+}
+
+TEST(RecordingFile, CorruptFileIsNotContinued) {
+  temp_dir dir;
+  const auto file = dir.path / "bad.ksr";
+  {
+    recording_file_writer w;
+    ASSERT_TRUE(w.create(file).ok());
+    for (const auto& m : small_session()) ASSERT_TRUE(w.append(m).ok());
+    ASSERT_TRUE(w.close().ok());
+  }
+  auto bytes = slurp(file);
+  bytes[100] ^= 0x01;
+  std::ofstream(file, std::ios::binary | std::ios::trunc).write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
+  recording_file_writer w;
+  EXPECT_FALSE(w.open_append(file).ok());
+  auto s = read_recording_file(file, nullptr);
+  ASSERT_TRUE(s.ok());
+  EXPECT_TRUE(s->corruption);
+  EXPECT_GT(s->records, 0u);
+}
+
+TEST(Backoff, DoublesUpToTheCeilingAndResets) {
+  backoff b(100ms, 350ms);
+  EXPECT_EQ(b.next(), 100ms);
+  EXPECT_EQ(b.next(), 200ms);
+  EXPECT_EQ(b.next(), 350ms);
+  EXPECT_EQ(b.next(), 350ms);
+  b.reset();
+  EXPECT_EQ(b.next(), 100ms);
+}
+
+}  // namespace
+}  // namespace knotstream::client

@@ -1,0 +1,16 @@
+# One translation unit per public header, compiled into the test binary: every public header
+# compiles on its own (STYLE.md).
+file(GLOB _ks_protocol_headers RELATIVE ${PROJECT_SOURCE_DIR}/protocol/include
+     ${PROJECT_SOURCE_DIR}/protocol/include/knotstream/protocol/*.hpp)
+set(_ks_header_tus "")
+foreach(_h IN LISTS _ks_protocol_headers)
+  string(MAKE_C_IDENTIFIER "${_h}" _id)
+  set(_tu ${CMAKE_CURRENT_BINARY_DIR}/header_check/${_id}.cpp)
+  file(CONFIGURE OUTPUT ${_tu} CONTENT "#include \"${_h}\"\n")
+  list(APPEND _ks_header_tus ${_tu})
+endforeach()
+
+knotstream_add_test(protocol_tests
+  SOURCES crc32c_test.cpp decoder_test.cpp golden_test.cpp recording_test.cpp roundtrip_test.cpp
+          ${_ks_header_tus}
+  LIBS knotstream::protocol)
