@@ -14,6 +14,11 @@ struct sample_decoder::impl {
   bool usable = false;                   // decoder state matches the stream
   std::optional<std::int64_t> next;      // next frame to emit
   std::int64_t latency = 0;              // codec max_latency_frames
+  // Records speak of device frame numbers; the codec of frame indices from the descriptor's
+  // first frame (docs/protocol.md, DESCRIPTOR.first_frame).
+  std::int64_t origin = 0;
+
+  [[nodiscard]] std::int64_t decoded_through() const { return decoder->decoded_through() + origin; }
   sample_decoder_stats stats;
 
   void emit_through(std::int64_t last, std::vector<decoded_frame>& out) {
@@ -25,7 +30,7 @@ struct sample_decoder::impl {
       f.positions_mm.resize(channels);
       f.valid.resize(channels, 0);
       for (std::size_t c = 0; c < channels; ++c) {
-        if (auto p = decoder->sample(c, *next)) {
+        if (auto p = decoder->sample(c, *next - origin)) {
           f.positions_mm[c] = *p;
           f.valid[c] = 1;
         }
@@ -34,11 +39,11 @@ struct sample_decoder::impl {
       ++stats.frames;
     }
     // Bounded memory: runs that ended before the next frame are no longer needed.
-    decoder->discard_before(*next);
+    decoder->discard_before(*next - origin);
   }
 
   void flush(std::vector<decoded_frame>& out) {
-    if (decoder) emit_through(decoder->decoded_through(), out);
+    if (decoder) emit_through(decoded_through(), out);
   }
 };
 
@@ -68,7 +73,8 @@ result<void> sample_decoder::on_record(const proto::record& r, std::vector<decod
     // A fresh decoder matches a fresh encoder: valid for a stream that starts here. A late
     // joiner gets a SKIP next, which waits for the SYNC.
     s.usable = true;
-    s.next = static_cast<std::int64_t>(d->first_frame);
+    s.origin = static_cast<std::int64_t>(d->first_frame);
+    s.next = s.origin;
     return {};
   }
   if (std::holds_alternative<proto::skip>(r.body)) {
@@ -102,7 +108,7 @@ result<void> sample_decoder::on_record(const proto::record& r, std::vector<decod
     }
     ++s.stats.batches;
     if (!s.next) s.next = static_cast<std::int64_t>(k->frame_begin);
-    s.emit_through(s.decoder->decoded_through() - s.latency, out);
+    s.emit_through(s.decoded_through() - s.latency, out);
     return {};
   }
   if (std::holds_alternative<proto::end>(r.body)) s.flush(out);
