@@ -183,6 +183,7 @@ const std::map<std::string, handler, std::less<>>& handlers() {
       {"spool.rotate_interval", duration_key<std::chrono::seconds>([](config& c) -> auto& { return c.spool.rotate_interval; }, 1s, 7 * 86400s)},
       {"spool.flush_interval", duration_key<std::chrono::milliseconds>([](config& c) -> auto& { return c.spool.flush_interval; }, 1ms, 3600s)},
       {"auth.token_file", path_key([](config& c) -> auto& { return c.auth.token_file; })},
+      {"log.file", path_key([](config& c) -> auto& { return c.log.file; })},
       {"log.level",
        [](const toml::node& n, config& c) -> result<void> {
          const auto* v = n.as_string();
@@ -237,7 +238,10 @@ result<std::pair<std::uint16_t, std::uint16_t>> parse_vid_pid(std::string_view t
 }
 
 result<config> parse_config(std::string_view toml_text, std::string_view origin) {
-  config c;
+  return parse_config(toml_text, origin, config{});
+}
+
+result<config> parse_config(std::string_view toml_text, std::string_view origin, config c) {
   // Debian's toml++ is built with exceptions: a syntax error arrives as toml::parse_error.
   toml::table table;
   try {

@@ -12,11 +12,9 @@ delivery_cursor delivery_cursor::join(delivery_class cls, const retention_log& l
     start = *s;
   }
   delivery_cursor c(cls, start);
+  // The DESCRIPTOR in force goes first (its own seq, so a fresh decoder may start there), then a
+  // late-join SKIP from just after it to the start (docs/protocol.md §6.1).
   c.pending_descriptor_ = true;
-  if (start > 0) {
-    c.pending_join_skip_ = true;
-    c.skip_from_ = 0;
-  }
   return c;
 }
 
@@ -28,11 +26,11 @@ delivery_cursor delivery_cursor::resume(delivery_class cls, std::uint64_t last_s
 
 delivery_action delivery_cursor::next(const retention_log& log, std::uint64_t queued_bytes,
                                       std::uint64_t queue_limit) const {
-  if (pending_join_skip_) return send_skip{skip_from_, next_seq_, skip_cause::late_join};
   if (pending_descriptor_) {
     const auto* d = log.current_descriptor();
-    if (d != nullptr && d->seq < next_seq_ && d->seq != descriptor_sent_seq_) return send_record{d, true};
+    if (d != nullptr && d->seq < next_seq_) return send_record{d, true};
   }
+  if (pending_join_skip_) return send_skip{skip_from_, next_seq_, skip_cause::late_join};
   if (next_seq_ >= log.next_seq()) return wait{};
 
   if (cls_ == delivery_class::record) {
@@ -57,9 +55,17 @@ delivery_action delivery_cursor::next(const retention_log& log, std::uint64_t qu
 void delivery_cursor::done(const send_record& a) {
   counters_.records_sent += 1;
   counters_.bytes_sent += a.record->size();
-  if (a.record->kind == record_kind::descriptor) descriptor_sent_seq_ = a.record->seq;
+  if (a.record->kind == record_kind::descriptor) {
+    descriptor_sent_seq_ = a.record->seq;
+    pending_descriptor_ = false;
+  }
   if (a.resent) {
-    pending_descriptor_ = false;  // the DESCRIPTOR again, from before next_seq_: no advance
+    // The DESCRIPTOR again, from before next_seq_: no advance; what lies between it and the
+    // start is announced as skipped.
+    if (a.record->seq + 1 < next_seq_) {
+      pending_join_skip_ = true;
+      skip_from_ = a.record->seq + 1;
+    }
     return;
   }
   ++next_seq_;
@@ -73,8 +79,9 @@ void delivery_cursor::done(const send_skip& a) {
   counters_.skips += 1;
   counters_.records_skipped += a.seq_end - a.seq_begin;
   next_seq_ = a.seq_end;
-  // The client keeps decoding after the skip only if it has the DESCRIPTOR in force.
-  pending_descriptor_ = true;
+  // A session has one descriptor epoch (the daemon never changes parameters mid-session), so
+  // the client still has the DESCRIPTOR in force: re-sending it here would break the strictly
+  // increasing sequence numbers of docs/protocol.md §6.1.
 }
 
 void delivery_cursor::served_from_spool(std::uint64_t next_seq, std::uint64_t bytes) {

@@ -1,3 +1,22 @@
-knotstream_add_test(daemon_tests SOURCES config_test.cpp delivery_test.cpp LIBS knotstream::daemon)
+knotstream_add_test(daemon_tests
+  SOURCES config_test.cpp delivery_test.cpp pipeline_test.cpp
+  LIBS knotstream::daemon knotstream::formats knotstream::codec knotstream::protocol)
 target_compile_definitions(daemon_tests PRIVATE
   KNOTSTREAM_EXAMPLE_CONFIG="${PROJECT_SOURCE_DIR}/systemd/knotstreamd.toml")
+
+# Integration tests: the server on 127.0.0.1 port 0, the replay of the bundled recording.
+knotstream_add_test(daemon_server_tests
+  SOURCES server_test.cpp spool_test.cpp
+  LIBS knotstream::daemon_shell knotstream::formats knotstream::codec knotstream::protocol)
+
+# knotstreamd as a process: notify socket, signals, kill -9, --help.
+knotstream_add_test(daemon_process_tests
+  SOURCES process_test.cpp
+  LIBS knotstream::daemon_shell knotstream::protocol)
+target_compile_definitions(daemon_process_tests PRIVATE KNOTSTREAMD_PATH="$<TARGET_FILE:knotstreamd>")
+add_dependencies(daemon_process_tests knotstreamd)
+if(TARGET knotstream)
+  # The recorder of the command-line tool against the daemon.
+  target_compile_definitions(daemon_process_tests PRIVATE KNOTSTREAM_TOOL_PATH="$<TARGET_FILE:knotstream>")
+  add_dependencies(daemon_process_tests knotstream)
+endif()

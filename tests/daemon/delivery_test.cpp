@@ -63,13 +63,9 @@ TEST(Delivery, RecorderStartsAtOldestSyncLiveAtNewestBothWithDescriptorFirst) {
   auto rec = delivery_cursor::join(delivery_class::record, s.log);
   auto live = delivery_cursor::join(delivery_class::live, s.log);
 
-  // Recorder: the session is whole from seq 1, so only the DESCRIPTOR precedes it.
+  // Recorder: the session is whole from seq 1, so only the DESCRIPTOR precedes it, and there is
+  // nothing to skip between them.
   auto a = rec.next(s.log, 0, 1 << 20);
-  ASSERT_TRUE(std::holds_alternative<send_skip>(a));
-  EXPECT_EQ(std::get<send_skip>(a).cause, skip_cause::late_join);
-  EXPECT_EQ(std::get<send_skip>(a).seq_end, 1u);
-  rec.done(std::get<send_skip>(a));
-  a = rec.next(s.log, 0, 1 << 20);
   ASSERT_TRUE(std::holds_alternative<send_record>(a));
   EXPECT_EQ(std::get<send_record>(a).record->kind, record_kind::descriptor);
   rec.done(std::get<send_record>(a));
@@ -77,15 +73,20 @@ TEST(Delivery, RecorderStartsAtOldestSyncLiveAtNewestBothWithDescriptorFirst) {
   ASSERT_TRUE(std::holds_alternative<send_record>(a));
   EXPECT_EQ(std::get<send_record>(a).record->seq, 1u);
 
+  // Live: the DESCRIPTOR (seq 0), then a late-join SKIP [1, 31), then the newest SYNC: strictly
+  // increasing sequence numbers with the hole announced, as docs/protocol.md §6.1 requires.
   auto b = live.next(s.log, 0, 1 << 20);
-  ASSERT_TRUE(std::holds_alternative<send_skip>(b));
-  EXPECT_EQ(std::get<send_skip>(b).seq_end, 31u);  // newest SYNC
-  live.done(std::get<send_skip>(b));
-  b = live.next(s.log, 0, 1 << 20);
   ASSERT_TRUE(std::holds_alternative<send_record>(b));
   EXPECT_EQ(std::get<send_record>(b).record->kind, record_kind::descriptor);
   live.done(std::get<send_record>(b));
   b = live.next(s.log, 0, 1 << 20);
+  ASSERT_TRUE(std::holds_alternative<send_skip>(b));
+  EXPECT_EQ(std::get<send_skip>(b).cause, skip_cause::late_join);
+  EXPECT_EQ(std::get<send_skip>(b).seq_begin, 1u);
+  EXPECT_EQ(std::get<send_skip>(b).seq_end, 31u);  // newest SYNC
+  live.done(std::get<send_skip>(b));
+  b = live.next(s.log, 0, 1 << 20);
+  ASSERT_TRUE(std::holds_alternative<send_record>(b));
   EXPECT_EQ(std::get<send_record>(b).record->seq, 31u);
 }
 

@@ -41,6 +41,7 @@ struct listen_config {
   std::uint16_t port = 7455;          ///< 0 = any free port (tests)
   std::uint16_t metrics_port = 0;     ///< Prometheus text endpoint; 0 = off
   std::string metrics_address = "127.0.0.1";
+  bool metrics_enabled = false;       ///< serve metrics even with metrics_port 0 (any free port: tests)
 };
 
 struct delivery_config {
@@ -65,6 +66,7 @@ struct auth_config {
 
 struct log_config {
   std::string level = "info";  ///< trace, debug, info, warn, error, critical, off
+  std::filesystem::path file;  ///< empty = standard error (the journal under systemd); reopened on SIGHUP
 };
 
 /// The whole configuration. Plain value type.
@@ -82,6 +84,9 @@ struct config {
 /// wrong type or out of range are errors naming the key (e.g. "codec.error_bound_mm: must be > 0").
 /// `origin` names the file in messages. Pure: no file access.
 result<config> parse_config(std::string_view toml_text, std::string_view origin);
+/// The same over an existing configuration: the keys in `toml_text` replace those of `base`
+/// (how command-line flags override the file).
+result<config> parse_config(std::string_view toml_text, std::string_view origin, config base);
 
 /// Check cross-field rules (a replay source needs a path, ...). Errors name the key.
 result<void> validate(const config& c);

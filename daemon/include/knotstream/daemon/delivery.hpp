@@ -54,8 +54,8 @@ struct delivery_counters {
 class delivery_cursor {
  public:
   /// A new subscriber: a recorder starts at the oldest retained SYNC, a live client at the
-  /// newest; both get the DESCRIPTOR first. Records before the start are reported as a
-  /// late-join SKIP.
+  /// newest; both get the DESCRIPTOR in force first (with its own seq), then a late-join SKIP
+  /// of the records between it and the start.
   static delivery_cursor join(delivery_class cls, const retention_log& log);
   /// A resuming client that has every record up to and including `last_seq`.
   static delivery_cursor resume(delivery_class cls, std::uint64_t last_seq, const retention_log& log);

@@ -1,0 +1,34 @@
+#pragma once
+/// \file
+/// systemd notification (sd_notify(3)) without libsystemd: one datagram to $NOTIFY_SOCKET.
+
+#include <chrono>
+#include <optional>
+#include <string>
+
+namespace knotstream::daemon {
+
+/// The service manager's notification socket, from the environment. Not thread-safe.
+class notifier {
+ public:
+  /// Reads NOTIFY_SOCKET (a path, or "@name" for the abstract namespace) and WATCHDOG_USEC /
+  /// WATCHDOG_PID. Without NOTIFY_SOCKET every call is a no-op.
+  notifier();
+  notifier(const notifier&) = delete;
+  notifier& operator=(const notifier&) = delete;
+  ~notifier();
+
+  /// Send "READY=1", "STATUS=...", "WATCHDOG=1", "STOPPING=1" (lines joined by '\n').
+  /// Returns false when there is no socket or the send failed (never throws).
+  bool send(const std::string& state);
+  [[nodiscard]] bool enabled() const noexcept { return fd_ >= 0; }
+  /// The watchdog interval asked for by the unit (WatchdogSec=), if any and meant for us.
+  [[nodiscard]] std::optional<std::chrono::microseconds> watchdog_interval() const noexcept { return watchdog_; }
+
+ private:
+  int fd_ = -1;
+  std::string path_;
+  std::optional<std::chrono::microseconds> watchdog_;
+};
+
+}  // namespace knotstream::daemon

@@ -1,0 +1,103 @@
+#pragma once
+/// \file
+/// session_pipeline: frames and source events in, numbered session records out.
+///
+/// The one place where a session's records are made: it runs the codec's stream encoder over the
+/// frames and wraps every output in a protocol record (DESCRIPTOR, SYNC, KNOTS, GAP, DROP, TIME,
+/// DEVICE_EVENT, END), numbered once, encoded once. Every client and the spool are served these
+/// same bytes. Pure: time arrives as arguments (frame host times, UTC), no I/O, no logging.
+
+#include <chrono>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "knotstream/core/frame.hpp"
+#include "knotstream/core/result.hpp"
+#include "knotstream/daemon/retention_log.hpp"
+#include "knotstream/protocol/records.hpp"
+
+namespace knotstream::daemon {
+
+/// What the source says about itself when it connects.
+struct source_identity {
+  std::vector<std::string> labels;  ///< one per marker
+  double rate_hz = 0;               ///< frame rate, > 0
+  std::string device_model;
+  std::string device_serial;
+};
+
+/// Parameters of a session. Plain value type.
+struct pipeline_config {
+  double error_bound_mm = 5.0;
+  std::chrono::microseconds max_latency{100'000};
+  std::chrono::milliseconds sync_interval{1000};  ///< a SYNC every this much capture time
+  std::chrono::milliseconds time_interval{1000};  ///< a TIME record every this much capture time
+  protocol::session_id session{};
+  std::uint64_t first_seq = 0;
+};
+
+/// Session totals (STATS, END, metrics).
+struct session_counters {
+  std::uint64_t frames_in = 0;        ///< frames pushed
+  std::uint64_t frames_dropped = 0;   ///< device frames announced lost (DROP)
+  std::uint64_t knot_records = 0;     ///< KNOTS records
+  std::uint64_t knots = 0;            ///< knots in them (all channels)
+  std::uint64_t payload_bytes = 0;    ///< sum of KNOTS payloads
+  std::uint64_t record_bytes = 0;     ///< every session record, framing included
+  std::uint64_t records = 0;          ///< session records made
+  std::uint64_t gaps = 0;             ///< GAP records
+  std::uint64_t syncs = 0;            ///< SYNC records
+  std::uint64_t raw_bytes = 0;        ///< frames × markers × 12 (three float32): the ratio's base
+  std::uint64_t invalid_frames = 0;   ///< frames with the wrong marker count (ignored)
+
+  /// raw_bytes / payload_bytes (0 before any payload).
+  [[nodiscard]] double compression_ratio() const {
+    return payload_bytes == 0 ? 0.0 : double(raw_bytes) / double(payload_bytes);
+  }
+};
+
+/// The session state machine. Not thread-safe (one owner: the io_context). Never throws except
+/// std::bad_alloc.
+class session_pipeline {
+ public:
+  /// Start a session for a source: makes the encoder; push() emits the DESCRIPTOR and the first
+  /// SYNC with the first frame. Errors: a configuration the codec refuses.
+  static result<session_pipeline> create(const pipeline_config& config, const source_identity& id);
+
+  session_pipeline(session_pipeline&&) noexcept;
+  session_pipeline& operator=(session_pipeline&&) noexcept;
+  ~session_pipeline();
+
+  /// One frame (counter = device frame counter, unwrapped; host_time_ns its arrival). `utc_ns`:
+  /// UTC now, for TIME records. A counter jump becomes a DROP (counter_jump) and missing frames
+  /// for the codec; a counter going backwards (a device restarted) is rebased to continue.
+  void push(const frame& f, std::int64_t utc_ns, std::vector<logged_record>& out);
+  /// The device reported frames [begin, end) lost (device counter numbers).
+  void dropped(std::uint64_t begin, std::uint64_t end, protocol::drop_reason reason,
+               std::vector<logged_record>& out);
+  /// The device connected, disconnected or failed: a DEVICE_EVENT.
+  void device_event(protocol::device_event_kind kind, const std::string& text,
+                    std::vector<logged_record>& out);
+  /// A SYNC as soon as possible (SYNC_REQUEST): emitted before the next frame's batch.
+  void request_sync() noexcept;
+  /// Flush the encoder and emit END. Nothing may be pushed afterwards.
+  void finish(protocol::end_reason reason, std::vector<logged_record>& out);
+
+  [[nodiscard]] const session_counters& counters() const noexcept;
+  [[nodiscard]] std::uint64_t next_seq() const noexcept;
+  [[nodiscard]] bool finished() const noexcept;
+  [[nodiscard]] bool started() const noexcept;
+  /// Session frame number of the next frame (last pushed + 1), or the first frame before any.
+  [[nodiscard]] std::uint64_t next_frame() const noexcept;
+  [[nodiscard]] const source_identity& identity() const noexcept;
+  [[nodiscard]] const pipeline_config& config() const noexcept;
+
+ private:
+  struct impl;
+  explicit session_pipeline(std::unique_ptr<impl> p);
+  std::unique_ptr<impl> impl_;
+};
+
+}  // namespace knotstream::daemon

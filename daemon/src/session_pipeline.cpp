@@ -1,0 +1,271 @@
+#include "knotstream/daemon/session_pipeline.hpp"
+
+#include <algorithm>
+#include <cassert>
+#include <cmath>
+#include <optional>
+
+#include "knotstream/codec/stream_encoder.hpp"
+#include "knotstream/protocol/encoder.hpp"
+
+namespace knotstream::daemon {
+namespace {
+
+std::string clip(std::string s, std::size_t n) {
+  if (s.size() > n) s.resize(n);
+  return s;
+}
+
+}  // namespace
+
+struct session_pipeline::impl {
+  pipeline_config cfg;
+  source_identity id;
+  codec::stream_encoder encoder;
+  session_counters counters;
+  std::uint64_t seq;
+  std::uint32_t epoch = 1;
+
+  bool started = false;
+  bool finished = false;
+  bool sync_requested = false;
+  std::uint64_t first_frame = 0;       // session frame number of codec frame index 0
+  std::uint64_t next_frame = 0;        // session frame number expected next
+  std::int64_t rebase = 0;             // session frame = device counter + rebase
+  std::uint64_t announced_end = 0;     // DROPs already cover session frames below this
+  std::uint64_t knots_end = 0;         // previous KNOTS.frame_end
+  std::uint64_t last_sync_frame = 0;
+  std::uint64_t last_time_frame = 0;
+  std::uint64_t sync_every = 1;        // frames
+  std::uint64_t time_every = 1;        // frames
+  std::uint64_t max_jump = 1;          // frames; a longer forward jump is a device restart
+
+  std::vector<vec3> positions;
+  std::vector<std::uint8_t> valid;
+  std::vector<codec::batch> batches;
+
+  impl(const pipeline_config& c, const source_identity& i, codec::stream_encoder e)
+      : cfg(c), id(i), encoder(std::move(e)), seq(c.first_seq) {
+    const auto frames_of = [&](std::chrono::milliseconds d) {
+      return std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::llround(double(d.count()) * id.rate_hz / 1000.0)));
+    };
+    sync_every = frames_of(cfg.sync_interval);
+    time_every = frames_of(cfg.time_interval);
+    max_jump = std::max<std::uint64_t>(1, static_cast<std::uint64_t>(id.rate_hz * 600.0));
+  }
+
+  void emit(const protocol::message& m, record_kind kind, std::vector<logged_record>& out) {
+    auto bytes = protocol::encode_record(m);
+    // Every field is bounded where it is made (labels clipped, ranges ordered): a failure here
+    // is a bug, not bad input.
+    assert(bytes.ok());
+    if (!bytes.ok()) return;
+    counters.records += 1;
+    counters.record_bytes += bytes->size();
+    out.push_back(logged_record{seq, kind, {}, 0,
+                                std::make_shared<const std::vector<std::uint8_t>>(std::move(*bytes))});
+    ++seq;
+  }
+
+  void emit_descriptor(std::vector<logged_record>& out) {
+    protocol::descriptor d;
+    d.seq = seq;
+    d.session = cfg.session;
+    d.epoch = epoch;
+    d.rate_hz = id.rate_hz;
+    d.first_frame = first_frame;
+    d.error_bound_mm = cfg.error_bound_mm;
+    d.device_model = clip(id.device_model, 255);
+    d.device_serial = clip(id.device_serial, 255);
+    d.labels = id.labels;
+    d.codec_descriptor = codec::serialize(encoder.descriptor());
+    emit(d, record_kind::descriptor, out);
+  }
+
+  void emit_sync(std::vector<logged_record>& out) {
+    protocol::sync s;
+    s.seq = seq;
+    s.epoch = epoch;
+    s.frame = knots_end;
+    s.state = encoder.sync_state();
+    counters.syncs += 1;
+    last_sync_frame = next_frame;
+    sync_requested = false;
+    emit(s, record_kind::sync, out);
+  }
+
+  void emit_batches(bool final_flush, std::vector<logged_record>& out) {
+    const std::uint64_t latency = encoder.descriptor().max_latency_frames;
+    for (auto& b : batches) {
+      protocol::knots k;
+      k.seq = seq;
+      k.epoch = epoch;
+      // A batch emitted at frame L makes every frame up to L - latency final (the encoder's
+      // latency bound); the last one, at finish, everything it was given.
+      const std::int64_t through = final_flush ? b.last_frame + 1
+                                               : b.last_frame + 1 - static_cast<std::int64_t>(latency);
+      const std::uint64_t end = first_frame + static_cast<std::uint64_t>(std::max<std::int64_t>(0, through));
+      k.frame_begin = knots_end;
+      k.frame_end = std::max(knots_end, end);
+      knots_end = k.frame_end;
+      counters.knot_records += 1;
+      counters.knots += b.knots;
+      counters.payload_bytes += b.payload.size();
+      k.payload = std::move(b.payload);
+      emit(k, record_kind::data, out);
+      for (const auto& g : b.gaps) {
+        protocol::gap r;
+        r.seq = seq;
+        r.epoch = epoch;
+        r.channel = static_cast<std::uint16_t>(g.channel);
+        r.frame_begin = first_frame + static_cast<std::uint64_t>(g.first);
+        r.frame_end = first_frame + static_cast<std::uint64_t>(g.last) + 1;
+        counters.gaps += 1;
+        emit(r, record_kind::data, out);
+      }
+    }
+    batches.clear();
+  }
+
+  void emit_drop(std::uint64_t begin, std::uint64_t end, protocol::drop_reason reason,
+                 std::vector<logged_record>& out) {
+    begin = std::max(begin, announced_end);
+    if (begin >= end) return;
+    protocol::drop d;
+    d.seq = seq;
+    d.frame_begin = begin;
+    d.frame_end = end;
+    d.reason = reason;
+    counters.frames_dropped += end - begin;
+    announced_end = end;
+    emit(d, record_kind::data, out);
+  }
+
+  void emit_time(const frame& f, std::uint64_t session_frame, std::int64_t utc_ns,
+                 std::vector<logged_record>& out) {
+    protocol::time_sync t;
+    t.seq = seq;
+    t.device_frame = session_frame;
+    t.device_time_us = f.device_time_us;
+    t.host_monotonic_ns = f.host_time_ns;
+    t.utc_ns = utc_ns;
+    // The host time is the frame's arrival: transport latency (USB/serial, about a frame) bounds
+    // the error of the correlation.
+    t.uncertainty_ns = static_cast<std::uint64_t>(1e9 / id.rate_hz);
+    last_time_frame = session_frame;
+    emit(t, record_kind::data, out);
+  }
+};
+
+session_pipeline::session_pipeline(std::unique_ptr<impl> p) : impl_(std::move(p)) {}
+session_pipeline::session_pipeline(session_pipeline&&) noexcept = default;
+session_pipeline& session_pipeline::operator=(session_pipeline&&) noexcept = default;
+session_pipeline::~session_pipeline() = default;
+
+result<session_pipeline> session_pipeline::create(const pipeline_config& config, const source_identity& id) {
+  if (id.labels.empty()) return make_error("the source has no markers");
+  if (id.labels.size() > 65535) return make_error("the source has more than 65535 markers");
+  if (!(id.rate_hz > 0) || !std::isfinite(id.rate_hz)) return make_error("the source has no frame rate");
+  codec::encoder_config ec;
+  ec.error_bound_mm = config.error_bound_mm;
+  ec.rate_hz = id.rate_hz;
+  ec.channel_count = static_cast<std::uint32_t>(id.labels.size());
+  ec.max_latency = config.max_latency;
+  auto enc = codec::stream_encoder::create(ec);
+  if (!enc) return make_error("codec: " + enc.err().message);
+  source_identity clipped = id;
+  for (auto& l : clipped.labels) l = clip(l, 255);
+  return session_pipeline(std::make_unique<impl>(config, clipped, std::move(*enc)));
+}
+
+void session_pipeline::push(const frame& f, std::int64_t utc_ns, std::vector<logged_record>& out) {
+  auto& s = *impl_;
+  assert(!s.finished);
+  if (s.finished) return;
+  if (f.marker_count() != s.id.labels.size() || f.status.size() != f.marker_count()) {
+    s.counters.invalid_frames += 1;
+    return;
+  }
+  if (!s.started) {
+    s.started = true;
+    s.first_frame = f.counter;
+    s.rebase = 0;
+    s.next_frame = f.counter;
+    s.knots_end = f.counter;
+    s.announced_end = f.counter;
+    s.emit_descriptor(out);
+    s.emit_sync(out);
+    s.emit_time(f, f.counter, utc_ns, out);
+  }
+  std::uint64_t frame_no = static_cast<std::uint64_t>(static_cast<std::int64_t>(f.counter) + s.rebase);
+  if (frame_no < s.next_frame || frame_no - s.next_frame > s.max_jump) {
+    // The device restarted its counter (or leapt implausibly): the session goes on, numbered on.
+    s.rebase = static_cast<std::int64_t>(s.next_frame) - static_cast<std::int64_t>(f.counter);
+    frame_no = s.next_frame;
+  }
+  if (frame_no > s.next_frame) s.emit_drop(s.next_frame, frame_no, protocol::drop_reason::counter_jump, out);
+
+  if (s.sync_requested || frame_no - s.last_sync_frame >= s.sync_every) s.emit_sync(out);
+  if (frame_no - s.last_time_frame >= s.time_every) s.emit_time(f, frame_no, utc_ns, out);
+
+  const std::size_t n = f.marker_count();
+  s.valid.resize(n);
+  for (std::size_t m = 0; m < n; ++m) s.valid[m] = f.valid(m) ? 1 : 0;
+  auto r = s.encoder.push(static_cast<std::int64_t>(frame_no - s.first_frame), f.positions_mm, s.valid, s.batches);
+  assert(r.ok());
+  (void)r;
+  s.counters.frames_in += 1;
+  s.counters.raw_bytes += n * 12;
+  s.next_frame = frame_no + 1;
+  s.emit_batches(false, out);
+}
+
+void session_pipeline::dropped(std::uint64_t begin, std::uint64_t end, protocol::drop_reason reason,
+                               std::vector<logged_record>& out) {
+  auto& s = *impl_;
+  if (!s.started || s.finished || begin >= end) return;
+  const auto b = static_cast<std::uint64_t>(static_cast<std::int64_t>(begin) + s.rebase);
+  const auto e = static_cast<std::uint64_t>(static_cast<std::int64_t>(end) + s.rebase);
+  s.emit_drop(std::max(b, s.next_frame), e, reason, out);
+}
+
+void session_pipeline::device_event(protocol::device_event_kind kind, const std::string& text,
+                                    std::vector<logged_record>& out) {
+  auto& s = *impl_;
+  if (!s.started || s.finished) return;  // before the DESCRIPTOR there is no session to tell
+  protocol::device_event e;
+  e.seq = s.seq;
+  e.kind = kind;
+  e.frame = s.next_frame == 0 ? 0 : s.next_frame - 1;
+  e.text = clip(text, protocol::k_max_text_length);
+  s.emit(e, record_kind::data, out);
+}
+
+void session_pipeline::request_sync() noexcept { impl_->sync_requested = true; }
+
+void session_pipeline::finish(protocol::end_reason reason, std::vector<logged_record>& out) {
+  auto& s = *impl_;
+  if (s.finished) return;
+  s.finished = true;
+  if (!s.started) return;  // no DESCRIPTOR was sent: there is no session to end
+  s.encoder.finish(s.batches);
+  s.emit_batches(true, out);
+  protocol::end e;
+  e.seq = s.seq;
+  e.reason = reason;
+  e.frames_in = s.counters.frames_in;
+  e.frames_dropped = s.counters.frames_dropped;
+  e.knot_records = s.counters.knot_records;
+  e.payload_bytes = s.counters.payload_bytes;
+  s.emit(e, record_kind::data, out);
+}
+
+const session_counters& session_pipeline::counters() const noexcept { return impl_->counters; }
+std::uint64_t session_pipeline::next_seq() const noexcept { return impl_->seq; }
+bool session_pipeline::finished() const noexcept { return impl_->finished; }
+bool session_pipeline::started() const noexcept { return impl_->started; }
+std::uint64_t session_pipeline::next_frame() const noexcept { return impl_->next_frame; }
+const source_identity& session_pipeline::identity() const noexcept { return impl_->id; }
+const pipeline_config& session_pipeline::config() const noexcept { return impl_->cfg; }
+
+}  // namespace knotstream::daemon

@@ -1,0 +1,200 @@
+#include "knotstream/daemon/session_pipeline.hpp"
+
+#include <gtest/gtest.h>
+
+#include "knotstream/daemon/glob.hpp"
+#include "knotstream/formats/load.hpp"
+#include "knotstream/protocol/stream_decoder.hpp"
+#include "knotstream/test/corpus.hpp"
+#include "session_check.hpp"
+
+namespace knotstream::daemon {
+namespace {
+
+source_identity identity_of(const trajectory& t) {
+  return source_identity{t.labels, t.rate_hz, "replay", "test"};
+}
+
+frame frame_of(const trajectory& t, std::size_t i, std::uint64_t counter) {
+  frame f;
+  f.counter = counter;
+  f.device_time_us = counter * 1000;
+  f.host_time_ns = static_cast<std::int64_t>(counter) * 1'000'000;
+  for (std::size_t m = 0; m < t.marker_count(); ++m) {
+    f.positions_mm.push_back(t.at(i, m));
+    f.status.push_back(t.is_valid(i, m) ? marker_status::visible : marker_status::occluded);
+  }
+  return f;
+}
+
+// The wire bytes of the pipeline's records, decoded as a client would.
+std::vector<protocol::record> parse(const std::vector<logged_record>& recs) {
+  std::vector<std::uint8_t> bytes;
+  for (const auto& r : recs) bytes.insert(bytes.end(), r.bytes->begin(), r.bytes->end());
+  protocol::stream_decoder dec(protocol::decoder_options{false, protocol::k_max_body_length, true});
+  std::vector<protocol::record> out;
+  auto res = dec.feed(bytes, out);
+  EXPECT_NE(res.status, protocol::decode_status::error) << (res.failure ? res.failure->describe() : "");
+  EXPECT_EQ(out.size(), recs.size());
+  return out;
+}
+
+struct fixture {
+  trajectory t;
+  fixture() {
+    auto r = formats::load_recording(test::bundled_recording());
+    if (!r) throw std::runtime_error(r.err().describe());
+    t = std::move(*r);
+  }
+};
+
+TEST(SessionPipeline, BundledRecordingDecodesWithinTheBoundWithGapsWhereTheSourceHasThem) {
+  fixture fx;
+  pipeline_config pc;
+  pc.error_bound_mm = 2.0;
+  pc.sync_interval = std::chrono::milliseconds(500);
+  auto p = session_pipeline::create(pc, identity_of(fx.t));
+  ASSERT_TRUE(p.ok()) << p.err().message;
+  std::vector<logged_record> recs;
+  for (std::size_t i = 0; i < fx.t.frames; ++i) p->push(frame_of(fx.t, i, 1000 + i), 0, recs);
+  p->finish(protocol::end_reason::source_ended, recs);
+
+  // Numbered once, consecutively, and classified for delivery.
+  for (std::size_t i = 0; i < recs.size(); ++i) EXPECT_EQ(recs[i].seq, i);
+  EXPECT_EQ(recs[0].kind, record_kind::descriptor);
+  EXPECT_EQ(recs[1].kind, record_kind::sync);
+
+  auto records = parse(recs);
+  auto d = test::decode_session(records);
+  ASSERT_TRUE(d.ended);
+  EXPECT_EQ(d.first_frame, 1000u);
+  EXPECT_GE(d.syncs, 5u);  // 2.75 s at one per 0.5 s
+  EXPECT_GT(d.gaps, 0u);   // 14 of its markers have gaps
+  EXPECT_EQ(d.drops, 0u);
+  EXPECT_EQ(d.end->frames_in, fx.t.frames);
+  EXPECT_EQ(d.end->frames_dropped, 0u);
+  const auto n = test::expect_matches(d, fx.t, 2.0);
+  EXPECT_GT(n, fx.t.frames * fx.t.marker_count() * 9 / 10);
+  EXPECT_GT(p->counters().compression_ratio(), 1.0);
+  EXPECT_EQ(p->counters().frames_in, fx.t.frames);
+}
+
+TEST(SessionPipeline, LateJoinerDecodesFromAnySyncOnward) {
+  fixture fx;
+  pipeline_config pc;
+  pc.sync_interval = std::chrono::milliseconds(250);
+  auto p = session_pipeline::create(pc, identity_of(fx.t));
+  ASSERT_TRUE(p.ok());
+  std::vector<logged_record> recs;
+  for (std::size_t i = 0; i < fx.t.frames; ++i) p->push(frame_of(fx.t, i, i), 0, recs);
+  p->finish(protocol::end_reason::source_ended, recs);
+  auto all = parse(recs);
+  // Start at the third SYNC: DESCRIPTOR, a SKIP for the hole, then from the SYNC on.
+  std::size_t syncs = 0, at = 0;
+  for (std::size_t i = 0; i < all.size(); ++i) {
+    if (std::holds_alternative<protocol::sync>(all[i].body) && ++syncs == 3) {
+      at = i;
+      break;
+    }
+  }
+  ASSERT_GT(at, 0u);
+  const auto sync_frame = std::get<protocol::sync>(all[at].body).frame;
+  std::vector<protocol::record> late{all[0]};
+  late.push_back(protocol::record{0, protocol::skip{1, *protocol::session_seq(all[at].body), protocol::skip_reason::late_join}});
+  late.insert(late.end(), all.begin() + static_cast<std::ptrdiff_t>(at), all.end());
+  auto d = test::decode_session(late);
+  ASSERT_TRUE(d.ended) << d.error;
+  auto full = test::decode_session(all);
+  ASSERT_TRUE(full.ended) << full.error;
+  // From the SYNC on, the late joiner reconstructs what a client there from the start does, bit
+  // for bit; each channel from its first knot after the SYNC (the codec's sync state starts runs
+  // there), which is most of what follows.
+  std::size_t same = 0, valid_after = 0;
+  for (std::size_t f = static_cast<std::size_t>(sync_frame); f < fx.t.frames; ++f) {
+    for (std::size_t m = 0; m < fx.t.marker_count(); ++m) {
+      valid_after += fx.t.is_valid(f, m) ? 1 : 0;
+      const auto a = d.decoder->sample(m, static_cast<std::int64_t>(f));
+      if (!a) continue;
+      const auto b = full.decoder->sample(m, static_cast<std::int64_t>(f));
+      ASSERT_TRUE(b.has_value());
+      EXPECT_EQ(*a, *b);
+      ++same;
+    }
+  }
+  EXPECT_GT(same, valid_after * 8 / 10);
+}
+
+TEST(SessionPipeline, CounterJumpIsAnExplicitDropAndTheSessionGoesOn) {
+  fixture fx;
+  auto p = session_pipeline::create(pipeline_config{}, identity_of(fx.t));
+  ASSERT_TRUE(p.ok());
+  std::vector<logged_record> recs;
+  for (std::size_t i = 0; i < 100; ++i) p->push(frame_of(fx.t, i, i), 0, recs);
+  for (std::size_t i = 110; i < 200; ++i) p->push(frame_of(fx.t, i, i), 0, recs);  // 10 lost
+  p->device_event(protocol::device_event_kind::disconnected, "unplugged", recs);
+  // The device comes back with its counter restarted: numbering goes on after the last frame.
+  for (std::size_t i = 200; i < 300; ++i) p->push(frame_of(fx.t, i, i - 200), 0, recs);
+  // The device says frames 100..110 (its numbers) are lost before sending 110: one DROP, not two.
+  p->dropped(100, 110, protocol::drop_reason::device_reported, recs);
+  for (std::size_t i = 310; i < 320; ++i) p->push(frame_of(fx.t, i, i - 200), 0, recs);
+  p->finish(protocol::end_reason::shutdown, recs);
+  auto all = parse(recs);
+  std::vector<protocol::drop> drops;
+  bool disconnected = false;
+  for (const auto& r : all) {
+    if (auto* d = std::get_if<protocol::drop>(&r.body)) drops.push_back(*d);
+    if (auto* e = std::get_if<protocol::device_event>(&r.body)) disconnected |= e->kind == protocol::device_event_kind::disconnected;
+  }
+  ASSERT_EQ(drops.size(), 2u);
+  EXPECT_EQ(drops[0].frame_begin, 100u);
+  EXPECT_EQ(drops[0].frame_end, 110u);
+  EXPECT_EQ(drops[0].reason, protocol::drop_reason::counter_jump);
+  EXPECT_EQ(drops[1].frame_begin, 300u);  // device frames 100..110 after the restart
+  EXPECT_EQ(drops[1].frame_end, 310u);
+  EXPECT_EQ(drops[1].reason, protocol::drop_reason::device_reported);
+  EXPECT_TRUE(disconnected);
+  EXPECT_EQ(p->counters().frames_dropped, 20u);
+  EXPECT_EQ(p->counters().frames_in, 300u);
+  auto d = test::decode_session(all);
+  EXPECT_TRUE(d.ended) << d.error;
+  EXPECT_TRUE(d.error.empty()) << d.error;
+}
+
+TEST(SessionPipeline, SyncOnRequestAndFramesOfTheWrongShapeAreCountedNotEncoded) {
+  fixture fx;
+  auto p = session_pipeline::create(pipeline_config{}, identity_of(fx.t));
+  ASSERT_TRUE(p.ok());
+  std::vector<logged_record> recs;
+  p->push(frame_of(fx.t, 0, 0), 0, recs);
+  const auto before = p->counters().syncs;
+  p->request_sync();
+  p->push(frame_of(fx.t, 1, 1), 0, recs);
+  EXPECT_EQ(p->counters().syncs, before + 1);
+  frame bad = frame_of(fx.t, 2, 2);
+  bad.positions_mm.pop_back();
+  bad.status.pop_back();
+  p->push(bad, 0, recs);
+  EXPECT_EQ(p->counters().invalid_frames, 1u);
+  EXPECT_EQ(p->counters().frames_in, 2u);
+}
+
+TEST(SessionPipeline, RefusesSourcesWithoutMarkersOrRate) {
+  EXPECT_FALSE(session_pipeline::create(pipeline_config{}, source_identity{{}, 100, "", ""}).ok());
+  EXPECT_FALSE(session_pipeline::create(pipeline_config{}, source_identity{{"a"}, 0, "", ""}).ok());
+}
+
+TEST(Glob, MatchesLabelsAndWildcards) {
+  EXPECT_TRUE(glob_match("LASI", "LASI"));
+  EXPECT_TRUE(glob_match("L*", "LASI"));
+  EXPECT_TRUE(glob_match("*S?", "LASI"));
+  EXPECT_TRUE(glob_match("*", ""));
+  EXPECT_FALSE(glob_match("R*", "LASI"));
+  EXPECT_FALSE(glob_match("LAS", "LASI"));
+  EXPECT_TRUE(any_label_matches({"x", "R*"}, {"LASI", "RASI"}));
+  EXPECT_FALSE(any_label_matches({"Q*"}, {"LASI", "RASI"}));
+  // Hostile patterns stay fast.
+  EXPECT_FALSE(glob_match(std::string(200, '*') + "b", std::string(5000, 'a')));
+}
+
+}  // namespace
+}  // namespace knotstream::daemon

@@ -1,0 +1,462 @@
+// Integration tests of knotstreamd's server on 127.0.0.1 (port 0) with the replay source of the
+// bundled recording. Each test is bounded in time: replays run as fast as the daemon takes them.
+#include "knotstream/daemon/server.hpp"
+
+#include <gtest/gtest.h>
+#include <spdlog/sinks/ostream_sink.h>
+#include <spdlog/spdlog.h>
+
+#include <boost/asio/io_context.hpp>
+#include <boost/asio/post.hpp>
+
+#include <filesystem>
+#include <fstream>
+#include <future>
+#include <sstream>
+#include <thread>
+
+#include "knotstream/formats/load.hpp"
+#include "knotstream/protocol/recording.hpp"
+#include "knotstream/test/corpus.hpp"
+#include "session_check.hpp"
+#include "test_client.hpp"
+
+namespace knotstream::daemon {
+namespace {
+
+using namespace std::chrono_literals;
+
+config test_config() {
+  config c;
+  c.source.replay_path = test::bundled_recording();
+  c.source.replay_paced = false;
+  c.listen.port = 0;
+  c.codec.error_bound_mm = 2.0;
+  c.codec.sync_interval = 250ms;
+  c.delivery.handshake_timeout = 1s;
+  c.delivery.stall_timeout = 1s;
+  return c;
+}
+
+std::filesystem::path temp_dir(const std::string& name) {
+  auto d = std::filesystem::temp_directory_path() / ("knotstreamd-test-" + name + "-" + std::to_string(::getpid()));
+  std::filesystem::remove_all(d);
+  std::filesystem::create_directories(d);
+  return d;
+}
+
+// The daemon in-process: server + replay source, the io_context on its own thread. The
+// destructor always stops the source, the loop and the thread.
+struct daemon_fixture {
+  config cfg;
+  boost::asio::io_context io;
+  std::ostringstream log_text;
+  std::shared_ptr<spdlog::logger> log;
+  std::unique_ptr<server> srv;
+  std::unique_ptr<frame_source> source;
+  std::thread loop;
+  std::uint16_t port = 0;
+  trajectory source_trajectory;
+
+  explicit daemon_fixture(config c, std::vector<std::uint8_t> token = {}, bool start_source = true) : cfg(std::move(c)) {
+    log = std::make_shared<spdlog::logger>("test", std::make_shared<spdlog::sinks::ostream_sink_mt>(log_text));
+    log->set_level(spdlog::level::debug);
+    srv = std::make_unique<server>(io, cfg, std::move(token), log);
+    srv->start();
+    port = srv->port();
+    source = make_replay_source(cfg.source.replay_path.string(),
+                                replay_options{cfg.source.replay_rate_hz, cfg.source.replay_paced, cfg.source.replay_loop});
+    auto t = formats::load_recording(cfg.source.replay_path);
+    if (t) source_trajectory = std::move(*t);
+    loop = std::thread([this] { io.run(); });
+    if (start_source) start();
+  }
+  void start() { source->start(srv->sink()); }
+  ~daemon_fixture() {
+    source->stop();
+    std::promise<void> stopped;
+    boost::asio::post(io, [&] { srv->shutdown([&] { stopped.set_value(); }, 500ms); });
+    stopped.get_future().wait_for(5s);
+    io.stop();
+    loop.join();
+    srv.reset();
+  }
+  template <class F>
+  auto on_loop(F f) {
+    std::promise<decltype(f())> p;
+    boost::asio::post(io, [&] { p.set_value(f()); });
+    return p.get_future().get();
+  }
+  std::string logs() {
+    log->flush();
+    return log_text.str();
+  }
+};
+
+std::vector<std::uint8_t> session_bytes(const std::vector<protocol::record>& recs) {
+  std::vector<std::uint8_t> out;
+  for (const auto& r : recs) {
+    if (!protocol::session_seq(r.body)) continue;
+    auto b = protocol::encode_record(r.body);
+    out.insert(out.end(), b->begin(), b->end());
+  }
+  return out;
+}
+
+TEST(Server, TwoRecordersEachDecodeTheWholeSessionWithinTheBound) {
+  daemon_fixture d(test_config(), {}, false);
+  test::test_client a(d.port), b(d.port);
+  a.handshake();
+  b.handshake();
+  a.send(protocol::subscribe{protocol::delivery::record, {}});
+  b.send(protocol::subscribe{protocol::delivery::record, {"*"}});
+  std::this_thread::sleep_for(50ms);  // both subscribed before the first frame
+  d.start();
+  auto ra = a.read_session();
+  auto rb = b.read_session();
+  for (auto* r : {&ra, &rb}) {
+    auto s = test::decode_session(*r);
+    ASSERT_TRUE(s.ended) << s.error << " " << d.logs();
+    EXPECT_EQ(s.end->frames_in, d.source_trajectory.frames);
+    EXPECT_EQ(s.end->frames_dropped, 0u);
+    EXPECT_GT(s.gaps, 0u);
+    const auto n = test::expect_matches(s, d.source_trajectory, d.cfg.codec.error_bound_mm);
+    EXPECT_GT(n, d.source_trajectory.frames * d.source_trajectory.marker_count() * 9 / 10);
+  }
+  // Encoded once: both got the same bytes.
+  EXPECT_EQ(session_bytes(ra), session_bytes(rb));
+}
+
+TEST(Server, LateRecorderGetsTheWholeSessionFromRetention) {
+  daemon_fixture d(test_config());
+  // Wait for the replay to end, then join: everything is still retained (60 s).
+  for (int i = 0; i < 500 && !d.on_loop([&] { return d.srv->totals().session_ended; }); ++i) std::this_thread::sleep_for(10ms);
+  test::test_client a(d.port);
+  a.handshake();
+  a.send(protocol::subscribe{protocol::delivery::record, {}});
+  auto s = test::decode_session(a.read_session());
+  ASSERT_TRUE(s.ended) << s.error;
+  test::expect_matches(s, d.source_trajectory, d.cfg.codec.error_bound_mm);
+}
+
+TEST(Server, InterruptedRecorderResumesToAnIdenticalRecording) {
+  auto cfg = test_config();
+  cfg.source.replay_paced = true;
+  cfg.source.replay_rate_hz = 1000;  // 661 frames in 0.66 s: the cut falls mid-session
+  daemon_fixture d(cfg, {}, false);
+  test::test_client whole(d.port), cut(d.port);
+  whole.handshake();
+  cut.handshake();
+  whole.send(protocol::subscribe{protocol::delivery::record, {}});
+  cut.send(protocol::subscribe{protocol::delivery::record, {}});
+  std::this_thread::sleep_for(50ms);
+  d.start();
+  auto first = cut.read_session(12);
+  ASSERT_GE(first.size(), 12u) << d.logs() << cut.failure;
+  cut.close();  // a network cut: the socket just goes
+  const auto last_seq = *protocol::session_seq(first.back().body);
+  std::this_thread::sleep_for(100ms);
+  test::test_client again(d.port);
+  auto w = again.handshake();
+  again.send(protocol::resume{w.session, last_seq, protocol::delivery::record, {}});
+  auto rest = again.read_session();
+  std::vector<protocol::record> joined = first;
+  joined.insert(joined.end(), rest.begin(), rest.end());
+  auto all = whole.read_session();
+  ASSERT_FALSE(rest.empty());
+  EXPECT_EQ(*protocol::session_seq(rest.front().body), last_seq + 1);  // exactly what it missed
+  EXPECT_EQ(session_bytes(joined), session_bytes(all));
+  auto s = test::decode_session(joined);
+  EXPECT_TRUE(s.ended) << s.error;
+  test::expect_matches(s, d.source_trajectory, d.cfg.codec.error_bound_mm);
+}
+
+TEST(Server, ResumeBeyondRetentionIsServedFromTheSpool) {
+  auto cfg = test_config();
+  cfg.delivery.retention = 1s;
+  cfg.delivery.retention_max_bytes = 4096;  // keeps little more than the newest SYNC on
+  const auto dir = temp_dir("spool-resume");
+  cfg.spool.directory = dir;
+  daemon_fixture d(cfg);
+  for (int i = 0; i < 500 && !d.on_loop([&] { return d.srv->totals().session_ended; }); ++i) std::this_thread::sleep_for(10ms);
+  test::test_client a(d.port);
+  auto w = a.handshake();
+  // As if it had received only the DESCRIPTOR and the first SYNC before a long outage.
+  a.send(protocol::resume{w.session, 1, protocol::delivery::record, {}});
+  auto rest = a.read_session();
+  ASSERT_FALSE(rest.empty());
+  EXPECT_EQ(*protocol::session_seq(rest.front().body), 2u);  // no SKIP: the spool had it all
+  for (const auto& r : rest) EXPECT_FALSE(std::holds_alternative<protocol::skip>(r.body));
+  EXPECT_TRUE(std::holds_alternative<protocol::end>(rest.back().body));
+  std::filesystem::remove_all(dir);
+}
+
+TEST(Server, ResumeBeyondRetentionWithoutSpoolIsAnExplicitSkip) {
+  auto cfg = test_config();
+  cfg.delivery.retention = 1s;
+  cfg.delivery.retention_max_bytes = 4096;
+  daemon_fixture d(cfg);
+  for (int i = 0; i < 500 && !d.on_loop([&] { return d.srv->totals().session_ended; }); ++i) std::this_thread::sleep_for(10ms);
+  test::test_client a(d.port);
+  auto w = a.handshake();
+  a.send(protocol::resume{w.session, 1, protocol::delivery::record, {}});
+  auto rest = a.read_session();
+  ASSERT_FALSE(rest.empty());
+  ASSERT_TRUE(std::holds_alternative<protocol::skip>(rest.front().body));
+  const auto& k = std::get<protocol::skip>(rest.front().body);
+  EXPECT_EQ(k.seq_begin, 2u);
+  EXPECT_EQ(k.reason, protocol::skip_reason::expired);
+}
+
+TEST(Server, AClientThatStopsReadingDelaysNobodyAndIsDisconnected) {
+  auto cfg = test_config();
+  cfg.source.replay_loop = true;  // an endless session, as fast as the daemon takes it
+  cfg.delivery.client_queue_bytes = 64 << 10;
+  daemon_fixture d(cfg, {}, false);
+  test::test_client stalled(d.port), reader(d.port);
+  stalled.handshake();
+  reader.handshake();
+  ::setsockopt(stalled.socket().native_handle(), SOL_SOCKET, SO_RCVBUF, std::array<int, 1>{4096}.data(), sizeof(int));
+  stalled.send(protocol::subscribe{protocol::delivery::record, {}});
+  reader.send(protocol::subscribe{protocol::delivery::record, {}});
+  std::this_thread::sleep_for(50ms);
+  d.start();
+  // The reader keeps receiving the session while the stalled client reads nothing.
+  const auto t0 = std::chrono::steady_clock::now();
+  std::size_t got = 0;
+  bool stalled_dropped = false;
+  while (std::chrono::steady_clock::now() - t0 < 10s) {
+    got += reader.read_session(200).size();
+    stalled_dropped = d.on_loop([&] { return d.srv->totals().clients_dropped_slow; }) > 0;
+    if (stalled_dropped && got > 5000) break;
+  }
+  EXPECT_TRUE(stalled_dropped) << d.logs();
+  EXPECT_GT(got, 5000u);
+  const auto t = d.on_loop([&] { return d.srv->totals(); });
+  EXPECT_EQ(t.frames_dropped, 0u);
+  EXPECT_EQ(t.host_overflow_frames, 0u);
+  EXPECT_NE(d.logs().find("stall timeout"), std::string::npos);
+}
+
+TEST(Server, SlowLiveViewerGetsSkipsNotStalls) {
+  auto cfg = test_config();
+  cfg.source.replay_loop = true;
+  cfg.delivery.client_queue_bytes = 16 << 10;
+  cfg.delivery.stall_timeout = 10s;
+  daemon_fixture d(cfg, {}, false);
+  test::test_client viewer(d.port);
+  viewer.handshake(protocol::role::viewer);
+  ::setsockopt(viewer.socket().native_handle(), SOL_SOCKET, SO_RCVBUF, std::array<int, 1>{4096}.data(), sizeof(int));
+  viewer.send(protocol::subscribe{protocol::delivery::live, {}});
+  d.start();
+  std::size_t skips = 0;
+  protocol::session_validator v;
+  const auto t0 = std::chrono::steady_clock::now();
+  while (skips < 3 && std::chrono::steady_clock::now() - t0 < 10s) {
+    std::this_thread::sleep_for(2ms);  // a reader slower than the session
+    auto r = viewer.next();
+    if (!r) break;
+    ASSERT_TRUE(v.check(r->body).ok()) << v.check(r->body).err().message;
+    if (std::holds_alternative<protocol::skip>(r->body) &&
+        std::get<protocol::skip>(r->body).reason == protocol::skip_reason::live_policy) {
+      ++skips;
+    }
+  }
+  EXPECT_GE(skips, 1u) << d.logs();
+}
+
+void expect_rejected(daemon_fixture& d, const std::function<void(test::test_client&)>& attack,
+                     std::optional<protocol::error_code> code) {
+  test::test_client c(d.port);
+  attack(c);
+  std::optional<protocol::error_record> err;
+  for (;;) {
+    auto r = c.next();
+    if (!r) break;
+    if (auto* e = std::get_if<protocol::error_record>(&r->body)) err = *e;
+  }
+  if (code) {
+    ASSERT_TRUE(err.has_value()) << d.logs();
+    EXPECT_EQ(err->code, static_cast<std::uint16_t>(*code)) << err->message;
+  }
+}
+
+TEST(Server, MalformedClientsAreRejectedAndOthersKeepBeingServed) {
+  auto cfg = test_config();
+  const auto token = std::vector<std::uint8_t>{'s', 'e', 'c', 'r', 'e', 't'};
+  daemon_fixture d(cfg, token, false);
+  test::test_client good(d.port);
+  good.handshake(protocol::role::recorder, token);
+  good.send(protocol::subscribe{protocol::delivery::record, {}});
+
+  // Garbage instead of a preamble.
+  expect_rejected(d, [](test::test_client& c) {
+    (void)c.next();
+    c.send_bytes(std::vector<std::uint8_t>(64, 0x5a));
+  }, protocol::error_code::unsupported_version);
+  // A record header announcing 1 GiB.
+  expect_rejected(d, [](test::test_client& c) {
+    (void)c.next();
+    c.send_preamble();
+    c.send_bytes({0x02, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x40});
+  }, protocol::error_code::malformed);
+  // A bad CRC.
+  expect_rejected(d, [](test::test_client& c) {
+    (void)c.next();
+    c.send_preamble();
+    auto b = *protocol::encode_record(protocol::hello{});
+    b.back() ^= 0xff;
+    c.send_bytes(b);
+  }, protocol::error_code::malformed);
+  // Versions the server does not speak.
+  expect_rejected(d, [&](test::test_client& c) {
+    (void)c.next();
+    c.send_preamble();
+    protocol::hello h;
+    h.min_version = 7;
+    h.max_version = 9;
+    c.send(h);
+  }, protocol::error_code::unsupported_version);
+  // A wrong token, and none at all.
+  expect_rejected(d, [](test::test_client& c) {
+    try {
+      c.handshake(protocol::role::recorder, {'w', 'r', 'o', 'n', 'g'});
+    } catch (const std::exception&) {
+    }
+  }, std::nullopt);
+  {
+    test::test_client c(d.port);
+    EXPECT_THROW(c.handshake(protocol::role::recorder, {'w', 'r', 'o', 'n', 'g'}), std::runtime_error);
+    ASSERT_TRUE(c.last_error.has_value());
+    EXPECT_EQ(c.last_error->code, static_cast<std::uint16_t>(protocol::error_code::auth_failed));
+  }
+  {
+    test::test_client c(d.port);
+    EXPECT_THROW(c.handshake(protocol::role::recorder, {}), std::runtime_error);
+    ASSERT_TRUE(c.last_error.has_value());
+    EXPECT_EQ(c.last_error->code, static_cast<std::uint16_t>(protocol::error_code::auth_failed));
+  }
+  // A record out of turn.
+  expect_rejected(d, [](test::test_client& c) {
+    (void)c.next();
+    c.send_preamble();
+    c.send(protocol::subscribe{});
+  }, protocol::error_code::unexpected_record);
+  // A viewer asking for lossless delivery.
+  expect_rejected(d, [&](test::test_client& c) {
+    c.handshake(protocol::role::viewer, token);
+    c.send(protocol::subscribe{protocol::delivery::record, {}});
+  }, protocol::error_code::forbidden);
+  // Slowloris: a preamble, then a HELLO one byte at a time, too slowly.
+  expect_rejected(d, [](test::test_client& c) {
+    (void)c.next();
+    c.send_preamble();
+    auto b = *protocol::encode_record(protocol::hello{});
+    for (std::size_t i = 0; i < 3; ++i) {
+      c.send_bytes({b[i]});
+      std::this_thread::sleep_for(200ms);
+    }
+  }, protocol::error_code::timeout);
+
+  // The good client was served all along.
+  d.start();
+  auto s = test::decode_session(good.read_session());
+  EXPECT_TRUE(s.ended) << s.error;
+  test::expect_matches(s, d.source_trajectory, d.cfg.codec.error_bound_mm);
+  const auto logs = d.logs();
+  EXPECT_NE(logs.find("authentication failed"), std::string::npos);
+  EXPECT_NE(logs.find("malformed input"), std::string::npos);
+}
+
+TEST(Server, StatsPingAndHeartbeat) {
+  daemon_fixture d(test_config());
+  for (int i = 0; i < 500 && !d.on_loop([&] { return d.srv->totals().session_ended; }); ++i) std::this_thread::sleep_for(10ms);
+  test::test_client c(d.port);
+  c.handshake(protocol::role::viewer);
+  c.send(protocol::stats_request{});
+  c.send(protocol::ping{42, 1234});
+  c.send(protocol::heartbeat{7, false});
+  bool stats = false, pong = false, hb = false;
+  for (int i = 0; i < 10 && !(stats && pong && hb); ++i) {
+    auto r = c.next();
+    ASSERT_TRUE(r.has_value());
+    if (auto* s = std::get_if<protocol::stats>(&r->body)) {
+      stats = true;
+      std::map<std::string, double> m;
+      for (const auto& e : s->entries) m[e.name] = e.value;
+      EXPECT_EQ(m["frames_in"], double(d.source_trajectory.frames));
+      EXPECT_EQ(m["frames_dropped"], 0.0);
+      EXPECT_GT(m["compression_ratio"], 1.0);
+      EXPECT_GT(m["knots_out"], 0.0);
+      EXPECT_EQ(m["clients"], 1.0);
+    }
+    if (auto* p = std::get_if<protocol::pong>(&r->body)) {
+      pong = p->id == 42 && p->origin_ns == 1234;
+    }
+    if (auto* h = std::get_if<protocol::heartbeat>(&r->body)) hb = h->counter == 7 && h->reply;
+  }
+  EXPECT_TRUE(stats && pong && hb);
+  const auto text = d.on_loop([&] { return d.srv->metrics_text(); });
+  EXPECT_NE(text.find("knotstream_frames_in_total " + std::to_string(d.source_trajectory.frames)), std::string::npos) << text;
+}
+
+TEST(Server, PrometheusEndpointServesTheCounters) {
+  auto cfg = test_config();
+  cfg.listen.metrics_enabled = true;  // any free port
+  daemon_fixture d(cfg);
+  for (int i = 0; i < 500 && !d.on_loop([&] { return d.srv->totals().session_ended; }); ++i) std::this_thread::sleep_for(10ms);
+  boost::asio::io_context io;
+  boost::asio::ip::tcp::socket s(io);
+  s.connect({boost::asio::ip::make_address("127.0.0.1"), d.srv->metrics_port()});
+  const std::string req = "GET /metrics HTTP/1.0\r\nHost: x\r\n\r\n";
+  boost::asio::write(s, boost::asio::buffer(req));
+  std::string resp;
+  boost::system::error_code ec;
+  std::array<char, 4096> buf{};
+  while (!ec) {
+    const auto n = s.read_some(boost::asio::buffer(buf), ec);
+    resp.append(buf.data(), n);
+  }
+  EXPECT_EQ(resp.rfind("HTTP/1.0 200 OK", 0), 0u) << resp;
+  EXPECT_NE(resp.find("# TYPE knotstream_frames_in_total counter"), std::string::npos);
+  EXPECT_NE(resp.find("knotstream_frames_in_total " + std::to_string(d.source_trajectory.frames)), std::string::npos) << resp;
+  EXPECT_NE(resp.find("knotstream_compression_ratio "), std::string::npos);
+}
+
+TEST(Server, ShutdownSendsEndToEveryClientAndClosesTheSpool) {
+  auto cfg = test_config();
+  cfg.source.replay_loop = true;
+  cfg.source.replay_paced = true;
+  cfg.source.replay_rate_hz = 1000;
+  const auto dir = temp_dir("spool-end");
+  cfg.spool.directory = dir;
+  auto d = std::make_unique<daemon_fixture>(cfg, std::vector<std::uint8_t>{}, false);
+  test::test_client c(d->port);
+  c.handshake();
+  c.send(protocol::subscribe{protocol::delivery::record, {}});
+  d->start();
+  auto reading = std::async(std::launch::async, [&] { return c.read_session(); });
+  std::this_thread::sleep_for(300ms);
+  d.reset();  // shutdown: END to the client, spool closed
+  auto rest = reading.get();
+  ASSERT_FALSE(rest.empty());
+  ASSERT_TRUE(std::holds_alternative<protocol::end>(rest.back().body));
+  EXPECT_EQ(std::get<protocol::end>(rest.back().body).reason, protocol::end_reason::shutdown);
+  // The spool reads back whole, ending with the same END.
+  std::size_t files = 0;
+  for (const auto& f : std::filesystem::directory_iterator(dir)) {
+    std::ifstream in(f.path(), std::ios::binary);
+    std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    auto rec = protocol::read_recording(bytes);
+    EXPECT_FALSE(rec.failure.has_value()) << rec.failure->describe();
+    EXPECT_EQ(rec.discarded_bytes, 0u);
+    ASSERT_FALSE(rec.records.empty());
+    EXPECT_TRUE(std::holds_alternative<protocol::end>(rec.records.back().body));
+    ++files;
+  }
+  EXPECT_EQ(files, 1u);
+  std::filesystem::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace knotstream::daemon

@@ -1,0 +1,107 @@
+#pragma once
+// Decoding a session's records back to samples and checking them against the source recording.
+#include <gtest/gtest.h>
+
+#include <optional>
+#include <vector>
+
+#include "knotstream/codec/stream_decoder.hpp"
+#include "knotstream/core/trajectory.hpp"
+#include "knotstream/protocol/records.hpp"
+#include "knotstream/protocol/session_validator.hpp"
+
+namespace knotstream::test {
+
+struct decoded_session {
+  std::optional<codec::stream_decoder> decoder;
+  std::uint64_t first_frame = 0;
+  std::size_t knots_records = 0;
+  std::size_t gaps = 0;
+  std::size_t drops = 0;
+  std::size_t syncs = 0;
+  bool ended = false;
+  std::optional<protocol::end> end;
+  std::string error;
+};
+
+/// Validate (docs/protocol.md §6) and decode records in order. Starts decoding at the first SYNC.
+inline decoded_session decode_session(const std::vector<protocol::record>& records) {
+  decoded_session d;
+  protocol::session_validator v;
+  bool synced = false;
+  for (const auto& r : records) {
+    if (auto ok = v.check(r.body); !ok) {
+      d.error = "validator: " + ok.err().message;
+      return d;
+    }
+    if (const auto* desc = std::get_if<protocol::descriptor>(&r.body)) {
+      if (!d.decoder) {
+        auto dec = codec::stream_decoder::create(desc->codec_descriptor);
+        if (!dec) {
+          d.error = "descriptor: " + dec.err().message;
+          return d;
+        }
+        d.decoder.emplace(std::move(*dec));
+        d.first_frame = desc->first_frame;
+      }
+    } else if (const auto* s = std::get_if<protocol::sync>(&r.body)) {
+      d.syncs += 1;
+      if (!d.decoder) continue;
+      if (auto ok = d.decoder->apply_sync(s->state); !ok) {
+        d.error = "sync: " + ok.err().message;
+        return d;
+      }
+      synced = true;
+    } else if (const auto* k = std::get_if<protocol::knots>(&r.body)) {
+      d.knots_records += 1;
+      if (!d.decoder || !synced) continue;
+      if (auto ok = d.decoder->decode_batch(k->payload); !ok) {
+        d.error = "batch: " + ok.err().message;
+        return d;
+      }
+    } else if (std::holds_alternative<protocol::gap>(r.body)) {
+      d.gaps += 1;
+    } else if (std::holds_alternative<protocol::drop>(r.body)) {
+      d.drops += 1;
+    } else if (const auto* e = std::get_if<protocol::end>(&r.body)) {
+      d.ended = true;
+      d.end = *e;
+    }
+  }
+  return d;
+}
+
+/// Every frame of `t` from `from_frame` on: valid samples within `bound_mm`, missing where the
+/// source is missing. Returns the number of samples compared.
+inline std::size_t expect_matches(const decoded_session& d, const trajectory& t, double bound_mm,
+                                  std::size_t from_frame = 0) {
+  EXPECT_TRUE(d.error.empty()) << d.error;
+  if (!d.decoder) {
+    ADD_FAILURE() << "no DESCRIPTOR";
+    return 0;
+  }
+  std::size_t compared = 0, bad = 0, validity = 0;
+  double worst = 0;
+  for (std::size_t f = from_frame; f < t.frames; ++f) {
+    for (std::size_t m = 0; m < t.marker_count(); ++m) {
+      const auto s = d.decoder->sample(m, static_cast<std::int64_t>(f));
+      if (t.is_valid(f, m)) {
+        if (!s) {
+          ++validity;
+          continue;
+        }
+        const double e = distance(*s, t.at(f, m));
+        worst = std::max(worst, e);
+        if (e > bound_mm * (1 + 1e-9)) ++bad;
+        ++compared;
+      } else if (s) {
+        ++validity;
+      }
+    }
+  }
+  EXPECT_EQ(bad, 0u) << "samples beyond the bound; worst " << worst << " mm";
+  EXPECT_EQ(validity, 0u) << "samples whose validity differs from the source";
+  return compared;
+}
+
+}  // namespace knotstream::test
