@@ -33,6 +33,7 @@ decoded_recording read_recording_as_trajectory(const std::filesystem::path& path
   out.records = summary->records;
   out.discarded_bytes = summary->discarded_bytes;
 
+  out.error_bound_mm = desc->error_bound_mm;
   auto& t = out.trajectory;
   t.labels = desc->labels;
   t.rate_hz = desc->rate_hz;

@@ -17,6 +17,7 @@ struct decoded_recording {
   std::uint64_t discarded_bytes = 0;  ///< a cut-short tail
   std::uint64_t skipped_records = 0;  ///< SKIPs in the file
   std::uint64_t dropped_frames = 0;   ///< DROPs in the file
+  double error_bound_mm = 0;          ///< the bound the DESCRIPTOR states
 };
 
 /// Decode every frame of a recording. Throws command_error on an unreadable or corrupt file.

@@ -5,6 +5,7 @@
 #include <memory>
 
 #include "command.hpp"
+#include "knotstream/codec/compress.hpp"
 #include "knotstream/formats/load.hpp"
 #include "recording_io.hpp"
 
@@ -14,6 +15,7 @@ namespace {
 struct decode_args {
   std::string input;
   std::string output;
+  std::string reference;
   bool quiet = false;
 };
 
@@ -29,6 +31,20 @@ void run_decode(const decode_args& a) {
     if (d.dropped_frames) fmt::print("  {} device frames were dropped before encoding (DROP records)\n", d.dropped_frames);
     if (d.skipped_records) fmt::print("  {} session records were skipped (SKIP records)\n", d.skipped_records);
   }
+  if (a.reference.empty()) return;
+  // Check the recording against the source it was made from, with the bound it carries.
+  auto ref = formats::load_recording(a.reference);
+  if (!ref) throw command_error(ref.err().describe());
+  if (ref->marker_count() != d.trajectory.marker_count() || ref->frames != d.trajectory.frames) {
+    throw command_error(fmt::format("{} has {} frames x {} markers, the recording {} x {}", a.reference,
+                                    ref->frames, ref->marker_count(), d.trajectory.frames,
+                                    d.trajectory.marker_count()));
+  }
+  const auto e = codec::compare(*ref, d.trajectory, d.error_bound_mm);
+  fmt::print("  against {}: max error {:.4f} mm (bound {} mm), rms {:.4f} mm over {} valid samples, "
+             "{} violations, {} validity mismatches\n",
+             a.reference, e.max_mm, d.error_bound_mm, e.rms_mm, e.samples, e.violations, e.validity_mismatches);
+  if (e.violations != 0 || e.validity_mismatches != 0) throw command_error("the recording is not within its bound", 3);
 }
 
 void setup_decode(CLI::App& app) {
@@ -36,6 +52,9 @@ void setup_decode(CLI::App& app) {
   auto* cmd = app.add_subcommand("decode", "Decode a knotstream recording to C3D, TRC or CSV");
   cmd->add_option("input", a->input, "knotstream recording file")->required()->check(CLI::ExistingFile);
   cmd->add_option("-o,--output", a->output, "output file: .c3d, .trc or .csv")->required();
+  cmd->add_option("--reference", a->reference,
+                  "compare with the source recording (C3D/TRC) against the recording's error bound; exit 3 if outside")
+      ->check(CLI::ExistingFile);
   cmd->add_flag("-q,--quiet", a->quiet, "print nothing on success");
   cmd->callback([a] { run_decode(*a); });
 }
