@@ -148,7 +148,7 @@ const std::map<std::string, handler, std::less<>>& handlers() {
       {"source.usb_id",
        [](const toml::node& n, config& c) -> result<void> {
          const auto* v = n.as_string();
-         if (v == nullptr) return make_error("must be a string \"VID:PID\" in hex, e.g. \"1d50:8820\"");
+         if (v == nullptr) return make_error("must be a string \"VID:PID\" in hex, e.g. \"1d50:6188\"");
          auto ids = parse_vid_pid(v->get());
          if (!ids) return ids.err();
          c.source.usb_vid = ids->first;
@@ -223,7 +223,7 @@ result<void> apply_table(const toml::table& table, const std::string& prefix, co
 result<std::pair<std::uint16_t, std::uint16_t>> parse_vid_pid(std::string_view text) {
   const auto colon = text.find(':');
   if (colon == std::string_view::npos || colon == 0 || colon + 1 >= text.size()) {
-    return make_error("'" + std::string(text) + "' is not VID:PID (hex, e.g. 1d50:8820)");
+    return make_error("'" + std::string(text) + "' is not VID:PID (hex, e.g. 1d50:6188)");
   }
   auto parse16 = [](std::string_view s, std::uint16_t& out) {
     if (s.size() > 4) return false;
@@ -232,7 +232,7 @@ result<std::pair<std::uint16_t, std::uint16_t>> parse_vid_pid(std::string_view t
   };
   std::uint16_t vid = 0, pid = 0;
   if (!parse16(text.substr(0, colon), vid) || !parse16(text.substr(colon + 1), pid)) {
-    return make_error("'" + std::string(text) + "' is not VID:PID (hex, e.g. 1d50:8820)");
+    return make_error("'" + std::string(text) + "' is not VID:PID (hex, e.g. 1d50:6188)");
   }
   return std::pair{vid, pid};
 }

@@ -20,3 +20,13 @@ if(TARGET knotstream)
   target_compile_definitions(daemon_process_tests PRIVATE KNOTSTREAM_TOOL_PATH="$<TARGET_FILE:knotstream>")
   add_dependencies(daemon_process_tests knotstream)
 endif()
+
+# The shipped unit passes systemd-analyze verify (and the check fails on a bad unit: see
+# tests/daemon/bad.service).
+add_test(NAME daemon.systemd_unit_verifies
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/verify_unit.sh ${PROJECT_SOURCE_DIR}/systemd/knotstreamd.service
+                 $<TARGET_FILE:knotstreamd>)
+add_test(NAME daemon.systemd_verify_rejects_a_bad_unit
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/verify_unit.sh ${CMAKE_CURRENT_SOURCE_DIR}/bad.service
+                 $<TARGET_FILE:knotstreamd>)
+set_tests_properties(daemon.systemd_verify_rejects_a_bad_unit PROPERTIES WILL_FAIL TRUE)

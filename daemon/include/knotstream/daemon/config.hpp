@@ -25,7 +25,7 @@ struct source_config {
   std::filesystem::path serial_device; ///< serial: tty path, e.g. /dev/ttyUSB0
   std::uint32_t serial_baud = 3'000'000;
   std::uint16_t usb_vid = 0x1d50;      ///< usb: vendor id
-  std::uint16_t usb_pid = 0x8820;      ///< usb: product id
+  std::uint16_t usb_pid = 0x6188;       ///< usb: product id
   std::string usb_serial;              ///< usb: optional serial number to match
   double device_rate_hz = 0;           ///< serial/usb: rate to set at start (0 = leave as is)
 };
@@ -91,7 +91,7 @@ result<config> parse_config(std::string_view toml_text, std::string_view origin,
 /// Check cross-field rules (a replay source needs a path, ...). Errors name the key.
 result<void> validate(const config& c);
 
-/// Parse "1d50:8820" into vendor and product ids.
+/// Parse "1d50:6188" into vendor and product ids.
 result<std::pair<std::uint16_t, std::uint16_t>> parse_vid_pid(std::string_view text);
 
 }  // namespace knotstream::daemon
