@@ -272,8 +272,10 @@ struct server::impl : std::enable_shared_from_this<server::impl> {
       pipeline->finish(reason, scratch);
       publish();
       const auto& c = pipeline->counters();
-      log->info("session ended: {} frames, {} dropped, {} KNOTS records, {} payload bytes, ratio {:.2f}",
-                c.frames_in, c.frames_dropped, c.knot_records, c.payload_bytes, c.compression_ratio());
+      log->info("session ended: {} frames, {} dropped, {} knots in {} KNOTS records, {} payload bytes, "
+                "{} record bytes, ratio {:.2f}",
+                c.frames_in, c.frames_dropped, c.knots, c.knot_records, c.payload_bytes, c.record_bytes,
+                c.compression_ratio());
     }
     if (spool_) spool_->flush();
   }
