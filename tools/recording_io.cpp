@@ -53,17 +53,4 @@ decoded_recording read_recording_as_trajectory(const std::filesystem::path& path
   return out;
 }
 
-frame frame_of(const knotstream::trajectory& t, std::size_t index, std::uint64_t counter) {
-  frame f;
-  f.counter = counter;
-  f.device_time_us = t.rate_hz > 0 ? static_cast<std::uint64_t>(double(index) * 1e6 / t.rate_hz) : 0;
-  f.positions_mm.resize(t.marker_count());
-  f.status.resize(t.marker_count());
-  for (std::size_t m = 0; m < t.marker_count(); ++m) {
-    f.positions_mm[m] = t.at(index, m);
-    f.status[m] = t.is_valid(index, m) ? marker_status::visible : marker_status::occluded;
-  }
-  return f;
-}
-
 }  // namespace knotstream::tools

@@ -5,7 +5,6 @@
 #include <cstdint>
 #include <filesystem>
 
-#include "knotstream/core/frame.hpp"
 #include "knotstream/core/trajectory.hpp"
 
 namespace knotstream::tools {
@@ -22,8 +21,5 @@ struct decoded_recording {
 
 /// Decode every frame of a recording. Throws command_error on an unreadable or corrupt file.
 decoded_recording read_recording_as_trajectory(const std::filesystem::path& path);
-
-/// One row of a trajectory as a frame, with the given device counter.
-frame frame_of(const knotstream::trajectory& t, std::size_t index, std::uint64_t counter);
 
 }  // namespace knotstream::tools

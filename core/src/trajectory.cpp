@@ -17,4 +17,15 @@ std::size_t trajectory::valid_count(std::size_t marker) const {
   return n;
 }
 
+frame trajectory::frame_at(std::size_t index) const {
+  frame f;
+  f.positions_mm.resize(labels.size());
+  f.status.resize(labels.size());
+  for (std::size_t m = 0; m < labels.size(); ++m) {
+    f.positions_mm[m] = at(index, m);
+    f.status[m] = is_valid(index, m) ? marker_status::visible : marker_status::occluded;
+  }
+  return f;
+}
+
 }  // namespace knotstream

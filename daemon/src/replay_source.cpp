@@ -43,7 +43,6 @@ class replay_source final : public frame_source {
     id.device_model = "replay";
     id.device_serial = std::filesystem::path(path_).filename().string();
     sink.on_connected(id);
-    const std::size_t n = traj_.marker_count();
     const std::uint64_t base = traj_.first_frame > 0 ? static_cast<std::uint64_t>(traj_.first_frame) : 0;
     const auto t0 = std::chrono::steady_clock::now();
     std::uint64_t k = 0;  // frames played, over every loop
@@ -54,17 +53,11 @@ class replay_source final : public frame_source {
         } else {
           sink.throttle();
         }
-        frame f;
+        frame f = traj_.frame_at(i);
         f.counter = base + k;
         f.device_time_us = static_cast<std::uint64_t>(std::llround(double(k) * 1e6 / rate_));
         f.host_time_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
                              std::chrono::steady_clock::now().time_since_epoch()).count();
-        f.positions_mm.resize(n);
-        f.status.resize(n);
-        for (std::size_t m = 0; m < n; ++m) {
-          f.positions_mm[m] = traj_.at(i, m);
-          f.status[m] = traj_.is_valid(i, m) ? marker_status::visible : marker_status::occluded;
-        }
         sink.on_frame(std::move(f));
       }
     } while (options_.loop && !stop_);

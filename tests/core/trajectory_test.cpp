@@ -26,6 +26,20 @@ TEST(Trajectory, FrameMajorLayoutAndValidity) {
   EXPECT_DOUBLE_EQ(t.duration_s(), 4.0 / 120.0);
 }
 
+TEST(Trajectory, FrameAtCarriesPositionsAndOccludesInvalidSamples) {
+  trajectory t;
+  t.labels = {"A", "B"};
+  t.resize(2);
+  t.positions_mm[t.index(1, 0)] = {4, 5, 6};
+  t.valid[t.index(1, 0)] = 1;
+  const frame f = t.frame_at(1);
+  ASSERT_EQ(f.marker_count(), 2u);
+  EXPECT_EQ(f.positions_mm[0], (vec3{4, 5, 6}));
+  EXPECT_TRUE(f.valid(0));
+  EXPECT_EQ(f.status[1], marker_status::occluded);
+  EXPECT_FALSE(f.valid(1));
+}
+
 TEST(Vec3, DistanceAndFiniteness) {
   EXPECT_DOUBLE_EQ(distance({0, 0, 0}, {3, 4, 12}), 13.0);
   EXPECT_TRUE((vec3{1, 2, 3}).finite());

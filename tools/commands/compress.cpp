@@ -68,7 +68,10 @@ void run_compress(const compress_args& a) {
   std::vector<daemon::logged_record> out;
   const std::uint64_t base = t->first_frame > 0 ? static_cast<std::uint64_t>(t->first_frame) : 0;
   for (std::size_t i = 0; i < t->frames; ++i) {
-    pipeline->push(frame_of(*t, i, base + i), 0, out);
+    frame f = t->frame_at(i);
+    f.counter = base + i;
+    f.device_time_us = static_cast<std::uint64_t>(double(i) * 1e6 / t->rate_hz);
+    pipeline->push(f, 0, out);
   }
   pipeline->finish(protocol::end_reason::source_ended, out);
   for (const auto& r : out) file.insert(file.end(), r.bytes->begin(), r.bytes->end());

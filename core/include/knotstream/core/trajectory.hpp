@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "knotstream/core/frame.hpp"
 #include "knotstream/core/vec3.hpp"
 
 namespace knotstream {
@@ -41,6 +42,9 @@ struct trajectory {
   void resize(std::size_t frame_count);
   /// Number of valid samples of one marker.
   [[nodiscard]] std::size_t valid_count(std::size_t marker) const;
+  /// Row `index` as a frame: positions and status (invalid samples occluded). Counter and
+  /// times are left 0 for the caller (a replay source, an encoder tool) to set.
+  [[nodiscard]] frame frame_at(std::size_t index) const;
   /// Duration in seconds (frames / rate), 0 when the rate is unknown.
   [[nodiscard]] double duration_s() const { return rate_hz > 0 ? double(frames) / rate_hz : 0.0; }
 };
