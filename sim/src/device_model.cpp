@@ -159,14 +159,12 @@ void device_model::handle(const kp::packet& p, std::uint64_t now_us, std::vector
 }
 
 void device_model::fill_frame(std::uint64_t counter) {
-  const std::size_t n = frame_.positions_mm.size();
-  const std::size_t f = static_cast<std::size_t>(index_ % rec_.frames);
+  const std::size_t n = frame_.positions_mm.size();  // the markers the device reports (≤ k_max_markers)
+  frame_ = rec_.frame_at(static_cast<std::size_t>(index_ % rec_.frames));
+  frame_.positions_mm.resize(n);
+  frame_.status.resize(n);
   frame_.counter = counter;
   frame_.device_time_us = static_cast<std::uint64_t>(next_due_us_);
-  for (std::size_t m = 0; m < n; ++m) {
-    frame_.positions_mm[m] = rec_.at(f, m);
-    frame_.status[m] = rec_.is_valid(f, m) ? marker_status::visible : marker_status::occluded;
-  }
   if (occlusion_left_ > 0) {
     for (std::uint16_t m : occluded_) frame_.status[m] = marker_status::occluded;
     --occlusion_left_;
