@@ -17,13 +17,14 @@ function(knotstream_target_defaults target)
   endif()
 endfunction()
 
-# knotstream_add_test(<name> SOURCES ... LIBS ...): one GoogleTest binary, registered with ctest.
+# knotstream_add_test(<name> SOURCES ... LIBS ... [PROPERTIES <ctest property> <value> ...]): one
+# GoogleTest binary, registered with ctest; PROPERTIES (e.g. TIMEOUT, LABELS) go on each of its tests.
 function(knotstream_add_test name)
-  cmake_parse_arguments(arg "" "" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(arg "" "" "SOURCES;LIBS;PROPERTIES" ${ARGN})
   add_executable(${name} ${arg_SOURCES})
   knotstream_target_defaults(${name})
   target_link_libraries(${name} PRIVATE ${arg_LIBS} knotstream::test_support GTest::gtest GTest::gtest_main)
   include(GoogleTest)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
-                       PROPERTIES ENVIRONMENT "KNOTSTREAM_CORPUS_DIR=${KNOTSTREAM_CORPUS_DIR}")
+                       PROPERTIES ENVIRONMENT "KNOTSTREAM_CORPUS_DIR=${KNOTSTREAM_CORPUS_DIR}" ${arg_PROPERTIES})
 endfunction()

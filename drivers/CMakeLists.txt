@@ -15,7 +15,8 @@ target_link_libraries(knotstream_packets PUBLIC knotstream::core)
 knotstream_target_defaults(knotstream_packets)
 
 # knotstream::drivers — the frame sources the daemon consumes: device_source over a byte_link
-# (serial tty, USB bulk), and the replay source. Shell code: threads, descriptors, libusb.
+# (serial tty, USB bulk), and the replay source (C3D, TRC, and knotstream recordings decoded
+# through knotstream::client_samples). Shell code: threads, descriptors, libusb.
 find_package(Threads REQUIRED)
 add_library(knotstream_drivers
   src/device_source.cpp
@@ -23,6 +24,7 @@ add_library(knotstream_drivers
   src/serial_baud.cpp
   src/usb_link.cpp
   src/replay_source.cpp
+  src/replay_file.cpp
   src/source_spec.cpp
 )
 add_library(knotstream::drivers ALIAS knotstream_drivers)
@@ -31,5 +33,5 @@ target_include_directories(knotstream_drivers PUBLIC
   $<INSTALL_INTERFACE:include>)
 target_link_libraries(knotstream_drivers
   PUBLIC knotstream::packets knotstream::core
-  PRIVATE knotstream::formats PkgConfig::LIBUSB Threads::Threads)
+  PRIVATE knotstream::formats knotstream::protocol knotstream::client_samples PkgConfig::LIBUSB Threads::Threads)
 knotstream_target_defaults(knotstream_drivers)

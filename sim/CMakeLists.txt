@@ -14,5 +14,5 @@ add_executable(knotstream-sim src/main.cpp)
 knotstream_target_defaults(knotstream-sim)
 target_compile_definitions(knotstream-sim PRIVATE
   KNOTSTREAM_SIM_DEFAULT_RECORDING="${CMAKE_CURRENT_SOURCE_DIR}/data/Capture0002.c3d")
-target_link_libraries(knotstream-sim PRIVATE knotstream::sim_core knotstream::formats CLI11::CLI11)
+target_link_libraries(knotstream-sim PRIVATE knotstream::sim_core knotstream::drivers CLI11::CLI11)
 install(TARGETS knotstream-sim RUNTIME DESTINATION bin)

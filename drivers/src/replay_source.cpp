@@ -5,7 +5,7 @@
 #include <limits>
 #include <stdexcept>
 
-#include "knotstream/formats/load.hpp"
+#include "knotstream/drivers/replay_file.hpp"
 
 namespace knotstream::drivers {
 
@@ -106,7 +106,7 @@ replay_source::replay_source(trajectory recording, replay_options options, std::
 }
 
 std::unique_ptr<replay_source> replay_source::from_file(const std::filesystem::path& path, replay_options options) {
-  auto rec = formats::load_recording(path);
+  auto rec = load_replay_recording(path);
   if (!rec) throw std::runtime_error(rec.err().describe());
   return std::make_unique<replay_source>(std::move(rec).value(), options, path.filename().string());
 }

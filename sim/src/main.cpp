@@ -8,7 +8,7 @@
 #include <iostream>
 #include <thread>
 
-#include "knotstream/formats/load.hpp"
+#include "knotstream/drivers/replay_file.hpp"
 #include "knotstream/sim/pty_server.hpp"
 
 namespace {
@@ -53,7 +53,7 @@ int main(int argc, char** argv) {
   bool no_loop = false, quiet = false;
   knotstream::sim::device_config cfg;
   knotstream::sim::fault_config faults;
-  app.add_option("-r,--recording", recording, "C3D or TRC recording to stream");
+  app.add_option("-r,--recording", recording, "C3D, TRC or knotstream (.ksr) recording to stream");
   app.add_option("--rate", rate, "initial rate in Hz (60-1000; default: the recording's)")->check(CLI::Range(60, 1000));
   app.add_option("--markers", markers, "stream this many markers: the recording's repeated, 1 m apart")
       ->check(CLI::Range(1, 1024));
@@ -83,7 +83,7 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
 
   try {
-    auto rec = knotstream::formats::load_recording(recording);
+    auto rec = knotstream::drivers::load_replay_recording(recording);
     if (!rec) {
       std::cerr << "knotstream-sim: " << rec.err().describe() << '\n';
       return 2;

@@ -3,10 +3,14 @@ knotstream_add_test(packets_tests
   LIBS knotstream::packets)
 
 # The drivers are tested against the emulator's device model (a fake link around it) and the
-# emulator's pty shell, so this binary links the sim core as a test peer.
+# emulator's pty shell, so this binary links the sim core as a test peer; the replay of
+# knotstream recordings makes its .ksr files with the pure session pipeline (as
+# `knotstream compress` does) and checks them with the subscriber's sample decoder.
 knotstream_add_test(drivers_tests
-  SOURCES replay_test.cpp fake_link_test.cpp serial_pty_test.cpp source_spec_test.cpp
-  LIBS knotstream::drivers knotstream::sim_core knotstream::formats)
+  SOURCES replay_test.cpp replay_ksr_test.cpp fake_link_test.cpp serial_pty_test.cpp source_spec_test.cpp
+  LIBS knotstream::drivers knotstream::sim_core knotstream::formats knotstream::session knotstream::client_samples
+       knotstream::codec knotstream::protocol
+  PROPERTIES TIMEOUT 120)
 
 # The real libusb code against an emulated device (umockdev): its own binary, run under
 # umockdev-wrapper (LD_PRELOAD), so it is registered with a plain add_test.

@@ -1,6 +1,7 @@
 #pragma once
 /// \file
-/// replay_source: plays a recording (C3D/TRC through knotstream::formats) as frames, paced at
+/// replay_source: plays a recording (C3D/TRC through knotstream::formats, or a knotstream
+/// recording .ksr decoded as a subscriber would: replay_file.hpp) as frames, paced at
 /// the recording's rate or a chosen one (1…1000 Hz, resampled by a natural cubic spline when it
 /// differs), or as fast as possible; optionally looping. For tests and demos.
 
@@ -31,7 +32,9 @@ class replay_source final : public frame_source {
  public:
   /// Throws std::invalid_argument for an empty recording, an unknown rate or a rate above 1000 Hz.
   replay_source(trajectory recording, replay_options options = {}, std::string name = "recording");
-  /// Load a C3D or TRC file; throws std::runtime_error with the reader's message when it fails.
+  /// Load a C3D, TRC or knotstream recording (.ksr), recognised by its content
+  /// (load_replay_recording); throws std::runtime_error with the reader's message when it fails
+  /// (a corrupt or cut-short recording included).
   static std::unique_ptr<replay_source> from_file(const std::filesystem::path& path, replay_options options = {});
   ~replay_source() override;
 
