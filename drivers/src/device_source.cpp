@@ -65,7 +65,22 @@ void device_source::start(frame_sink& sink) {
   if (thread_.joinable()) throw std::logic_error("device_source already started");
   sink_ = &sink;
   stop_.store(false);
+  {
+    std::lock_guard lock(wait_mutex_);
+    arrived_ = false;
+  }
+  hotplug_.store(link_->watch_arrivals([this] { on_arrival(); }));
   thread_ = std::thread([this] { run(); });
+}
+
+// Called on the link's thread (libusb's event thread, inside its hotplug callback): only flag
+// the arrival and wake the reconnect logic, which opens the device on the source's thread.
+void device_source::on_arrival() {
+  {
+    std::lock_guard lock(wait_mutex_);
+    arrived_ = true;
+  }
+  wait_cv_.notify_all();
 }
 
 void device_source::stop() {
@@ -75,6 +90,7 @@ void device_source::stop() {
   }
   wait_cv_.notify_all();
   if (thread_.joinable()) thread_.join();
+  link_->watch_arrivals({});  // after this no notice reaches this object
 }
 
 source_stats device_source::stats() const {
@@ -108,9 +124,11 @@ void device_source::emit(source_event_kind kind, std::string message) {
   sink_->on_event(e);
 }
 
-bool device_source::wait_backoff(std::chrono::milliseconds d) {
+device_source::wake device_source::wait_backoff(std::chrono::milliseconds d) {
   std::unique_lock lock(wait_mutex_);
-  return !wait_cv_.wait_for(lock, d, [this] { return stop_.load(); });
+  wait_cv_.wait_for(lock, d, [this] { return stop_.load() || arrived_; });
+  if (stop_.load()) return wake::stop;
+  return arrived_ ? wake::arrival : wake::timeout;
 }
 
 bool device_source::pump(std::chrono::milliseconds timeout, std::string& why) {
@@ -233,16 +251,35 @@ device_source::session_end device_source::session() {
 }
 
 void device_source::run() {
+  // With arrival notices the device announces its return, so the polling in between (a safety
+  // net for a missed notice, or a permission fixed without a re-plug) can be slow.
+  const auto backoff_max = hotplug_.load() ? std::max(options_.hotplug_backoff_max, options_.backoff_max)
+                                           : options_.backoff_max;
   auto backoff = options_.backoff_min;
+  // Waits between reopens; an arrival ends the wait and restarts the backoff from its minimum
+  // (the device may need a moment before it can be opened: udev applying its permissions).
+  auto wait = [&]() {
+    const wake w = wait_backoff(backoff);
+    if (w == wake::arrival) {
+      std::lock_guard lock(stats_mutex_);
+      ++stats_.arrivals;
+    }
+    backoff = w == wake::arrival ? options_.backoff_min : std::min(backoff * 2, backoff_max);
+    return w != wake::stop;
+  };
   std::string last_error;
   while (!stop_.load()) {
+    {
+      // Taken before open(): an arrival from now on is after this attempt, and wakes the next wait.
+      std::lock_guard lock(wait_mutex_);
+      arrived_ = false;
+    }
     auto opened = link_->open();
     if (!opened) {
       // One error event per distinct problem, not one per retry.
       if (opened.err().message != last_error) emit(source_event_kind::error, opened.err().message);
       last_error = opened.err().message;
-      if (!wait_backoff(backoff)) break;
-      backoff = std::min(backoff * 2, options_.backoff_max);
+      if (!wait()) break;
       continue;
     }
     last_error.clear();
@@ -257,8 +294,7 @@ void device_source::run() {
       break;
     }
     if (frames_ > 0) backoff = options_.backoff_min;  // it worked once: retry quickly
-    if (!wait_backoff(backoff)) break;
-    backoff = std::min(backoff * 2, options_.backoff_max);
+    if (!wait()) break;
   }
   link_->close();
   publish_stats();

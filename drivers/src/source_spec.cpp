@@ -11,7 +11,7 @@ namespace {
 
 constexpr const char* k_forms =
     "expected serial:/dev/ttyX[?baud=N&rate=HZ], usb:VVVV:PPPP[/SERIAL][?rate=HZ&transfers=N&transfer_size=N"
-    "&interface=N] or replay:FILE[?rate=HZ&loop=0|1&paced=0|1]";
+    "&interface=N&hotplug=0|1] or replay:FILE[?rate=HZ&loop=0|1&paced=0|1] (FILE: .c3d, .trc or .ksr)";
 
 result<std::uint64_t> number(std::string_view key, std::string_view v, int base = 10) {
   std::uint64_t out = 0;
@@ -98,6 +98,9 @@ result<source_spec> parse_source_spec(std::string_view text) {
     if (auto r = take_number("transfers", 1, 64, transfers); !r) return r.err();
     if (auto r = take_number("transfer_size", 64, 1 << 20, size); !r) return r.err();
     if (auto r = take_number("interface", 0, 255, iface); !r) return r.err();
+    std::uint64_t hotplug = s.usb.hotplug ? 1 : 0;
+    if (auto r = take_number("hotplug", 0, 1, hotplug); !r) return r.err();
+    s.usb.hotplug = hotplug != 0;
     s.usb.transfers_in_flight = static_cast<int>(transfers);
     s.usb.transfer_size = static_cast<int>(size);
     s.usb.interface_number = static_cast<int>(iface);

@@ -6,6 +6,7 @@
 #include <condition_variable>
 #include <cstdio>
 #include <deque>
+#include <functional>
 #include <mutex>
 #include <stdexcept>
 #include <thread>
@@ -29,7 +30,29 @@ class usb_link final : public byte_link {
   }
   ~usb_link() override {
     close();
+    // No handle_events any more, hence no callback in flight: deregistering is then final.
+    stop_events();
+    if (hotplug_registered_) libusb_hotplug_deregister_callback(ctx_, hotplug_handle_);
     libusb_exit(ctx_);
+  }
+
+  bool watch_arrivals(std::function<void()> on_arrival) override {
+    const bool want = static_cast<bool>(on_arrival);
+    {
+      std::lock_guard lock(arrival_mutex_);
+      on_arrival_ = std::move(on_arrival);
+    }
+    if (!want || hotplug_registered_) return hotplug_registered_;
+    if (!o_.hotplug || libusb_has_capability(LIBUSB_CAP_HAS_HOTPLUG) == 0) return false;
+    // Arrivals of the configured VID:PID only. The serial number cannot be matched here: reading
+    // it is a control transfer, blocking work the callback must not do; open() checks it.
+    const int r = libusb_hotplug_register_callback(ctx_, LIBUSB_HOTPLUG_EVENT_DEVICE_ARRIVED, LIBUSB_HOTPLUG_NO_FLAGS,
+                                                   o_.vendor_id, o_.product_id, LIBUSB_HOTPLUG_MATCH_ANY,
+                                                   &usb_link::on_hotplug, this, &hotplug_handle_);
+    if (r != LIBUSB_SUCCESS) return false;  // then the owner polls
+    hotplug_registered_ = true;
+    start_events();  // hotplug callbacks run inside libusb_handle_events: keep it running while closed
+    return true;
   }
 
   result<void> open() override {
@@ -96,7 +119,7 @@ class usb_link final : public byte_link {
         ++in_flight_;
       }
     }
-    events_ = std::thread([this] { event_loop(); });
+    start_events();
     return {};
   }
 
@@ -109,9 +132,7 @@ class usb_link final : public byte_link {
       std::unique_lock lock(mutex_);
       cv_.wait_for(lock, std::chrono::seconds(2), [this] { return in_flight_ == 0; });
     }
-    stop_events_.store(true);
-    if (events_.joinable()) events_.join();
-    stop_events_.store(false);
+    if (!hotplug_registered_) stop_events();
     for (libusb_transfer* t : transfers_) libusb_free_transfer(t);
     transfers_.clear();
     buffers_.clear();
@@ -182,6 +203,28 @@ class usb_link final : public byte_link {
                         std::to_string(o_.interface_number));
     }
     return {};
+  }
+
+  void start_events() {
+    if (!events_.joinable()) events_ = std::thread([this] { event_loop(); });
+  }
+  void stop_events() {
+    stop_events_.store(true);
+    if (events_.joinable()) events_.join();
+    stop_events_.store(false);
+  }
+
+  // Runs on the event thread, inside libusb_handle_events. Blocking work is not allowed here
+  // (libusb's hotplug rules): it only passes the notice on to the owner, whose function flags it.
+  static int LIBUSB_CALL on_hotplug(libusb_context*, libusb_device*, libusb_hotplug_event, void* user) noexcept {
+    auto* self = static_cast<usb_link*>(user);
+    try {
+      std::lock_guard lock(self->arrival_mutex_);
+      if (self->on_arrival_) self->on_arrival_();
+    } catch (...) {
+      // No exception crosses into libusb; a lost notice is covered by the polling between them.
+    }
+    return 0;  // stay registered
   }
 
   void event_loop() {
@@ -261,6 +304,11 @@ class usb_link final : public byte_link {
   int in_flight_ = 0;
   std::deque<std::uint8_t> queue_;
   std::string gone_reason_;
+  // Hotplug: the registration (owned by the owner's thread) and the function it calls.
+  bool hotplug_registered_ = false;
+  libusb_hotplug_callback_handle hotplug_handle_{};
+  std::mutex arrival_mutex_;
+  std::function<void()> on_arrival_;
 };
 
 }  // namespace

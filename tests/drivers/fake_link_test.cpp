@@ -3,7 +3,9 @@
 // reconnect — with the emulator's device model on the other end.
 #include <gtest/gtest.h>
 
+#include <functional>
 #include <memory>
+#include <thread>
 #include <mutex>
 
 #include "knotstream/drivers/device_source.hpp"
@@ -36,6 +38,24 @@ struct fake_device {
   bool mute = false;                              ///< ignores commands (not a device of ours)
   std::vector<std::uint8_t> pending;
   bool plugged = false;
+  // The device finder: hotplug notices, and whether the device is there to be opened at all.
+  bool hotplug = false;                           ///< the link offers arrival notices
+  bool absent_after_unplug = false;               ///< an unplug takes the device away until arrive()
+  bool absent = false;
+  std::function<void()> on_arrival;               ///< what the source registered (empty: none)
+  int opens_while_absent = 0;
+
+  /// The device is plugged back in: it can be opened, and (with hotplug) the notice goes out
+  /// from this thread, as libusb's event thread would send it.
+  void arrive(bool notify) {
+    std::function<void()> f;
+    {
+      std::lock_guard lock(mutex);
+      absent = false;
+      if (notify) f = on_arrival;
+    }
+    if (f) f();
+  }
 };
 
 class fake_link final : public kd::byte_link {
@@ -44,6 +64,10 @@ class fake_link final : public kd::byte_link {
   knotstream::result<void> open() override {
     std::lock_guard lock(d_->mutex);
     ++d_->opens;
+    if (d_->absent) {
+      ++d_->opens_while_absent;
+      return knotstream::make_error("no USB device 1d50:6188 found: is it plugged in and powered?");
+    }
     if (d_->failing_opens > 0) {
       --d_->failing_opens;
       return knotstream::make_error("no USB device 1d50:6188 found: is it plugged in and powered?");
@@ -86,6 +110,12 @@ class fake_link final : public kd::byte_link {
   }
   std::uint32_t baud() const override { return d_->baud; }
   std::string describe() const override { return "fake usb"; }
+  bool watch_arrivals(std::function<void()> on_arrival) override {
+    std::lock_guard lock(d_->mutex);
+    if (!d_->hotplug) return false;
+    d_->on_arrival = std::move(on_arrival);
+    return true;
+  }
 
  private:
   // Called with the lock held. The partial frame in flight and the frames that pass while
@@ -94,6 +124,7 @@ class fake_link final : public kd::byte_link {
     d_->plugged = false;
     d_->pending.clear();
     d_->failing_opens = d_->failing_opens_after_unplug;
+    d_->absent = d_->absent_after_unplug;
     for (std::size_t i = 0; i < d_->frames_lost_per_unplug && d_->model.streaming(); ++i) {
       std::vector<std::uint8_t> void_bytes;
       d_->model.emit_next(void_bytes);
@@ -313,4 +344,108 @@ TEST(FakeUsb, ADeviceThatWentSilentIsRestarted) {
   EXPECT_GE(silent, 1u);
   for (std::size_t i = 1; i < sink.frames.size(); ++i) ASSERT_GT(sink.frames[i].counter, sink.frames[i - 1].counter);
   EXPECT_GE(src.stats().stream.counter_resets, 1u);
+}
+
+// Reconnect by hotplug: after an unplug the source waits for the arrival notice instead of
+// polling, and the notice reconnects at once. backoff_min of a minute: without the notice the
+// device would not be reopened within the test's 10 s limit.
+TEST(FakeUsbHotplug, AnArrivalNoticeTriggersTheReconnect) {
+  const auto rec = knotstream::test::bundled_trajectory();
+  auto dev = make_device(rec);
+  dev->hotplug = true;
+  dev->absent_after_unplug = true;
+  dev->transfer_sizes = {333};
+  dev->unplug_at_bytes = {5000};
+  auto opts = fast_options();
+  opts.backoff_min = opts.backoff_max = opts.hotplug_backoff_max = std::chrono::minutes(1);
+  knotstream::test::recording_sink sink;
+  kd::device_source src(std::make_unique<fake_link>(dev), opts);
+  src.start(sink);
+  EXPECT_TRUE(src.hotplug());
+  ASSERT_TRUE(sink.wait_for([&] { return sink.count(kd::source_event_kind::disconnected) == 1; }));
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  {
+    std::lock_guard lock(dev->mutex);
+    EXPECT_EQ(dev->opens, 1);  // no polling while the device is away
+  }
+  dev->arrive(true);
+  const bool back = sink.wait_for([&] {
+    return sink.count(kd::source_event_kind::connected) == 2 && sink.frames.size() > 100;
+  });
+  src.stop();
+  ASSERT_TRUE(back) << "the arrival notice did not reconnect";
+  std::lock_guard lock(sink.mutex());
+  expect_consistent(sink, rec);
+  EXPECT_GT(sink.dropped_counters().size(), 30u);  // the unplug is an explicit gap
+  EXPECT_EQ(src.stats().arrivals, 1u);
+  std::lock_guard dlock(dev->mutex);
+  EXPECT_EQ(dev->opens, 2);
+  EXPECT_FALSE(dev->on_arrival) << "stop() must withdraw the arrival function";
+}
+
+// With hotplug the polling between notices slows down to hotplug_backoff_max (a safety net), and
+// an arrival restarts the backoff from backoff_min, so a device that needs a moment before it
+// can be opened (udev still applying its permissions) is reopened quickly.
+TEST(FakeUsbHotplug, PollsOnlySlowlyBetweenNoticesAndRetriesQuicklyAfterOne) {
+  const auto rec = knotstream::test::bundled_trajectory();
+  auto dev = make_device(rec);
+  dev->hotplug = true;
+  dev->absent_after_unplug = true;
+  dev->transfer_sizes = {333};
+  dev->unplug_at_bytes = {5000};
+  auto opts = fast_options();  // backoff 5 … 40 ms without hotplug
+  opts.hotplug_backoff_max = std::chrono::minutes(1);
+  knotstream::test::recording_sink sink;
+  kd::device_source src(std::make_unique<fake_link>(dev), opts);
+  src.start(sink);
+  ASSERT_TRUE(sink.wait_for([&] { return sink.count(kd::source_event_kind::disconnected) == 1; }));
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  int absent_opens = 0;
+  {
+    std::lock_guard lock(dev->mutex);
+    absent_opens = dev->opens_while_absent;
+    dev->failing_opens = 2;  // present, but the first two opens still fail
+  }
+  // Doubling from 5 ms: at most ~9 attempts in 1.5 s; polling capped at 40 ms would make ~37.
+  EXPECT_LE(absent_opens, 12);
+  EXPECT_GE(absent_opens, 1);
+  dev->arrive(true);
+  const bool back = sink.wait_for([&] { return sink.count(kd::source_event_kind::connected) == 2; });
+  src.stop();
+  ASSERT_TRUE(back);
+  std::lock_guard dlock(dev->mutex);
+  EXPECT_EQ(dev->failing_opens, 0);
+  EXPECT_GE(src.stats().arrivals, 1u);
+}
+
+// A link without arrival notices (hotplug unsupported or switched off): the source polls open()
+// with backoff and reconnects when the device is back, without any notice.
+TEST(FakeUsbHotplug, WithoutHotplugTheSourceFallsBackToPolling) {
+  const auto rec = knotstream::test::bundled_trajectory();
+  auto dev = make_device(rec);
+  dev->hotplug = false;
+  dev->absent_after_unplug = true;
+  dev->transfer_sizes = {333};
+  dev->unplug_at_bytes = {5000};
+  knotstream::test::recording_sink sink;
+  kd::device_source src(std::make_unique<fake_link>(dev), fast_options());
+  src.start(sink);
+  EXPECT_FALSE(src.hotplug());
+  ASSERT_TRUE(sink.wait_for([&] { return sink.count(kd::source_event_kind::disconnected) == 1; }));
+  bool polled = false;  // it polls: no sink event marks a repeated failure, so look at the fake
+  for (int i = 0; i < 1000 && !polled; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    std::lock_guard lock(dev->mutex);
+    polled = dev->opens_while_absent >= 3;
+  }
+  ASSERT_TRUE(polled);
+  dev->arrive(false);
+  const bool back = sink.wait_for([&] {
+    return sink.count(kd::source_event_kind::connected) == 2 && sink.frames.size() > 100;
+  });
+  src.stop();
+  ASSERT_TRUE(back);
+  std::lock_guard lock(sink.mutex());
+  expect_consistent(sink, rec);
+  EXPECT_EQ(src.stats().arrivals, 0u);
 }

@@ -30,6 +30,13 @@ TEST(SourceSpec, ParsesUsb) {
   EXPECT_EQ(s->usb.transfer_size, 65536);
   EXPECT_EQ(s->device.rate_hz, 1000);
   EXPECT_EQ(kd::describe_match(s->usb), "1d50:6188 serial SN-42");
+  EXPECT_TRUE(s->usb.hotplug);  // reconnect on hotplug arrivals unless told otherwise
+  auto polling = kd::parse_source_spec("usb:1d50:6188?hotplug=0");
+  ASSERT_TRUE(polling.ok()) << polling.err().message;
+  EXPECT_FALSE(polling->usb.hotplug);
+  auto bad = kd::parse_source_spec("usb:1d50:6188?hotplug=2");
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.err().message.find("hotplug=2 is outside 0-1"), std::string::npos) << bad.err().message;
 }
 
 TEST(SourceSpec, ParsesReplayAndBuildsIt) {

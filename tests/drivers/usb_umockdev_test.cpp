@@ -11,7 +11,11 @@
 #include <cerrno>
 #include <cstddef>
 #include <cstdlib>
+#include <cstdio>
 #include <cstring>
+#include <string>
+#include <thread>
+#include <vector>
 #include <deque>
 #include <mutex>
 
@@ -30,21 +34,27 @@ namespace {
 constexpr const char* k_usb_serial = "KS-USB-42";
 
 // Device 1d50:6188 with serial-number string 3, one configuration, interface 0 (vendor class) with
-// bulk IN 0x81 and bulk OUT 0x02 of 512 bytes: the layout docs/device.md §5 describes.
-constexpr const char* k_device = R"(P: /devices/usb1/1-1
-N: bus/usb/001/002
+// bulk IN 0x81 and bulk OUT 0x02 of 512 bytes: the layout docs/device.md §5 describes. Plugged
+// into port 1-1 of bus 1 with device number `devnum` (a re-plug gets a new number).
+std::string device_description(int devnum) {
+  char n[4];
+  std::snprintf(n, sizeof n, "%03d", devnum);
+  return std::string(R"(P: /devices/usb1/1-1
+N: bus/usb/001/)") + n + R"(
 E: SUBSYSTEM=usb
 E: DRIVER=usb
 E: BUSNUM=001
-E: DEVNUM=002
-E: DEVNAME=/dev/bus/usb/001/002
+E: DEVNUM=)" + n + R"(
+E: DEVNAME=/dev/bus/usb/001/)" + n + R"(
 E: DEVTYPE=usb_device
 A: bConfigurationValue=1\n
 A: busnum=1\n
-A: devnum=2\n
+A: devnum=)" + std::to_string(devnum) + R"(\n
 A: speed=480\n
 H: descriptors=1201000200000040501d88610001000003010902200001010080320904000002ff0000000705810200020007050202000200
 )";
+}
+constexpr const char* k_sysfs_path = "/sys/devices/usb1/1-1";
 
 /// The emulated device: the sim's device model behind two bulk endpoints. Called on umockdev's
 /// ioctl thread; the test thread only flips `unplugged` — everything under one mutex.
@@ -267,28 +277,43 @@ class usb_device_emulator {
 /// A umockdev testbed holding the emulated device.
 class testbed {
  public:
-  explicit testbed(usb_device_emulator& emu) {
+  explicit testbed(usb_device_emulator& emu) : emu_(emu) {
     bed_ = umockdev_testbed_new();
-    handler_ = umockdev_ioctl_base_new();
-    g_signal_connect_after(handler_, "handle-ioctl", G_CALLBACK(&usb_device_emulator::on_ioctl), &emu);
+    plug_in(2);
+  }
+  ~testbed() {
+    for (auto*& h : handlers_) g_clear_object(&h);
+    g_clear_object(&bed_);
+  }
+  /// Take the device out of sysfs and /dev with a "remove" uevent, as the kernel does on unplug.
+  void remove_device() {
+    umockdev_testbed_uevent(bed_, k_sysfs_path, "remove");
+    umockdev_testbed_remove_device(bed_, k_sysfs_path);
+  }
+  /// Plug the device (back) in with device number `devnum`; `announce`: send the "add" uevent
+  /// that udev (and libusb's hotplug monitor) listens to.
+  void plug_in(int devnum, bool announce = false) {
+    UMockdevIoctlBase* handler = umockdev_ioctl_base_new();
+    g_signal_connect_after(handler, "handle-ioctl", G_CALLBACK(&usb_device_emulator::on_ioctl), &emu_);
+    handlers_.push_back(handler);
     GError* error = nullptr;
-    if (!umockdev_testbed_attach_ioctl(bed_, "/dev/bus/usb/001/002", handler_, &error)) {
+    char node[32];
+    std::snprintf(node, sizeof node, "/dev/bus/usb/001/%03d", devnum);
+    if (!umockdev_testbed_attach_ioctl(bed_, node, handler, &error)) {
       ADD_FAILURE() << "attach_ioctl: " << (error ? error->message : "?");
       g_clear_error(&error);
     }
-    if (!umockdev_testbed_add_from_string(bed_, k_device, &error)) {
+    if (!umockdev_testbed_add_from_string(bed_, device_description(devnum).c_str(), &error)) {
       ADD_FAILURE() << "add device: " << (error ? error->message : "?");
       g_clear_error(&error);
     }
-  }
-  ~testbed() {
-    g_clear_object(&handler_);
-    g_clear_object(&bed_);
+    if (announce) umockdev_testbed_uevent(bed_, k_sysfs_path, "add");
   }
 
  private:
+  usb_device_emulator& emu_;
   UMockdevTestbed* bed_ = nullptr;
-  UMockdevIoctlBase* handler_ = nullptr;
+  std::vector<UMockdevIoctlBase*> handlers_;
 };
 
 knotstream::trajectory recording() { return knotstream::test::bundled_trajectory(); }
@@ -386,7 +411,7 @@ TEST(UsbUmockdev, FramesThroughTheBulkEndpointEqualTheRecording) {
   EXPECT_EQ(emu.reattaches(), 1u);     // and handed back on close
 }
 
-TEST(UsbUmockdev, UnplugIsSurvived) {
+TEST(UsbUmockdev, UnplugIsSurvivedByPolling) {
   const auto rec = recording();
   ks::device_config cfg;
   cfg.link_baud = 0;
@@ -394,6 +419,7 @@ TEST(UsbUmockdev, UnplugIsSurvived) {
   testbed bed(emu);
   kd::usb_options o;
   o.transfer_size = 777;
+  o.hotplug = false;  // the fallback where libusb has no hotplug
   knotstream::test::recording_sink sink;
   kd::device_source src(kd::make_usb_link(o), fast_options());
   src.start(sink);
@@ -421,4 +447,51 @@ TEST(UsbUmockdev, UnplugIsSurvived) {
   for (const auto& e : sink.events)
     claim_error |= e.kind == kd::source_event_kind::error && e.message.find("1d50:6188") != std::string::npos;
   EXPECT_TRUE(claim_error);
+  EXPECT_FALSE(src.hotplug());
+  EXPECT_EQ(src.stats().arrivals, 0u);
+}
+
+// Unplug → re-plug through libusb hotplug: the device leaves sysfs with a "remove" uevent and
+// comes back with a new device number and an "add" uevent, which libusb's udev monitor turns into
+// a LIBUSB_HOTPLUG_EVENT_DEVICE_ARRIVED. The reconnect waits a minute between polls, so only the
+// arrival can bring the device back within the test's limit.
+TEST(UsbUmockdev, ReplugIsFoundThroughHotplug) {
+  const auto rec = recording();
+  ks::device_config cfg;
+  cfg.link_baud = 0;
+  usb_device_emulator emu(ks::device_model(rec, cfg, {}));
+  testbed bed(emu);
+  kd::usb_options o;
+  o.transfer_size = 777;
+  auto opts = fast_options();
+  opts.backoff_min = opts.backoff_max = opts.hotplug_backoff_max = std::chrono::minutes(1);
+  knotstream::test::recording_sink sink;
+  kd::device_source src(kd::make_usb_link(o), opts);
+  src.start(sink);
+  ASSERT_TRUE(src.hotplug()) << "libusb reports no hotplug capability";
+  ASSERT_TRUE(sink.wait_for([&] { return sink.frames.size() >= 200; }));
+  emu.unplug(50);
+  bed.remove_device();
+  ASSERT_TRUE(sink.wait_for([&] { return sink.count(kd::source_event_kind::disconnected) >= 1; }));
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  emu.replug();
+  bed.plug_in(3, true);
+  std::size_t before = 0;
+  {
+    std::lock_guard lock(sink.mutex());
+    before = sink.frames.size();
+  }
+  const bool resumed = sink.wait_for(
+      [&] { return sink.count(kd::source_event_kind::connected) >= 2 && sink.frames.size() >= before + 200; },
+      std::chrono::seconds(20));
+  src.stop();
+  std::lock_guard lock(sink.mutex());
+  if (!resumed)
+    for (const auto& e : sink.events) ADD_FAILURE() << kd::event_name(e.kind) << ": " << e.message;
+  ASSERT_TRUE(resumed);
+  expect_frames_equal_recording(sink, rec);
+  const auto dropped = sink.dropped_counters();
+  EXPECT_GE(dropped.size(), 50u);
+  EXPECT_EQ(sink.frames.size() + dropped.size(), sink.frames.back().counter - sink.frames.front().counter + 1);
+  EXPECT_GE(src.stats().arrivals, 1u);
 }

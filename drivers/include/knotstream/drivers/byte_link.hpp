@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <span>
 #include <string>
 
@@ -32,6 +33,17 @@ class byte_link {
   [[nodiscard]] virtual std::uint32_t baud() const = 0;
   /// "serial /dev/ttyUSB0 @ 921600 baud", "usb 1d50:6188", ...
   [[nodiscard]] virtual std::string describe() const = 0;
+  /// Device-arrival notices (USB hotplug). From now on `on_arrival` is called, on a thread of the
+  /// link's (libusb's event thread), whenever a device this link would open appears; it must be
+  /// quick, must not block and must not throw: it only wakes the reconnect logic, which then
+  /// calls open() on its own thread. An empty function stops the notices: once that call
+  /// returns, the previous function is never called again. Returns true when the link delivers
+  /// notices; false (the default, and where hotplug is unsupported) when the owner must poll
+  /// open() with backoff. Not called concurrently with the other members.
+  virtual bool watch_arrivals(std::function<void()> on_arrival) {
+    (void)on_arrival;
+    return false;
+  }
 };
 
 }  // namespace knotstream::drivers

@@ -4,6 +4,9 @@
 /// opens the link, identifies the device, checks the link budget, sets the rate, starts the
 /// stream, decodes frames and reconnects with exponential backoff when the link goes away; the
 /// decoder keeps its counter across reconnects, so a gap becomes an explicit dropped range.
+/// When the link delivers device-arrival notices (USB hotplug, byte_link::watch_arrivals) an
+/// arrival wakes the reconnect at once and the polling between arrivals slows down to
+/// hotplug_backoff_max; otherwise it polls open() with backoff_min…backoff_max.
 
 #include <atomic>
 #include <chrono>
@@ -28,6 +31,9 @@ struct device_options {
   std::chrono::milliseconds read_timeout{50};          ///< bounds how long stop() waits
   std::chrono::milliseconds stall_timeout{2000};       ///< no byte for this long while streaming:
                                                        ///< the session restarts (reopen + handshake)
+  std::chrono::milliseconds hotplug_backoff_max{10000};  ///< with arrival notices (USB hotplug): the
+                                                       ///< longest wait between reopens; an arrival
+                                                       ///< cuts any wait short
 };
 
 class device_source final : public frame_source {
@@ -43,6 +49,9 @@ class device_source final : public frame_source {
 
   /// The identity of the device last connected, if any. Thread-safe.
   [[nodiscard]] std::optional<packets::identity> identity() const;
+  /// True when the link delivers device-arrival notices (USB hotplug) and reconnects wait for
+  /// them; false when it polls open() with backoff. Valid after start().
+  [[nodiscard]] bool hotplug() const { return hotplug_.load(); }
   /// True when the source gave up for good (a configuration the link cannot carry, a rate the
   /// device refuses): the last error event says why. Thread-safe.
   [[nodiscard]] bool failed() const { return failed_.load(); }
@@ -55,13 +64,15 @@ class device_source final : public frame_source {
   };
   class handler;
   enum class session_end { stop, reconnect, fatal };
+  enum class wake { timeout, arrival, stop };
 
   void run();
   session_end session();
   result<reply> transact(packets::msg_id command, std::uint16_t arg, const char* what);
   bool pump(std::chrono::milliseconds timeout, std::string& why);
   void emit(source_event_kind kind, std::string message);
-  bool wait_backoff(std::chrono::milliseconds d);
+  wake wait_backoff(std::chrono::milliseconds d);
+  void on_arrival();
   void publish_stats();
 
   std::unique_ptr<byte_link> link_;
@@ -71,8 +82,10 @@ class device_source final : public frame_source {
   std::thread thread_;
   std::atomic<bool> stop_{false};
   std::atomic<bool> failed_{false};
+  std::atomic<bool> hotplug_{false};
   std::mutex wait_mutex_;
   std::condition_variable wait_cv_;
+  bool arrived_ = false;  // guarded by wait_mutex_: an arrival notice not yet acted on
 
   // Owned by the thread.
   packets::stream_decoder decoder_;

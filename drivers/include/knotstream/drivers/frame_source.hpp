@@ -48,6 +48,7 @@ struct source_stats {
   std::uint64_t connects = 0;
   std::uint64_t disconnects = 0;
   std::uint64_t errors = 0;
+  std::uint64_t arrivals = 0;       ///< device-arrival notices (USB hotplug) that woke a reconnect
 };
 
 /// A producer of frames with its own thread.

@@ -4,11 +4,13 @@
 ///
 ///   serial:/dev/ttyUSB0?baud=921600&rate=240
 ///   usb:1d50:6188?rate=1000&transfers=4          usb:1d50:6188/SERIAL123
-///   replay:/data/walk.c3d?rate=1000&loop=1&paced=0
+///   replay:/data/walk.c3d?rate=1000&loop=1&paced=0      replay:/spool/session.ksr?paced=0
 ///
 /// Options: serial — baud (default 921600), rate; usb — rate, transfers, transfer_size,
-/// interface; replay — rate (0: the recording's), loop (0/1), paced (0/1). `rate` of a device is
-/// the rate to set (60…1000; absent: keep the device's).
+/// interface, hotplug (0/1, default 1: reconnect on libusb hotplug arrivals where supported, else
+/// poll); replay — rate (0: the recording's), loop (0/1), paced (0/1). `rate` of a device is the
+/// rate to set (60…1000; absent: keep the device's). A replay FILE is a C3D, TRC or knotstream
+/// recording (.ksr), recognised by its content.
 
 #include <filesystem>
 #include <memory>

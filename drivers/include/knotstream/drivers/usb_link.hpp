@@ -2,8 +2,10 @@
 /// \file
 /// usb_link: a byte_link over libusb-1.0 bulk endpoints — matched by VID:PID (and optionally the
 /// serial number), kernel driver auto-detached, the interface claimed, several bulk-IN transfers
-/// kept in flight on the link's own libusb event thread. An unplug reads as "gone"; device_source
-/// polls for the device to come back (reopen with backoff).
+/// kept in flight on the link's own libusb event thread. An unplug reads as "gone". Where libusb
+/// has hotplug (LIBUSB_CAP_HAS_HOTPLUG) the link registers for arrivals of its VID:PID and tells
+/// device_source (byte_link::watch_arrivals), which reopens at once; elsewhere, or with
+/// usb_options::hotplug off, device_source polls for the device (reopen with backoff).
 
 #include <cstdint>
 #include <memory>
@@ -20,6 +22,8 @@ struct usb_options {
   int interface_number = 0;
   int transfers_in_flight = 4;         ///< bulk-IN transfers submitted at once
   int transfer_size = 16384;           ///< bytes per bulk-IN transfer
+  bool hotplug = true;                 ///< reconnect on libusb hotplug arrivals where libusb supports
+                                       ///< them (false: poll for the device with backoff)
 };
 
 /// A USB byte_link. Throws std::runtime_error when libusb cannot be initialised at all.
