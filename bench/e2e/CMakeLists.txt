@@ -1,0 +1,33 @@
+# e2e_bench: the whole product under load (docs/performance.md). Not a Google Benchmark program:
+# it starts knotstreamd as a process, replays a recording built from the corpus, connects N
+# in-process clients over loopback and writes a JSON result and SVG plots. run_e2e.sh drives it.
+if(NOT (TARGET knotstreamd AND TARGET knotstream_client_samples AND TARGET knotstream_formats))
+  return()
+endif()
+
+add_executable(e2e_bench
+  e2e_main.cpp
+  daemon_process.cpp
+  e2e_client.cpp
+  report.cpp
+  tiled_recording.cpp
+)
+knotstream_target_defaults(e2e_bench)
+target_link_libraries(e2e_bench PRIVATE
+  knotstream::client knotstream::client_samples knotstream::codec knotstream::formats
+  CLI11::CLI11 nlohmann_json::nlohmann_json Boost::headers)
+target_compile_definitions(e2e_bench PRIVATE
+  KNOTSTREAM_DEFAULT_CORPUS_DIR="${KNOTSTREAM_CORPUS_DIR}"
+  KNOTSTREAMD_DEFAULT_PATH="$<TARGET_FILE:knotstreamd>")
+add_dependencies(e2e_bench knotstreamd)
+
+# One cheap smoke run (3 s of the gait scenario): it completes, every client decoded frames, and no
+# sample is outside the error bound. The figures themselves are not asserted (docs/performance.md).
+if(KNOTSTREAM_BUILD_TESTS)
+  add_test(NAME e2e.gait_smoke
+           COMMAND e2e_bench --scenario gait --duration 3 --warmup 1
+                   --out ${CMAKE_CURRENT_BINARY_DIR}/smoke --check)
+  set_tests_properties(e2e.gait_smoke PROPERTIES
+    TIMEOUT 90 LABELS "e2e;smoke"
+    ENVIRONMENT "KNOTSTREAM_CORPUS_DIR=${KNOTSTREAM_CORPUS_DIR}")
+endif()
