@@ -3,6 +3,7 @@
 add_library(knotstream_codec
   src/compress.cpp
   src/descriptor.cpp
+  src/natural_encoder.cpp
   src/offline.cpp
   src/stream_decoder.cpp
   src/stream_encoder.cpp

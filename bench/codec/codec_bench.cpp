@@ -1,5 +1,6 @@
-// Encode and decode throughput of the stream codec over the corpus (22 distinct recordings), in
-// marker-samples per second (frames × markers, the raw slots). Run: build/.../bench/codec/codec_bench
+// Encode and decode throughput of the stream codec, and encode of the offline file formats, over
+// the corpus (22 distinct recordings), in marker-samples per second (frames × markers, the raw
+// slots). Run: build/.../bench/codec/codec_bench
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -87,5 +88,26 @@ void BM_OfflineGreedy(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations() * slots());
 }
 BENCHMARK(BM_OfflineGreedy)->Arg(10)->Arg(50)->Unit(benchmark::kMillisecond);
+
+// The offline file formats (the greedy or the sync baseline on the grid, proof, range coding),
+// whole recordings: arg 0 = bound in mm×10, arg 1 = 1 offline / 2 sync.
+void BM_OfflineFormatEncode(benchmark::State& state) {
+  codec::compress_options o;
+  o.config.error_bound_mm = double(state.range(0)) / 10.0;
+  o.mode = codec::compress_mode(state.range(1));
+  if (corpus().empty()) state.SkipWithError("corpus not found");
+  std::size_t bytes = 0;
+  for (auto _ : state) {
+    bytes = 0;
+    for (const auto& t : corpus()) {
+      auto s = codec::compress_trajectory(t, o);
+      bytes += codec::encoded_bytes(*s);
+      benchmark::DoNotOptimize(s);
+    }
+  }
+  state.SetItemsProcessed(state.iterations() * slots());
+  state.counters["bytes"] = double(bytes);
+}
+BENCHMARK(BM_OfflineFormatEncode)->Args({10, 1})->Args({50, 1})->Args({10, 2})->Args({50, 2})->Unit(benchmark::kMillisecond);
 
 }  // namespace

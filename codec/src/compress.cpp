@@ -2,11 +2,14 @@
 #include <cmath>
 
 #include "knotstream/codec/compress.hpp"
+#include "knotstream/codec/natural_spline.hpp"
 #include "knotstream/codec/stream_decoder.hpp"
+#include "natural_encoder.hpp"
 
 namespace knotstream::codec {
 
 result<encoded_stream> compress_trajectory(const trajectory& t, const compress_options& options) {
+  if (options.mode != compress_mode::stream) return detail::compress_natural(t, options);
   encoder_config cfg = options.config;
   cfg.channel_count = std::uint32_t(t.marker_count());
   cfg.rate_hz = t.rate_hz;
@@ -64,11 +67,16 @@ result<trajectory> decompress_stream(const encoded_stream& s, std::size_t frames
   t.resize(frames);
   for (std::size_t c = 0; c < d.channel_count; ++c) {
     for (const auto& run : dec->runs(c)) {
+      // Segment by segment, exactly as evaluate_run does it (without its search).
       const auto& k = run.knots;
+      const auto& M = run.moments_mm_per_frame2;
       for (std::size_t i = 0; i + 1 < k.size(); ++i) {
         for (std::int64_t f = k[i].frame; f < k[i + 1].frame; ++f) {
           if (f < 0 || std::size_t(f) >= frames) continue;
-          t.positions_mm[t.index(std::size_t(f), c)] = hermite_eval(k[i], k[i + 1], double(f - k[i].frame));
+          t.positions_mm[t.index(std::size_t(f), c)] =
+              M.empty() ? hermite_eval(k[i], k[i + 1], double(f - k[i].frame))
+                        : natural_eval(k[i].frame, k[i + 1].frame, k[i].position_mm, k[i + 1].position_mm, M[i],
+                                       M[i + 1], double(f));
           t.valid[t.index(std::size_t(f), c)] = 1;
         }
       }

@@ -27,7 +27,9 @@ std::uint64_t get_u(std::span<const std::uint8_t> b, std::size_t at, int n) {
 
 result<void> validate(const codec_descriptor& d) {
   if (d.version != k_codec_version) return make_error("unsupported codec version " + std::to_string(d.version));
-  if (d.kind != spline_kind::hermite_stream) return make_error("unknown spline kind");
+  if (d.kind != spline_kind::hermite_stream && !is_natural(d.kind)) return make_error("unknown spline kind");
+  if (is_natural(d.kind) && (d.tangent_divisor != 1 || d.max_latency_frames != 0 || d.batch_frames != 1))
+    return make_error("offline kinds have tangent divisor 1, latency 0 and batch length 1");
   if (!(std::isfinite(d.error_bound_mm) && d.error_bound_mm >= 1e-6 && d.error_bound_mm <= 1e6))
     return make_error("error bound must be within [1e-6, 1e6] mm");
   if (!(std::isfinite(d.position_step_mm) && d.position_step_mm > 0 &&
@@ -69,7 +71,7 @@ result<codec_descriptor> parse_descriptor(std::span<const std::uint8_t> b) {
   d.version = b[4];
   if (d.version != k_codec_version) return make_error("unsupported codec version", 4);
   d.kind = spline_kind(b[5]);
-  if (d.kind != spline_kind::hermite_stream) return make_error("unknown spline kind", 5);
+  if (d.kind != spline_kind::hermite_stream && !is_natural(d.kind)) return make_error("unknown spline kind", 5);
   if (b[6] != 0 || b[7] != 0) return make_error("reserved bytes must be zero", 6);
   d.error_bound_mm = std::bit_cast<double>(get_u(b, 8, 8));
   d.position_step_mm = std::bit_cast<double>(get_u(b, 16, 8));

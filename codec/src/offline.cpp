@@ -6,45 +6,23 @@
 #include <cmath>
 #include <queue>
 
+#include "knotstream/codec/natural_spline.hpp"
 #include "knotstream/codec/offline.hpp"
 
 namespace knotstream::codec {
 namespace {
 
-// Second derivatives of the natural spline through (x[i], y[i]); Thomas algorithm, 3 axes at once.
-void solve_moments(const std::vector<std::int64_t>& x, const std::vector<vec3>& y, std::vector<vec3>& m,
-                   std::vector<double>& cp, std::vector<vec3>& dp) {
-  const std::size_t n = x.size();
-  m.assign(n, vec3{});
-  if (n < 3) return;
-  cp.assign(n, 0.0);
-  dp.assign(n, vec3{});
-  // Interior rows i = 1..n-2: h0 M[i-1] + 2(h0+h1) M[i] + h1 M[i+1] = 6((y[i+1]-y[i])/h1 - (y[i]-y[i-1])/h0)
-  for (std::size_t i = 1; i + 1 < n; ++i) {
-    const double h0 = double(x[i] - x[i - 1]), h1 = double(x[i + 1] - x[i]);
-    const vec3 r = 6.0 * ((1.0 / h1) * (y[i + 1] - y[i]) - (1.0 / h0) * (y[i] - y[i - 1]));
-    const double b = 2.0 * (h0 + h1);
-    const double a = i > 1 ? h0 : 0.0;
-    const double denom = b - a * cp[i - 1];
-    cp[i] = h1 / denom;
-    const vec3 prev = i > 1 ? dp[i - 1] : vec3{};
-    dp[i] = (1.0 / denom) * (r - a * prev);
-  }
-  m[n - 2] = dp[n - 2];
-  for (std::size_t i = n - 2; i-- > 1;) m[i] = dp[i] - cp[i] * m[i + 1];
-}
-
-vec3 eval_segment(std::int64_t xa, std::int64_t xb, const vec3& ya, const vec3& yb, const vec3& ma,
-                  const vec3& mb, std::int64_t f) {
-  const double h = double(xb - xa);
-  const double A = double(xb - f) / h, B = double(f - xa) / h;
-  const double ca = (A * A * A - A) * h * h / 6.0, cb = (B * B * B - B) * h * h / 6.0;
-  return A * ya + B * yb + ca * ma + cb * mb;
+// A knot's value: the sample itself (the paper), or rounded to the grid of `step` mm (the offline
+// and sync file formats: the greedy then measures the spline through the rounded values).
+vec3 knot_value(const vec3& y, double step) {
+  if (step == 0) return y;
+  return {std::nearbyint(y.x / step) * step, std::nearbyint(y.y / step) * step, std::nearbyint(y.z / step) * step};
 }
 
 // Greedy over one run; `samples[i]` is frame i of the run.
 struct run_state {
   std::span<const vec3> s;
+  double step = 0;
   std::vector<std::int64_t> k;  // knot sample indices
   std::vector<vec3> y, m;
   std::vector<double> seg_err;      // per segment max error
@@ -56,7 +34,7 @@ struct run_state {
     double best = -1;
     std::int64_t arg = -1;
     for (std::int64_t f = k[i] + 1; f < k[i + 1]; ++f) {
-      const double e = distance(eval_segment(k[i], k[i + 1], y[i], y[i + 1], m[i], m[i + 1], f), s[std::size_t(f)]);
+      const double e = distance(natural_eval(k[i], k[i + 1], y[i], y[i + 1], m[i], m[i + 1], double(f)), s[std::size_t(f)]);
       if (e > best) {
         best = e;
         arg = f;
@@ -69,8 +47,8 @@ struct run_state {
     const auto n = std::int64_t(s.size());
     k = n == 1 ? std::vector<std::int64_t>{0} : std::vector<std::int64_t>{0, n - 1};
     y.clear();
-    for (auto i : k) y.push_back(s[std::size_t(i)]);
-    solve_moments(k, y, m, cp, dp);
+    for (auto i : k) y.push_back(knot_value(s[std::size_t(i)], step));
+    natural_moments(k, y, m, cp, dp);
     seg_err.assign(k.size() > 1 ? k.size() - 1 : 0, -1);
     seg_arg.assign(seg_err.size(), -1);
     for (std::size_t i = 0; i < seg_err.size(); ++i) eval_seg(i);
@@ -79,10 +57,10 @@ struct run_state {
   void insert(std::size_t i, std::int64_t f) {
     const std::vector<vec3> old_m = m;
     k.insert(k.begin() + std::ptrdiff_t(i) + 1, f);
-    y.insert(y.begin() + std::ptrdiff_t(i) + 1, s[std::size_t(f)]);
+    y.insert(y.begin() + std::ptrdiff_t(i) + 1, knot_value(s[std::size_t(f)], step));
     seg_err.insert(seg_err.begin() + std::ptrdiff_t(i) + 1, -1);
     seg_arg.insert(seg_arg.begin() + std::ptrdiff_t(i) + 1, -1);
-    solve_moments(k, y, m, cp, dp);
+    natural_moments(k, y, m, cp, dp);
     for (std::size_t j = 0; j + 1 < k.size(); ++j) {
       // Old index of knot j: j for j <= i, j - 1 for j > i + 1; knot i + 1 is new.
       auto old_index = [&](std::size_t q) -> std::ptrdiff_t {
@@ -108,12 +86,19 @@ struct run_state {
   }
 };
 
-// Runs of valid samples of channel c: [begin, end) frame ranges.
-std::vector<std::pair<std::size_t, std::size_t>> runs_of(const trajectory& t, std::size_t c) {
+// Runs of valid samples of channel c: [begin, end) frame ranges. With a grid, samples beyond its
+// range (2^44 steps, where int64 grid values and their rounding stop being exact) count as missing.
+std::vector<std::pair<std::size_t, std::size_t>> runs_of(const trajectory& t, std::size_t c, double step) {
   std::vector<std::pair<std::size_t, std::size_t>> r;
+  const double lim = step * double(k_max_grid_units);
+  auto ok = [&](std::size_t q) {
+    if (!t.is_valid(q, c)) return false;
+    const vec3& p = t.at(q, c);
+    if (!p.finite()) return false;
+    return step == 0 || (std::fabs(p.x) < lim && std::fabs(p.y) < lim && std::fabs(p.z) < lim);
+  };
   std::size_t f = 0;
   while (f < t.frames) {
-    auto ok = [&](std::size_t q) { return t.is_valid(q, c) && t.at(q, c).finite(); };
     if (!ok(f)) {
       ++f;
       continue;
@@ -126,25 +111,35 @@ std::vector<std::pair<std::size_t, std::size_t>> runs_of(const trajectory& t, st
   return r;
 }
 
+// Largest error of a run reconstructed from its knots (run-local frames) with values on the grid.
+double run_error(std::span<const vec3> samples, const std::vector<std::int64_t>& k, double step) {
+  std::vector<vec3> vals;
+  for (auto i : k) vals.push_back(knot_value(samples[std::size_t(i)], step));
+  const auto rec = natural_spline_samples(k, vals);
+  double e = 0;
+  for (std::size_t i = 0; i < rec.size(); ++i) e = std::max(e, distance(rec[i], samples[i]));
+  return e;
+}
+
 }  // namespace
 
 std::vector<vec3> natural_spline_samples(std::span<const std::int64_t> frames, std::span<const vec3> values) {
   std::vector<vec3> out;
   if (frames.empty()) return out;
   if (frames.size() == 1) return {values[0]};
-  std::vector<std::int64_t> x(frames.begin(), frames.end());
-  std::vector<vec3> y(values.begin(), values.end()), m, dp;
+  std::vector<vec3> m, dp;
   std::vector<double> cp;
-  solve_moments(x, y, m, cp, dp);
-  for (std::size_t i = 0; i + 1 < x.size(); ++i)
-    for (std::int64_t f = x[i]; f < x[i + 1]; ++f) out.push_back(eval_segment(x[i], x[i + 1], y[i], y[i + 1], m[i], m[i + 1], f));
-  out.push_back(y.back());
+  natural_moments(frames, values, m, cp, dp);
+  for (std::size_t i = 0; i + 1 < frames.size(); ++i)
+    for (std::int64_t f = frames[i]; f < frames[i + 1]; ++f)
+      out.push_back(natural_eval(frames[i], frames[i + 1], values[i], values[i + 1], m[i], m[i + 1], double(f)));
+  out.push_back(values.back());
   return out;
 }
 
-std::vector<std::int64_t> resample_run(std::span<const vec3> samples, double bound) {
+std::vector<std::int64_t> resample_run(std::span<const vec3> samples, double bound, double step) {
   if (samples.empty()) return {};
-  run_state r{samples, {}, {}, {}, {}, {}, {}, {}};
+  run_state r{samples, step, {}, {}, {}, {}, {}, {}, {}};
   r.init();
   for (;;) {
     const std::size_t w = r.worst();
@@ -154,24 +149,39 @@ std::vector<std::int64_t> resample_run(std::span<const vec3> samples, double bou
   return r.k;
 }
 
-offline_result resample_offline(const trajectory& t, double bound) {
+std::vector<std::int64_t> remove_redundant_knots(std::span<const vec3> samples, std::vector<std::int64_t> k,
+                                                 double bound, double step) {
+  for (;;) {
+    double best = 0;
+    std::size_t at = 0;
+    std::vector<std::int64_t> q;
+    for (std::size_t i = 1; i + 1 < k.size(); ++i) {
+      q = k;
+      q.erase(q.begin() + std::ptrdiff_t(i));
+      const double e = run_error(samples, q, step);
+      if (e <= bound && (at == 0 || e < best)) {
+        best = e;
+        at = i;
+      }
+    }
+    if (at == 0) return k;
+    k.erase(k.begin() + std::ptrdiff_t(at));
+  }
+}
+
+offline_result resample_offline(const trajectory& t, double bound, double step) {
   offline_result res;
+  res.step_mm = step;
   std::vector<vec3> buf;
   for (std::size_t c = 0; c < t.marker_count(); ++c) {
-    for (auto [b, e] : runs_of(t, c)) {
+    for (auto [b, e] : runs_of(t, c, step)) {
       buf.clear();
       for (std::size_t f = b; f < e; ++f) buf.push_back(t.at(f, c));
-      auto k = resample_run(buf, bound);
-      std::vector<std::int64_t> frames;
-      std::vector<vec3> vals;
-      for (auto i : k) {
-        frames.push_back(std::int64_t(b) + i);
-        vals.push_back(buf[std::size_t(i)]);
-      }
-      const auto rec = natural_spline_samples(k, vals);
-      for (std::size_t i = 0; i < rec.size(); ++i) res.max_error_mm = std::max(res.max_error_mm, distance(rec[i], buf[i]));
-      res.total_knots += frames.size();
-      res.runs.push_back({c, std::move(frames)});
+      auto k = resample_run(buf, bound, step);
+      res.max_error_mm = std::max(res.max_error_mm, run_error(buf, k, step));
+      for (auto& i : k) i += std::int64_t(b);
+      res.total_knots += k.size();
+      res.runs.push_back({c, std::move(k)});
     }
   }
   const double n = double(t.marker_count());
@@ -179,9 +189,10 @@ offline_result resample_offline(const trajectory& t, double bound) {
   return res;
 }
 
-sync_result resample_sync(const trajectory& t, double bound) {
+sync_result resample_sync(const trajectory& t, double bound, double step) {
   // One run_state per marker run; a key frame inserts a knot into every run containing it.
   struct owned {
+    std::size_t channel;
     std::size_t begin;
     std::vector<vec3> samples;
     run_state st;
@@ -189,8 +200,8 @@ sync_result resample_sync(const trajectory& t, double bound) {
   std::vector<owned> runs;
   std::vector<std::uint8_t> key(t.frames, 0);
   for (std::size_t c = 0; c < t.marker_count(); ++c)
-    for (auto [b, e] : runs_of(t, c)) {
-      owned o{b, {}, {}};
+    for (auto [b, e] : runs_of(t, c, step)) {
+      owned o{c, b, {}, {}};
       for (std::size_t f = b; f < e; ++f) o.samples.push_back(t.at(f, c));
       runs.push_back(std::move(o));
       key[b] = 1;
@@ -201,13 +212,14 @@ sync_result resample_sync(const trajectory& t, double bound) {
   for (std::size_t r = 0; r < runs.size(); ++r) {
     auto& o = runs[r];
     o.st.s = o.samples;
+    o.st.step = step;
     std::vector<std::int64_t> k;
     for (std::size_t f = o.begin; f < o.begin + o.samples.size(); ++f)
       if (key[f]) k.push_back(std::int64_t(f - o.begin));
     o.st.k = k;
     o.st.y.clear();
-    for (auto i : k) o.st.y.push_back(o.samples[std::size_t(i)]);
-    solve_moments(o.st.k, o.st.y, o.st.m, o.st.cp, o.st.dp);
+    for (auto i : k) o.st.y.push_back(knot_value(o.samples[std::size_t(i)], step));
+    natural_moments(o.st.k, o.st.y, o.st.m, o.st.cp, o.st.dp);
     o.st.seg_err.assign(k.size() > 1 ? k.size() - 1 : 0, -1);
     o.st.seg_arg.assign(o.st.seg_err.size(), -1);
     for (std::size_t i = 0; i < o.st.seg_err.size(); ++i) o.st.eval_seg(i);
@@ -238,27 +250,29 @@ sync_result resample_sync(const trajectory& t, double bound) {
     }
   }
   sync_result res;
+  res.step_mm = step;
   for (std::size_t f = 0; f < t.frames; ++f)
     if (key[f]) res.key_frames.push_back(std::int64_t(f));
   for (auto& o : runs) {
-    std::vector<vec3> vals;
-    for (auto i : o.st.k) vals.push_back(o.samples[std::size_t(i)]);
-    const auto rec = natural_spline_samples(o.st.k, vals);
-    for (std::size_t i = 0; i < rec.size(); ++i) res.max_error_mm = std::max(res.max_error_mm, distance(rec[i], o.samples[i]));
+    res.max_error_mm = std::max(res.max_error_mm, run_error(o.samples, o.st.k, step));
+    std::vector<std::int64_t> k = o.st.k;
+    for (auto& i : k) i += std::int64_t(o.begin);
+    res.total_knots += k.size();
+    res.runs.push_back({o.channel, std::move(k)});
   }
   res.paper_cr = res.key_frames.empty() ? 0 : double(t.frames) / double(res.key_frames.size());
   return res;
 }
 
-trajectory reconstruct_offline(const trajectory& original, const offline_result& r) {
+trajectory reconstruct_offline(const trajectory& original, std::span<const offline_run> runs, double step) {
   trajectory t;
   t.rate_hz = original.rate_hz;
   t.first_frame = original.first_frame;
   t.labels = original.labels;
   t.resize(original.frames);
-  for (const auto& run : r.runs) {
+  for (const auto& run : runs) {
     std::vector<vec3> vals;
-    for (auto f : run.knot_frames) vals.push_back(original.at(std::size_t(f), run.channel));
+    for (auto f : run.knot_frames) vals.push_back(knot_value(original.at(std::size_t(f), run.channel), step));
     std::vector<std::int64_t> local;
     for (auto f : run.knot_frames) local.push_back(f - run.knot_frames.front());
     const auto rec = natural_spline_samples(local, vals);
@@ -269,6 +283,10 @@ trajectory reconstruct_offline(const trajectory& original, const offline_result&
     }
   }
   return t;
+}
+
+trajectory reconstruct_offline(const trajectory& original, const offline_result& r) {
+  return reconstruct_offline(original, r.runs, r.step_mm);
 }
 
 }  // namespace knotstream::codec

@@ -9,7 +9,6 @@
 // bytes (the decoder reads zeros past the end).
 
 #include <array>
-#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <span>
@@ -27,26 +26,12 @@ struct bit_model {
   std::uint16_t p = k_prob_one / 2;
 };
 
-#ifdef KNOTSTREAM_CODEC_COST
-// Development aid: estimated bits per syntax category (not built by default).
-inline double g_cost[16];
-inline int g_cat = 0;
-#define KS_COST(p, b) (g_cost[g_cat] += -std::log2((b) ? 1.0 - double(p) / 4096.0 : double(p) / 4096.0))
-#define KS_COST_DIRECT() (g_cost[g_cat] += 1.0)
-#define KS_CAT(c) (g_cat = (c))
-#else
-#define KS_COST(p, b) ((void)0)
-#define KS_COST_DIRECT() ((void)0)
-#define KS_CAT(c) ((void)0)
-#endif
-
 class rc_encoder {
  public:
   static constexpr bool encoding = true;
   explicit rc_encoder(std::vector<std::uint8_t>& out) : out_(out) {}
 
   void bit(bit_model& m, unsigned& b) {
-    KS_COST(m.p, b);
     const std::uint32_t bound = (range_ >> k_prob_bits) * m.p;
     if (b == 0) {
       range_ = bound;
@@ -59,7 +44,6 @@ class rc_encoder {
     normalize();
   }
   void direct(unsigned& b) {
-    KS_COST_DIRECT();
     range_ >>= 1;
     if (b) low_ += range_;
     normalize();

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "knotstream/codec/stream_decoder.hpp"
+#include "natural_format.hpp"
 #include "stream_format.hpp"
 
 namespace knotstream::codec {
@@ -17,6 +18,11 @@ struct stream_decoder::impl {
   std::int64_t expected = 0;
   std::int64_t through = -1;
   std::vector<detail::event> evs;
+  // Offline kinds: channels decoded so far and the recording's frame count (from the payloads).
+  std::size_t natural_channels = 0;
+  std::uint64_t natural_frames = 0;
+
+  result<std::uint32_t> decode_natural(std::span<const std::uint8_t> in);
 
   void add_knot(std::size_t c, const detail::event& e) {
     runs[c].back().knots.push_back(detail::dequantise(e.frame, e.p, e.v, qp, qv));
@@ -50,6 +56,7 @@ const codec_descriptor& stream_decoder::descriptor() const { return impl_->d; }
 
 result<void> stream_decoder::apply_sync(std::span<const std::uint8_t> in) {
   impl& m = *impl_;
+  if (is_natural(m.d.kind)) return make_error("sync point: offline kinds have none", 0);
   std::size_t pos = 0;
   if (in.empty() || in[0] != k_codec_version) return make_error("sync point: unsupported version", 0);
   pos = 1;
@@ -96,7 +103,7 @@ result<void> stream_decoder::apply_sync(std::span<const std::uint8_t> in) {
       const bool continues = !rs.empty() && !rs.back().closed && rs.back().knots.back().frame == k.frame;
       if (!continues) {
         if (!rs.empty()) rs.back().closed = true;
-        rs.push_back({{k}, false});
+        rs.push_back({{k}, false, {}});
       }
     } else if (!rs.empty()) {
       rs.back().closed = true;
@@ -109,8 +116,51 @@ result<void> stream_decoder::apply_sync(std::span<const std::uint8_t> in) {
   return {};
 }
 
+result<std::uint32_t> stream_decoder::impl::decode_natural(std::span<const std::uint8_t> in) {
+  std::size_t pos = 0;
+  std::uint64_t frames = 0, first = 0, count = 0;
+  if (!detail::get_varint(in, pos, frames) || frames < 1 || frames > detail::k_natural_max_frames)
+    return make_error("offline payload: bad frame count", 0);
+  if (natural_channels != 0 && frames != natural_frames)
+    return make_error("offline payload: frame count differs from the previous payload's", 0);
+  const std::size_t at = pos;
+  if (!detail::get_varint(in, pos, first) || first != natural_channels)
+    return make_error("offline payload: channels out of order", at);
+  if (!detail::get_varint(in, pos, count) || count < 1 || count > st.size() - natural_channels)
+    return make_error("offline payload: bad channel count", pos);
+  const bool sync_kind = d.kind == spline_kind::natural_cubic_sync;
+  detail::rc_decoder rc(in.subspan(pos));
+  detail::natural_models nm;
+  std::size_t budget = detail::k_natural_knots_base + detail::k_natural_knots_per_byte * in.size();
+  std::vector<std::int64_t> keys;
+  if (sync_kind && !detail::code_keys(rc, nm, frames, keys, budget))
+    return make_error("offline payload: malformed key frames", pos);
+  std::uint32_t knots = 0;
+  std::vector<detail::natural_run> nr;
+  for (std::size_t c = natural_channels; c < natural_channels + count; ++c) {
+    nr.clear();
+    if (!detail::code_natural_channel(rc, nm, sync_kind, keys, frames, nr, budget))
+      return make_error("offline payload: malformed runs for channel " + std::to_string(c), pos);
+    for (const auto& r : nr) {
+      runs[c].push_back(detail::make_natural_run(r, qp));
+      knots += std::uint32_t(r.frames.size());
+    }
+  }
+  natural_frames = frames;
+  natural_channels += std::size_t(count);
+  if (natural_channels == st.size()) {
+    through = std::int64_t(frames) - 1;
+    expected = std::int64_t(frames);
+  }
+  return knots;
+}
+
 result<std::uint32_t> stream_decoder::decode_batch(std::span<const std::uint8_t> in) {
   impl& m = *impl_;
+  if (is_natural(m.d.kind)) {
+    if (m.natural_channels == m.st.size()) return make_error("offline payload after the last channel", 0);
+    return m.decode_natural(in);
+  }
   std::size_t pos = 0;
   std::uint64_t delta = 0, head = 0;
   if (!detail::get_varint(in, pos, delta) || delta > (std::uint64_t(1) << 52))
@@ -164,29 +214,35 @@ const decoded_run* find_run(std::span<const decoded_run> rs, double t) {
   if (t > double(it->knots.back().frame)) return nullptr;
   return &*it;
 }
-vec3 eval_run(const decoded_run& r, double t) {
+}  // namespace
+
+vec3 evaluate_run(const decoded_run& r, double t) {
   const auto& k = r.knots;
   if (k.size() == 1) return k[0].position_mm;
   auto it = std::upper_bound(k.begin(), k.end(), t, [](double x, const hermite_knot& n) { return x < double(n.frame); });
   if (it == k.end()) return k.back().position_mm;
   const auto& b = *it;
   const auto& a = *(it - 1);
+  if (!r.moments_mm_per_frame2.empty()) {
+    const auto i = std::size_t(it - k.begin());
+    return natural_eval(a.frame, b.frame, a.position_mm, b.position_mm, r.moments_mm_per_frame2[i - 1],
+                        r.moments_mm_per_frame2[i], t);
+  }
   return hermite_eval(a, b, t - double(a.frame));
 }
-}  // namespace
 
 std::optional<vec3> stream_decoder::sample(std::size_t channel, std::int64_t frame) const {
   if (channel >= impl_->runs.size()) return std::nullopt;
   const decoded_run* r = find_run(impl_->runs[channel], double(frame));
   if (!r) return std::nullopt;
-  return eval_run(*r, double(frame));
+  return evaluate_run(*r, double(frame));
 }
 
 std::optional<vec3> stream_decoder::evaluate(std::size_t channel, double t) const {
   if (channel >= impl_->runs.size() || !std::isfinite(t)) return std::nullopt;
   const decoded_run* r = find_run(impl_->runs[channel], t);
   if (!r) return std::nullopt;
-  return eval_run(*r, t);
+  return evaluate_run(*r, t);
 }
 
 std::int64_t stream_decoder::decoded_through() const { return impl_->through; }

@@ -4,6 +4,7 @@
 // that would otherwise exceed the latency bound is covered.
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "knotstream/codec/hermite.hpp"
 #include "knotstream/codec/stream_encoder.hpp"
@@ -45,8 +46,10 @@ basis basis_at(std::int64_t k, std::int64_t d) {
 }
 
 // Solve the n×n system (n <= 4) with three right-hand sides by Gaussian elimination with partial
-// pivoting. False when singular.
-bool solve(int n, double a[4][4], double b[4][3]) {
+// pivoting. False when singular. A template so that each size is unrolled (same operations, in
+// the same order, as the loop form).
+template <int n>
+bool solve(double a[4][4], double b[4][3]) {
   for (int c = 0; c < n; ++c) {
     int piv = c;
     for (int r = c + 1; r < n; ++r)
@@ -77,9 +80,16 @@ bool solve(int n, double a[4][4], double b[4][3]) {
 struct stream_encoder::impl {
   codec_descriptor d;
   double bound = 0, qp = 0, qv = 0;
+  double bound_sq = 0;  // the largest x with sqrt(x) <= bound (see verify)
+  // Hermite basis at every (offset k, segment length d) with d <= basis_cap: row d starts at
+  // d(d+1)/2. The same expressions as hermite_eval, so the same bits, without a division and the
+  // cubic per sample.
+  std::int64_t basis_cap = 0;
+  std::vector<basis> basis_tab;
+  const basis& basis_of(std::int64_t k, std::int64_t d) const { return basis_tab[std::size_t(d * (d + 1) / 2 + k)]; }
+  basis basis_get(std::int64_t k, std::int64_t d) const { return d <= basis_cap ? basis_of(k, d) : basis_at(k, d); }
   std::int64_t divisor = 1, latency = 0, batch_len = 1, tangent_reach = 4;
   std::vector<channel> ch;
-  mutable std::vector<double> scratch_w;
   detail::models models;
   bool reset_next = false;
   bool started = false;
@@ -108,12 +118,29 @@ struct stream_encoder::impl {
     return detail::dequantise(frame, p, v, qp, qv);
   }
   // The decoder's reconstruction of samples [first, first + count) against the segment a→b.
+  // On success `worst` receives the largest error of the segment (what the decoder will give).
   bool verify(const hermite_knot& a, const hermite_knot& b, const pending_sample* s,
-              std::size_t count) const {
+              std::size_t count, double& worst) const {
+    // distance() is sqrt of the sum of squares; sqrt is correctly rounded, hence monotonic, so
+    // distance <= bound exactly when the sum <= bound_sq, and the largest distance is the sqrt
+    // of the largest sum: the same decisions and the same worst error, without a sqrt per sample.
+    double w = 0;
+    const std::int64_t dt = b.frame - a.frame;
     for (std::size_t i = 0; i < count; ++i) {
-      const vec3 r = hermite_eval(a, b, double(s[i].frame - a.frame));
-      if (!(distance(r, s[i].p) <= bound)) return false;
+      const std::int64_t k = s[i].frame - a.frame;
+      vec3 r;
+      if (dt <= basis_cap) {  // hermite_eval's arithmetic, its basis from the table
+        const basis& h = basis_of(k, dt);
+        r = hermite_combine(a, b, h.h00, h.h10, h.h01, h.h11);
+      } else {
+        r = hermite_eval(a, b, double(k));
+      }
+      const vec3 d = r - s[i].p;
+      const double e2 = d.x * d.x + d.y * d.y + d.z * d.z;
+      if (!(e2 <= bound_sq)) return false;
+      w = std::max(w, e2);
     }
+    worst = std::sqrt(w);
     return true;
   }
 
@@ -149,164 +176,42 @@ struct stream_encoder::impl {
     }
     double a[4][4] = {{s0, s1, s2, 0}, {s1, s2, s3, 0}, {s2, s3, s4, 0}, {0, 0, 0, 1}};
     double b[4][3] = {{t0[0], t0[1], t0[2]}, {t1[0], t1[1], t1[2]}, {t2[0], t2[1], t2[2]}, {0, 0, 0}};
-    if (!solve(3, a, b)) return {0, 0, 0};
+    if (!solve<3>(a, b)) return {0, 0, 0};
     return {b[1][0], b[1][1], b[1][2]};
   }
 
-  // Move each coordinate of the end knot toward its prediction as far as the bound allows. With
-  // the other values fixed, every sample's error is convex in one coordinate, so the feasible set
-  // along it is an interval containing the current value: a bisection finds its end.
-  void pull_toward(const channel& c, const pending_sample* s, std::int64_t dd, grid3& P, grid3& V) const {
-    grid3 pp{}, pv{};
-    detail::predict(c.st, dd, divisor, pp, pv);
-    const std::size_t n = std::size_t(dd);
-    auto ok = [&](const grid3& p, const grid3& v) { return verify(c.last, knot(c.last.frame + dd, p, v), s, n); };
-    for (int pass = 0; pass < k_pull_passes; ++pass) {
-      grid3& x = pass == 0 ? P : V;
-      const grid3& target = pass == 0 ? pp : pv;
-      for (std::size_t a = 0; a < 3; ++a) {
-        const std::int64_t from = x[a], to = target[a];
-        if (from == to) continue;
-        x[a] = to;
-        if (ok(P, V)) continue;
-        // Feasible at `from`, infeasible at `to`: bisect on the step count.
-        std::int64_t lo = 0, hi = detail::abs64(to - from);
-        const std::int64_t dir = to > from ? 1 : -1;
-        while (hi - lo > 1) {
-          const std::int64_t mid = lo + (hi - lo) / 2;
-          x[a] = from + dir * mid;
-          if (ok(P, V)) lo = mid; else hi = mid;
-        }
-        x[a] = from + dir * lo;
-      }
-    }
-  }
-
   // ---- case A: extend a run from its last knot over samples s[0..dd) (frames last+1..) --------
-  bool fit_extend(const channel& c, const pending_sample* s, std::int64_t dd, std::int64_t avail, grid3& P, grid3& V, bool honest_only = false) const {
+  // The end knot's tangent is estimated honestly (local quadratic fit around it), its position is
+  // the least-squares position given that tangent. On success `err` is the segment's worst error.
+  bool fit_extend(const channel& c, const pending_sample* s, std::int64_t dd, std::int64_t avail, grid3& P,
+                  grid3& V, double& err) const {
     const hermite_knot& a = c.last;
-    grid3 pp{}, pv{};
-    detail::predict(c.st, dd, divisor, pp, pv);
-    const hermite_knot pred = knot(a.frame + dd, pp, pv);
     const std::size_t n = std::size_t(dd);
-    {
-      // Tangent from the local fit around the knot, position by least squares given it.
-      const vec3 tv = tangent_at(c, s, std::size_t(avail), a.frame + dd);
-      grid3 cv{qtan(tv.x), qtan(tv.y), qtan(tv.z)};
-      const hermite_knot vk = knot(0, {0, 0, 0}, cv);
-      double saa1 = 0, sar1[3] = {0, 0, 0};
-      for (std::int64_t k = 1; k <= dd; ++k) {
-        const basis h = basis_at(k, dd);
-        saa1 += h.h01 * h.h01;
-        for (int ax = 0; ax < 3; ++ax) {
-          const double r = comp(s[k - 1].p, ax) - h.h00 * comp(a.position_mm, ax) -
-                           h.h10 * comp(a.tangent_mm_per_frame, ax) - h.h11 * comp(vk.tangent_mm_per_frame, ax);
-          sar1[ax] += h.h01 * r;
-        }
-      }
-      grid3 cp{qpos(sar1[0] / saa1), qpos(sar1[1] / saa1), qpos(sar1[2] / saa1)};
-      if (verify(a, knot(a.frame + dd, cp, cv), s, n)) {
-        P = cp;
-        V = cv;
-        return true;
-      }
-      if (dd == 1) {
-        const vec3& y = s[0].p;
-        grid3 sp{qpos(y.x), qpos(y.y), qpos(y.z)};
-        if (verify(a, knot(a.frame + 1, sp, cv), s, 1)) {
-          P = sp;
-          V = cv;
-          return true;
-        }
-      }
-      if (honest_only) return false;
-    }
-    // Normal equations of the two free parameters per axis, shared by x, y, z.
-    double saa = 0, sab = 0, sbb = 0, sar[3] = {0, 0, 0}, sbr[3] = {0, 0, 0};
+    const vec3 tv = tangent_at(c, s, std::size_t(avail), a.frame + dd);
+    grid3 cv{qtan(tv.x), qtan(tv.y), qtan(tv.z)};
+    const hermite_knot vk = knot(0, {0, 0, 0}, cv);
+    double saa1 = 0, sar1[3] = {0, 0, 0};
     for (std::int64_t k = 1; k <= dd; ++k) {
-      const basis h = basis_at(k, dd);
-      saa += h.h01 * h.h01;
-      sab += h.h01 * h.h11;
-      sbb += h.h11 * h.h11;
-      const vec3& y = s[k - 1].p;
+      const basis h = basis_get(k, dd);
+      saa1 += h.h01 * h.h01;
       for (int ax = 0; ax < 3; ++ax) {
-        const double r = comp(y, ax) - h.h00 * comp(a.position_mm, ax) - h.h10 * comp(a.tangent_mm_per_frame, ax);
-        sar[ax] += h.h01 * r;
-        sbr[ax] += h.h11 * r;
+        const double r = comp(s[k - 1].p, ax) - h.h00 * comp(a.position_mm, ax) -
+                         h.h10 * comp(a.tangent_mm_per_frame, ax) - h.h11 * comp(vk.tangent_mm_per_frame, ax);
+        sar1[ax] += h.h01 * r;
       }
     }
-    const double d2 = double(dd) * double(dd);
-    for (double lam : k_extend_ridge) {
-      const double l = lam * double(dd);
-      const double m00 = saa + l, m01 = sab, m11 = sbb + l * d2;
-      const double det = m00 * m11 - m01 * m01;
-      if (!(std::fabs(det) > 1e-300)) continue;
-      grid3 cp{}, cv{};
-      for (int ax = 0; ax < 3; ++ax) {
-        const double ph = comp(pred.position_mm, ax), vh = comp(pred.tangent_mm_per_frame, ax);
-        const double r0 = sar[ax] + l * ph, r1 = sbr[ax] + l * d2 * vh;
-        cp[std::size_t(ax)] = qpos((m11 * r0 - m01 * r1) / det);
-        cv[std::size_t(ax)] = qtan((m00 * r1 - m01 * r0) / det);
-      }
-      if (verify(a, knot(a.frame + dd, cp, cv), s, n)) {
-        P = cp;
-        V = cv;
-        return true;
-      }
-    }
-    if (k_lawson_iterations > 0 && dd >= 3) {
-      // Lawson's iteration toward the minimax (Chebyshev) fit: reweight samples by their error.
-      std::vector<double>& w = scratch_w;
-      w.assign(n, 1.0);
-      for (int it = 0; it < k_lawson_iterations; ++it) {
-        double waa = 0, wab = 0, wbb = 0, war[3] = {0, 0, 0}, wbr[3] = {0, 0, 0};
-        for (std::int64_t k = 1; k <= dd; ++k) {
-          const basis h = basis_at(k, dd);
-          const double wk = w[std::size_t(k - 1)];
-          waa += wk * h.h01 * h.h01;
-          wab += wk * h.h01 * h.h11;
-          wbb += wk * h.h11 * h.h11;
-          for (int ax = 0; ax < 3; ++ax) {
-            const double r = comp(s[k - 1].p, ax) - h.h00 * comp(a.position_mm, ax) - h.h10 * comp(a.tangent_mm_per_frame, ax);
-            war[ax] += wk * h.h01 * r;
-            wbr[ax] += wk * h.h11 * r;
-          }
-        }
-        const double det = waa * wbb - wab * wab;
-        if (!(std::fabs(det) > 1e-300)) break;
-        grid3 cp{}, cv{};
-        for (std::size_t ax = 0; ax < 3; ++ax) {
-          cp[ax] = qpos((wbb * war[ax] - wab * wbr[ax]) / det);
-          cv[ax] = qtan((waa * wbr[ax] - wab * war[ax]) / det);
-        }
-        const hermite_knot b = knot(a.frame + dd, cp, cv);
-        double sum = 0;
-        bool ok = true;
-        for (std::size_t i = 0; i < n; ++i) {
-          const double e = distance(hermite_eval(a, b, double(s[i].frame - a.frame)), s[i].p);
-          ok = ok && e <= bound;
-          w[i] *= e + 1e-12;
-          sum += w[i];
-        }
-        if (ok) {
-          P = cp;
-          V = cv;
-          return true;
-        }
-        for (auto& x : w) x = x / sum * double(n);
-      }
-    }
-    if (verify(a, pred, s, n)) {
-      P = pp;
-      V = pv;
+    grid3 cp{qpos(sar1[0] / saa1), qpos(sar1[1] / saa1), qpos(sar1[2] / saa1)};
+    if (verify(a, knot(a.frame + dd, cp, cv), s, n, err)) {
+      P = cp;
+      V = cv;
       return true;
     }
-    if (dd == 1) {  // interpolate the one sample: always within the bound (grid step < 2e/√3)
+    if (dd == 1) {  // the sample itself, rounded: always within the bound (grid step < 2e/√3)
       const vec3& y = s[0].p;
-      grid3 cp{qpos(y.x), qpos(y.y), qpos(y.z)};
-      if (verify(a, knot(a.frame + 1, cp, pv), s, 1)) {
-        P = cp;
-        V = pv;
+      grid3 sp{qpos(y.x), qpos(y.y), qpos(y.z)};
+      if (verify(a, knot(a.frame + 1, sp, cv), s, 1, err)) {
+        P = sp;
+        V = cv;
         return true;
       }
     }
@@ -314,18 +219,20 @@ struct stream_encoder::impl {
   }
 
   // ---- case B: a new run, knots at s[0] and s[dd] -------------------------------------------
+  // Two or more frames: honest tangents at both ends. One frame: a small-ridge least-squares fit
+  // of both knots, else both ends interpolated (always feasible). `err` as in fit_extend.
   bool fit_start(const channel& c, const pending_sample* s, std::int64_t dd, std::size_t avail, grid3& P0,
-                 grid3& V0, grid3& P1, grid3& V1) const {
+                 grid3& V0, grid3& P1, grid3& V1, double& err) const {
     const std::size_t n = std::size_t(dd) + 1;
     const vec3 y0 = s[0].p, y1 = s[dd].p;
-    if (k_honest_start && dd >= 2) {
+    if (dd >= 2) {
       // Honest tangents at both ends, positions by least squares given them (2×2 per axis).
       const vec3 t0 = tangent_at(c, s, avail, s[0].frame), t1 = tangent_at(c, s, avail, s[0].frame + dd);
       grid3 v0{qtan(t0.x), qtan(t0.y), qtan(t0.z)}, v1{qtan(t1.x), qtan(t1.y), qtan(t1.z)};
       const hermite_knot k0 = knot(0, {0, 0, 0}, v0), k1 = knot(0, {0, 0, 0}, v1);
       double s00 = 0, s01 = 0, s11 = 0, r0[3] = {0, 0, 0}, r1[3] = {0, 0, 0};
       for (std::int64_t k = 0; k <= dd; ++k) {
-        const basis h = basis_at(k, dd);
+        const basis h = basis_get(k, dd);
         s00 += h.h00 * h.h00;
         s01 += h.h00 * h.h01;
         s11 += h.h01 * h.h01;
@@ -342,7 +249,7 @@ struct stream_encoder::impl {
           p0[ax] = qpos((s11 * r0[ax] - s01 * r1[ax]) / det);
           p1[ax] = qpos((s00 * r1[ax] - s01 * r0[ax]) / det);
         }
-        if (verify(knot(s[0].frame, p0, v0), knot(s[0].frame + dd, p1, v1), s, n)) {
+        if (verify(knot(s[0].frame, p0, v0), knot(s[0].frame + dd, p1, v1), s, n, err)) {
           P0 = p0; V0 = v0; P1 = p1; V1 = v1;
           return true;
         }
@@ -355,7 +262,7 @@ struct stream_encoder::impl {
       const double l = lam * double(n);
       double a[4][4] = {}, b[4][3] = {};
       for (std::int64_t k = 0; k <= dd; ++k) {
-        const basis h = basis_at(k, dd);
+        const basis h = basis_get(k, dd);
         const double col[4] = {h.h00, h.h10, h.h01, h.h11};
         for (int i = 0; i < 4; ++i) {
           for (int j = 0; j < 4; ++j) a[i][j] += col[i] * col[j];
@@ -368,7 +275,7 @@ struct stream_encoder::impl {
         for (int i = 0; i < 4; ++i) b[i][ax] += w[i] * prior[i];
       }
       for (int i = 0; i < 4; ++i) a[i][i] += w[i];
-      if (!solve(4, a, b)) continue;
+      if (!solve<4>(a, b)) continue;
       grid3 p0{}, v0{}, p1{}, v1{};
       for (std::size_t ax = 0; ax < 3; ++ax) {
         p0[ax] = qpos(b[0][ax]);
@@ -376,7 +283,7 @@ struct stream_encoder::impl {
         p1[ax] = qpos(b[2][ax]);
         v1[ax] = qtan(b[3][ax]);
       }
-      if (verify(knot(s[0].frame, p0, v0), knot(s[0].frame + dd, p1, v1), s, n)) {
+      if (verify(knot(s[0].frame, p0, v0), knot(s[0].frame + dd, p1, v1), s, n, err)) {
         P0 = p0; V0 = v0; P1 = p1; V1 = v1;
         return true;
       }
@@ -384,7 +291,7 @@ struct stream_encoder::impl {
     // Interpolate both ends with the chord as tangent: always feasible for one frame.
     grid3 p0{qpos(y0.x), qpos(y0.y), qpos(y0.z)}, p1{qpos(y1.x), qpos(y1.y), qpos(y1.z)};
     grid3 v{qtan(chord.x), qtan(chord.y), qtan(chord.z)};
-    if (verify(knot(s[0].frame, p0, v), knot(s[0].frame + dd, p1, v), s, n)) {
+    if (verify(knot(s[0].frame, p0, v), knot(s[0].frame + dd, p1, v), s, n, err)) {
       P0 = p0; V0 = v; P1 = p1; V1 = v;
       return true;
     }
@@ -425,6 +332,7 @@ struct stream_encoder::impl {
     c.st.in_run = false;
     c.gap_start = c.st.last_frame + 1;
   }
+  void note_error(double e) { stats.max_error_mm = std::max(stats.max_error_mm, e); }
   void note_latency(std::int64_t sample_frame) {
     const auto lat = std::uint32_t(std::max<std::int64_t>(0, batch_now - sample_frame));
     stats.max_latency_frames = std::max(stats.max_latency_frames, lat);
@@ -432,26 +340,29 @@ struct stream_encoder::impl {
 
   // Largest d in [1, avail] for which fit_extend succeeds (bisection; d = 1 always fits).
   std::int64_t longest(const channel& c, const pending_sample* s, std::int64_t avail, grid3& bp, grid3& bv,
-                       bool honest) const {
+                       double& berr) const {
     grid3 P{}, V{};
-    if (fit_extend(c, s, avail, avail, P, V, honest)) {
+    double err = 0;
+    if (fit_extend(c, s, avail, avail, P, V, err)) {
       bp = P;
       bv = V;
+      berr = err;
       return avail;
     }
     std::int64_t lo = 0, hi = avail;
     while (hi - lo > 1) {
       const std::int64_t mid = lo + (hi - lo) / 2;
-      if (fit_extend(c, s, mid, avail, P, V, honest)) {
+      if (fit_extend(c, s, mid, avail, P, V, err)) {
         lo = mid;
         bp = P;
         bv = V;
+        berr = err;
       } else {
         hi = mid;
       }
     }
     if (lo == 0) {
-      const bool ok = fit_extend(c, s, 1, avail, bp, bv, honest);
+      const bool ok = fit_extend(c, s, 1, avail, bp, bv, berr);
       (void)ok;  // one frame always fits (grid step < 2·bound/√3)
       lo = 1;
     }
@@ -464,24 +375,10 @@ struct stream_encoder::impl {
     while (c.st.last_frame < target && used < m) {
       const std::int64_t avail = std::int64_t(m - used);
       grid3 bp{}, bv{};
-      // Longest segment with an honestly estimated end tangent, then with any candidate; the
-      // second wins only when clearly longer (a distorted tangent shortens the next segments).
-      grid3 hp{}, hv{};
-      const std::int64_t dh = longest(c, s + used, avail, hp, hv, true);
-      std::int64_t best = dh;
-      bp = hp;
-      bv = hv;
-      if (k_general_margin >= 0 && dh < avail) {
-        grid3 gp{}, gv{};
-        const std::int64_t dg = longest(c, s + used, avail, gp, gv, false);
-        if (dg > dh + k_general_margin) {
-          best = dg;
-          bp = gp;
-          bv = gv;
-        }
-      }
-      if (k_pull_to_prediction) pull_toward(c, s + used, best, bp, bv);
+      double err = 0;
+      const std::int64_t best = longest(c, s + used, avail, bp, bv, err);
       note_latency(s[used].frame);
+      note_error(err);
       emit_knot(c, c.st.last_frame + best, bp, bv);
       remember(c, s + used, std::size_t(best));
       used += std::size_t(best);
@@ -494,34 +391,40 @@ struct stream_encoder::impl {
     note_latency(s[0].frame);
     if (m == 1) {
       const vec3& y = s[0].p;
-      emit_start(c, index, s[0].frame, {qpos(y.x), qpos(y.y), qpos(y.z)}, {0, 0, 0});
+      const grid3 p{qpos(y.x), qpos(y.y), qpos(y.z)};
+      emit_start(c, index, s[0].frame, p, {0, 0, 0});
+      note_error(distance(c.last.position_mm, y));  // what the decoder gives for a one-knot run
       remember(c, s, 1);
       return 1;
     }
     grid3 p0{}, v0{}, p1{}, v1{};
     std::int64_t best = 0;
+    double err = 0;
     const std::int64_t avail = std::int64_t(m) - 1;
-    if (fit_start(c, s, avail, m, p0, v0, p1, v1)) {
+    if (fit_start(c, s, avail, m, p0, v0, p1, v1, err)) {
       best = avail;
     } else {
       std::int64_t lo = 0, hi = avail;
       grid3 a0{}, b0{}, a1{}, b1{};
+      double e = 0;
       while (hi - lo > 1) {
         const std::int64_t mid = lo + (hi - lo) / 2;
-        if (fit_start(c, s, mid, m, a0, b0, a1, b1)) {
+        if (fit_start(c, s, mid, m, a0, b0, a1, b1, e)) {
           lo = mid;
+          err = e;
           p0 = a0; v0 = b0; p1 = a1; v1 = b1;
         } else {
           hi = mid;
         }
       }
       if (lo == 0) {
-        const bool ok = fit_start(c, s, 1, m, p0, v0, p1, v1);
+        const bool ok = fit_start(c, s, 1, m, p0, v0, p1, v1, err);
         (void)ok;
         lo = 1;
       }
       best = lo;
     }
+    note_error(err);
     emit_start(c, index, s[0].frame, p0, v0);
     emit_knot(c, s[0].frame + best, p1, v1);
     remember(c, s, std::size_t(best) + 1);
@@ -623,6 +526,16 @@ result<stream_encoder> stream_encoder::create(const encoder_config& cfg) {
   d.first_frame_number = cfg.first_frame_number;
   if (auto v = validate(d); !v) return v.err();
   p->bound = d.error_bound_mm;
+  // bound_sq: the largest double whose sqrt does not exceed the bound.
+  double t2 = p->bound * p->bound;
+  while (t2 > 0 && std::sqrt(t2) > p->bound) t2 = std::nextafter(t2, 0.0);
+  while (std::sqrt(std::nextafter(t2, std::numeric_limits<double>::infinity())) <= p->bound)
+    t2 = std::nextafter(t2, std::numeric_limits<double>::infinity());
+  p->bound_sq = t2;
+  p->basis_cap = std::min<std::int64_t>(p->latency + 2, 256);
+  p->basis_tab.reserve(std::size_t((p->basis_cap + 1) * (p->basis_cap + 2) / 2));
+  for (std::int64_t dd = 0; dd <= p->basis_cap; ++dd)
+    for (std::int64_t k = 0; k <= dd; ++k) p->basis_tab.push_back(dd == 0 ? basis{1, 0, 0, 0} : basis_at(k, dd));
   p->qp = d.position_step_mm;
   p->qv = d.tangent_step();
   p->divisor = d.tangent_divisor;

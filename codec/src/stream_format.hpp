@@ -96,7 +96,6 @@ bool code_channel(RC& rc, models& m, channel_state& st, std::int64_t batch_first
                   std::size_t max_events) {
   std::size_t i = 0;
   for (;; ++i) {
-    KS_CAT(0);
     unsigned has = RC::encoding ? unsigned(i < evs.size()) : 0u;
     rc.bit(m.has_event[st.in_run ? 1 : 0][i == 0 ? 0 : 1], has);
     if (!has) return true;
@@ -107,7 +106,6 @@ bool code_channel(RC& rc, models& m, channel_state& st, std::int64_t batch_first
     event& e = evs[i];
     if (!st.in_run) {
       e.kind = event_kind::start;
-      KS_CAT(1);
       std::uint64_t back = RC::encoding ? std::uint64_t(batch_last - e.frame) : 0;
       code_uint(rc, m.back, back);
       if constexpr (!RC::encoding) {
@@ -154,7 +152,6 @@ bool code_channel(RC& rc, models& m, channel_state& st, std::int64_t batch_first
       continue;
     }
     e.kind = event_kind::knot;
-    KS_CAT(2);
     // Knot time as its distance back from the batch's last frame: knots cluster at the batch end.
     std::uint64_t back = RC::encoding ? std::uint64_t(batch_last - e.frame) : 0;
     code_uint(rc, m.knot_back[i == 0 ? 0 : 1], back);
@@ -166,7 +163,6 @@ bool code_channel(RC& rc, models& m, channel_state& st, std::int64_t batch_first
     const std::int64_t dt = e.frame - st.last_frame;
     std::array<std::int64_t, 3> pp{}, pv{};
     predict(st, dt, divisor, pp, pv);
-    KS_CAT(3);
     // Tried and measured worse: predicting these residuals from the previous channel's at the same
     // knot (53.0x against 55.4x at 0.5 cm), or using them as context (55.0x); docs/resampling.md.
     unsigned prev_zero = 2;
@@ -183,7 +179,6 @@ bool code_channel(RC& rc, models& m, channel_state& st, std::int64_t batch_first
       prev_zero = r == 0 ? 1u : 0u;
     }
     prev_zero = 2;
-    KS_CAT(4);
     for (int a = 0; a < 3; ++a) {
       std::int64_t r = RC::encoding ? e.v[a] - pv[a] : 0;
       code_int(rc, m.tan[st.act_v][a], prev_zero, r);

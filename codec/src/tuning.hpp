@@ -1,7 +1,8 @@
 #pragma once
 // Encoder choices that do not affect the format (the decoder reads the grid from the descriptor).
-// Measured on the corpus; see docs/resampling.md.
+// Measured on the corpus; see docs/resampling.md (alternatives tried and rejected are listed there).
 #include <array>
+#include <cstdint>
 
 namespace knotstream::codec {
 
@@ -14,19 +15,17 @@ inline constexpr double k_tangent_divisor_per_frame = 0.25;
 inline constexpr std::int64_t k_tangent_divisor_latency_cap = 24;
 /// Half-width of the local quadratic fit that estimates a knot's tangent, per latency frame.
 inline constexpr double k_tangent_reach_per_latency = 0.5;
-/// After a segment is chosen, move the end knot's values toward the prediction within the bound.
-inline constexpr bool k_pull_to_prediction = false;
-/// 1: positions only; 2: tangents too (measured: tangents pulled toward prediction ruin later fits).
-inline constexpr int k_pull_passes = 1;
-/// Lawson reweighting steps toward a minimax fit when least squares misses the bound.
-inline constexpr int k_lawson_iterations = 0;
-/// A segment fitted with a free end tangent replaces the honest-tangent one when longer by more
-/// than this many frames (-1: never tried).
-inline constexpr int k_general_margin = -1;
-/// Start a run with honest tangents too (positions by least squares given them).
-inline constexpr bool k_honest_start = true;
-/// Ridge weights (per sample) pulling the fitted end knot toward its prediction; tried in order.
-inline constexpr std::array<double, 3> k_extend_ridge = {1e-6, 0.03, 1.0};
+/// Offline and sync file formats: knot value grid step as a fraction of the bound. Below 2/√3, so a
+/// knot's own rounding stays within the bound and the greedy always terminates. Measured (offline,
+/// 22 recordings, byte ratio at 0.1/0.5/1/2 cm): 0.35: 23.2/57.6/81.4/111.8; 0.5 (the issue's
+/// column-4 grid): 25.0/61.3/87.1/119.5; 0.7: 26.7/64.5/92.0/126.8; 0.9: 28.0/66.3/95.1/131.5;
+/// 1.1: 28.6/66.2/95.0/131.8.
+inline constexpr double k_natural_step_factor = 1.1;
+/// The same for the sync file format, where a coarser grid adds key frames for every marker.
+/// Measured (sync): 0.3: 15.5/34.2/51.7/73.3; 0.5: 18.1/38.6/58.8/84.3; 0.7: 20.0/40.7/62.6/92.0;
+/// 0.85: 21.1/41.0/62.9/93.4; 1.1: 21.8/37.5/50.0/70.3.
+inline constexpr double k_sync_step_factor = 0.85;
+/// Ridge weights (per sample) of the one-frame run start's 4-parameter fit; tried in order.
 inline constexpr std::array<double, 2> k_start_ridge = {1e-6, 0.03};
 
 }  // namespace knotstream::codec

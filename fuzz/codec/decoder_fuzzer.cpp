@@ -1,6 +1,8 @@
-// Fuzz the stream decoder: the first byte picks a channel count, the rest is split into records
-// (2-byte little-endian length + bytes); odd records are sync points, even ones batches. Every
-// decoded sample is then evaluated, so malformed knots must never crash or hang.
+// Fuzz the stream decoder: the first byte picks a channel count (low 3 bits) and the spline kind
+// (bit 7 clear: the Hermite stream; set: the offline file formats, bit 6 choosing sync), the rest
+// is split into records (2-byte little-endian length + bytes); odd records are sync points, even
+// ones batches (offline payloads). Every decoded sample is then evaluated, so malformed knots must
+// never crash or hang.
 #include <cstddef>
 #include <cstdint>
 #include <span>
@@ -17,6 +19,13 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   d.channel_count = 1u + data[0] % 8u;
   d.max_latency_frames = 10;
   d.batch_frames = 10;
+  if (data[0] & 0x80u) {
+    d.kind = (data[0] & 0x40u) ? knotstream::codec::spline_kind::natural_cubic_sync
+                               : knotstream::codec::spline_kind::natural_cubic_offline;
+    d.tangent_divisor = 1;
+    d.max_latency_frames = 0;
+    d.batch_frames = 1;
+  }
   auto dec = knotstream::codec::stream_decoder::create(d);
   if (!dec) return 0;
   std::span<const std::uint8_t> in(data + 1, size - 1);

@@ -9,6 +9,7 @@
 #include "knotstream/codec/offline.hpp"
 #include "knotstream/formats/load.hpp"
 #include "knotstream/test/corpus.hpp"
+#include "reference_greedy.hpp"
 
 using namespace knotstream;
 using namespace knotstream::codec;
@@ -48,6 +49,8 @@ TEST(CodecCorpus, ErrorBoundHoldsOnEveryRecordingBoundAndLatency) {
         const auto e = compare(*t, *d, cm * 10);
         EXPECT_EQ(e.violations, 0u);
         EXPECT_EQ(e.validity_mismatches, 0u);
+        // The encoder's own account of its error is the decoder's, bit for bit.
+        EXPECT_EQ(s->stats.max_error_mm, e.max_mm);
         EXPECT_LE(s->stats.max_latency_frames, s->records.empty() ? 0u : std::uint32_t(double(lat) * t->rate_hz / 1e6 + 1e-9));
         if (lat == 100'000) {
           raw += double(t->frames * t->marker_count() * 12);
@@ -71,4 +74,75 @@ TEST(CodecCorpus, OfflineGreedyMeetsTheBound) {
     EXPECT_EQ(e.violations, 0u) << path;
     EXPECT_EQ(e.validity_mismatches, 0u) << path;
   }
+}
+
+TEST(CodecCorpus, OfflineAndSyncFileFormatsMeetTheBoundOnEveryRecording) {
+  KNOTSTREAM_REQUIRE_CORPUS();
+  const auto files = distinct_recordings();
+  std::vector<trajectory> ts;
+  for (const auto& path : files) {
+    auto t = formats::load_recording(path);
+    ASSERT_TRUE(t.ok()) << t.err().describe();
+    ts.push_back(std::move(*t));
+  }
+  for (const auto mode : {compress_mode::offline, compress_mode::sync}) {
+    for (const double cm : {0.1, 0.5, 1.0, 2.0}) {
+      double raw = 0, bytes = 0;
+      for (std::size_t i = 0; i < ts.size(); ++i) {
+        SCOPED_TRACE(testing::Message() << files[i].filename() << " " << cm << " cm, mode " << int(mode));
+        compress_options o;
+        o.config.error_bound_mm = cm * 10;
+        o.mode = mode;
+        auto s = compress_trajectory(ts[i], o);
+        ASSERT_TRUE(s.ok()) << s.err().describe();
+        auto d = decompress_stream(*s, ts[i].frames, ts[i].labels);
+        ASSERT_TRUE(d.ok()) << d.err().describe();
+        const auto e = compare(ts[i], *d, cm * 10);
+        EXPECT_EQ(e.violations, 0u);
+        EXPECT_EQ(e.validity_mismatches, 0u);
+        EXPECT_EQ(s->stats.max_error_mm, e.max_mm);
+        raw += double(ts[i].frames * ts[i].marker_count() * 12);
+        bytes += double(encoded_bytes(*s));
+      }
+      std::printf("[ codec ] %s file format, %.1f cm: aggregate byte ratio %.2fx\n",
+                  mode == compress_mode::offline ? "offline" : "sync", cm, raw / bytes);
+    }
+  }
+}
+
+TEST(CodecCorpus, OfflineKnotChoiceOnASmallRealTrajectoryMatchesTheReferences) {
+  KNOTSTREAM_REQUIRE_CORPUS();
+  // Marker 0 ("THEA") of Sample_Jump2.c3d (Motion Analysis Cortex, 120 Hz), frames 0..39, at
+  // ErrLim = 0.1 cm. Hand check (plain Python floats, the natural spline solved by elimination,
+  // independent of both implementations), the greedy step by step:
+  //  1. knots {0, 39}: two knots make the natural spline the chord, y0 + f/39 (y39 - y0). The
+  //     sample farthest from it is frame 16 at 93.81 mm (15: 93.61, 17: 93.25): insert 16.
+  //  2. {0, 16, 39}: one interior moment, M1 = 6((y39-y16)/23 - (y16-y0)/16) / (2·39). Worst:
+  //     frame 31 at 26.26 mm (30: 26.25): insert 31.
+  //  3. {0, 16, 31, 39}: worst frame 7 at 6.72 mm (6: 6.62): insert 7.
+  //  4. {0, 7, 16, 31, 39}: worst frame 36 at 4.21 mm (35: 4.05): insert 36.
+  //  5. {0, 7, 16, 31, 36, 39}: worst frame 23 at 1.27 mm (24: 1.25): insert 23.
+  //  6. {0, 7, 16, 23, 31, 36, 39}: worst frame 38 at 0.545 mm <= 1 mm: stop, 7 knots.
+  const auto path = test::corpus_dir() / "Sample_Jump2.c3d";
+  auto t = formats::load_recording(path);
+  ASSERT_TRUE(t.ok()) << t.err().describe();
+  ASSERT_EQ(t->labels[0], "THEA");
+  std::vector<vec3> s;
+  for (std::size_t f = 0; f < 40; ++f) {
+    ASSERT_TRUE(t->is_valid(f, 0));
+    s.push_back(t->at(f, 0));
+  }
+  const std::vector<std::int64_t> hand_checked{0, 7, 16, 23, 31, 36, 39};
+  std::vector<std::pair<std::int64_t, double>> steps;
+  EXPECT_EQ(test::dense_reference_greedy(s, 1.0, &steps), hand_checked);
+  EXPECT_EQ(resample_run(s, 1.0), hand_checked);
+  const std::vector<std::pair<std::int64_t, double>> expected{{16, 93.8101}, {31, 26.2578}, {7, 6.7228},
+                                                              {36, 4.2108},  {23, 1.2654},  {38, 0.5448}};
+  ASSERT_EQ(steps.size(), expected.size());
+  for (std::size_t i = 0; i < steps.size(); ++i) {
+    EXPECT_EQ(steps[i].first, expected[i].first) << "step " << i + 1;
+    EXPECT_NEAR(steps[i].second, expected[i].second, 1e-4) << "step " << i + 1;
+  }
+  // The same stretch at other bounds: the fast greedy equals the naive one.
+  for (const double bound : {0.2, 0.5, 2.0, 5.0}) EXPECT_EQ(resample_run(s, bound), test::dense_reference_greedy(s, bound)) << bound;
 }

@@ -1,77 +1,15 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
 #include "knotstream/codec/offline.hpp"
+#include "reference_greedy.hpp"
 
 using namespace knotstream;
 using namespace knotstream::codec;
 
-namespace {
-
-// Independent reference: dense natural-spline solve (full matrix, Gaussian elimination) and the
-// greedy re-solving the whole curve after every insertion.
-std::vector<double> dense_spline(const std::vector<std::int64_t>& x, const std::vector<double>& y, std::int64_t n) {
-  const std::size_t k = x.size();
-  std::vector<double> m(k, 0.0);
-  if (k >= 3) {
-    const std::size_t u = k - 2;
-    std::vector<std::vector<double>> a(u, std::vector<double>(u + 1, 0.0));
-    for (std::size_t r = 0; r < u; ++r) {
-      const std::size_t i = r + 1;
-      const double h0 = double(x[i] - x[i - 1]), h1 = double(x[i + 1] - x[i]);
-      if (r > 0) a[r][r - 1] = h0;
-      a[r][r] = 2 * (h0 + h1);
-      if (r + 1 < u) a[r][r + 1] = h1;
-      a[r][u] = 6 * ((y[i + 1] - y[i]) / h1 - (y[i] - y[i - 1]) / h0);
-    }
-    for (std::size_t c = 0; c < u; ++c)
-      for (std::size_t r = c + 1; r < u; ++r) {
-        const double f = a[r][c] / a[c][c];
-        for (std::size_t q = c; q <= u; ++q) a[r][q] -= f * a[c][q];
-      }
-    for (std::size_t c = u; c-- > 0;) {
-      double s = a[c][u];
-      for (std::size_t q = c + 1; q < u; ++q) s -= a[c][q] * m[q + 1];
-      m[c + 1] = s / a[c][c];
-    }
-  }
-  std::vector<double> out(static_cast<std::size_t>(n));
-  std::size_t seg = 0;
-  for (std::int64_t f = 0; f < n; ++f) {
-    while (seg + 2 < k && f > x[seg + 1]) ++seg;
-    if (k == 1) { out[std::size_t(f)] = y[0]; continue; }
-    const double h = double(x[seg + 1] - x[seg]);
-    const double A = double(x[seg + 1] - f) / h, B = double(f - x[seg]) / h;
-    out[std::size_t(f)] = A * y[seg] + B * y[seg + 1] + ((A * A * A - A) * m[seg] + (B * B * B - B) * m[seg + 1]) * h * h / 6;
-  }
-  return out;
-}
-
-std::vector<std::int64_t> reference_greedy(const std::vector<vec3>& s, double bound) {
-  const auto n = std::int64_t(s.size());
-  std::vector<std::int64_t> k{0, n - 1};
-  for (;;) {
-    std::vector<double> ys[3];
-    for (int a = 0; a < 3; ++a) {
-      std::vector<double> y;
-      for (auto i : k) y.push_back(a == 0 ? s[std::size_t(i)].x : a == 1 ? s[std::size_t(i)].y : s[std::size_t(i)].z);
-      ys[a] = dense_spline(k, y, n);
-    }
-    double worst = -1;
-    std::int64_t arg = -1;
-    for (std::int64_t f = 0; f < n; ++f) {
-      const vec3 r{ys[0][std::size_t(f)], ys[1][std::size_t(f)], ys[2][std::size_t(f)]};
-      const double e = distance(r, s[std::size_t(f)]);
-      if (e > worst) { worst = e; arg = f; }
-    }
-    if (!(worst > bound)) return k;
-    k.insert(std::lower_bound(k.begin(), k.end(), arg), arg);
-  }
-}
-
-}  // namespace
 
 TEST(Offline, SamplesOfANaturalSplineNeedNoMoreKnotsThanIt) {
   // Where the spline's largest deviations sit on its knots, the greedy finds exactly those knots:
@@ -91,13 +29,14 @@ TEST(Offline, SamplesOfANaturalSplineNeedNoMoreKnotsThanIt) {
 }
 
 TEST(Offline, GeneralSplineIsReconstructedWithinTheBound) {
-  // In general the greedy does not land on the generating knots (it inserts the worst sample,
-  // which is near, not at, a knot) and never removes a knot: here it needs 18 knots for a
-  // 5-knot spline (recorded in docs/resampling.md). It must still meet the bound.
+  // In general the greedy does not land on the generating knots only: it inserts the worst
+  // sample, which is near, not at, a knot, and never removes a knot. Here it needs 18 knots for a
+  // 5-knot spline at 1e-6 mm (docs/resampling.md). It must still meet the bound.
   const std::vector<std::int64_t> knots{0, 20, 45, 70, 99};
   const std::vector<vec3> values{{0, 0, 0}, {80, -30, 10}, {-40, 60, 5}, {50, 20, -60}, {0, 0, 0}};
   const auto samples = natural_spline_samples(knots, values);
   ASSERT_EQ(samples.size(), 100u);
+  EXPECT_EQ(resample_run(samples, 1e-6).size(), 18u);
   for (double bound : {1e-6, 0.1, 2.0}) {
     const auto found = resample_run(samples, bound);
     std::vector<vec3> vals;
@@ -105,6 +44,44 @@ TEST(Offline, GeneralSplineIsReconstructedWithinTheBound) {
     const auto rec = natural_spline_samples(found, vals);
     for (std::size_t i = 0; i < samples.size(); ++i) EXPECT_LE(distance(rec[i], samples[i]), bound) << i;
   }
+}
+
+TEST(Offline, RandomNaturalSplinesNeedNoMoreKnotsAfterTheRemovalPass) {
+  // Random natural splines (3 to 8 knots at random frames, values in ±100 mm, 80 to 230 frames)
+  // at a bound far below their amplitude (1e-6 mm). The paper's greedy alone needs 2-5x their
+  // knots; but its knot set always contains the generating knots (a spline through a set that
+  // misses one cannot follow the jump of the third derivative there within 1e-6 mm), so the
+  // documented removal pass (remove_redundant_knots, not the paper) gets back exactly the
+  // generating knots, reconstructing within rounding. At bounds near the spline's own detail
+  // (1e-3 .. 1 mm here) the greedy's set misses generating knots and neither the greedy nor the
+  // removal pass over its knots reaches the spline's count in general: docs/resampling.md.
+  std::mt19937 g(1);
+  std::uniform_real_distribution<double> u(-100, 100);
+  std::size_t greedy_more = 0;
+  for (int trial = 0; trial < 30; ++trial) {
+    const auto n = std::int64_t(80 + g() % 150);
+    const std::size_t count = 3 + g() % 6;
+    std::vector<std::int64_t> knots{0, n - 1};
+    while (knots.size() < count) {
+      const auto f = std::int64_t(1 + g() % std::uint32_t(n - 2));
+      if (std::find(knots.begin(), knots.end(), f) == knots.end()) knots.push_back(f);
+    }
+    std::sort(knots.begin(), knots.end());
+    std::vector<vec3> values;
+    for (std::size_t i = 0; i < count; ++i) values.push_back({u(g), u(g), u(g)});
+    const auto samples = natural_spline_samples(knots, values);
+    SCOPED_TRACE(testing::Message() << "trial " << trial << ", " << count << " knots over " << n << " frames");
+    const auto found = resample_run(samples, 1e-6);
+    EXPECT_TRUE(std::includes(found.begin(), found.end(), knots.begin(), knots.end()));
+    greedy_more += found.size() > knots.size() ? 1 : 0;
+    const auto pruned = remove_redundant_knots(samples, found, 1e-6);
+    EXPECT_EQ(pruned, knots);
+    std::vector<vec3> vals;
+    for (auto f : pruned) vals.push_back(samples[std::size_t(f)]);
+    const auto rec = natural_spline_samples(pruned, vals);
+    for (std::size_t i = 0; i < samples.size(); ++i) EXPECT_LE(distance(rec[i], samples[i]), 1e-6) << i;
+  }
+  EXPECT_GE(greedy_more, 25u);  // the finding: the faithful greedy alone over-counts
 }
 
 TEST(Offline, MatchesDenseReferenceGreedyOnARealisticCurve) {
@@ -115,7 +92,7 @@ TEST(Offline, MatchesDenseReferenceGreedyOnARealisticCurve) {
   for (int f = 0; f < 120; ++f)
     s.push_back({200 * std::sin(f * 0.07) + noise(g), 90 * std::cos(f * 0.045) + noise(g), 3.0 * f + noise(g)});
   for (double bound : {0.5, 2.0, 5.0}) {
-    EXPECT_EQ(resample_run(s, bound), reference_greedy(s, bound)) << bound;
+    EXPECT_EQ(resample_run(s, bound), test::dense_reference_greedy(s, bound)) << bound;
   }
 }
 

@@ -55,6 +55,7 @@ void expect_bound(const trajectory& t, const encoded_stream& s, double bound) {
   EXPECT_EQ(e.violations, 0u);
   EXPECT_EQ(e.validity_mismatches, 0u);
   EXPECT_LE(e.max_mm, bound);
+  EXPECT_EQ(s.stats.max_error_mm, e.max_mm);  // the encoder's proof used the decoder's arithmetic
 }
 
 }  // namespace

@@ -29,13 +29,24 @@ struct encoded_stream {
   encoder_stats stats;
 };
 
+/// Which encoder compress_trajectory runs. Serialised nowhere (the descriptor's spline kind says it).
+enum class compress_mode : std::uint8_t {
+  stream = 0,   ///< the live codec (stream_encoder), spline kind hermite_stream
+  offline = 1,  ///< the paper's greedy on a grid, spline kind natural_cubic_offline (whole recording)
+  sync = 2,     ///< the sync baseline on a grid, spline kind natural_cubic_sync (whole recording)
+};
+
 /// Options for compress_trajectory.
 struct compress_options {
   encoder_config config;                  ///< channel_count and rate_hz are taken from the trajectory
-  std::uint32_t sync_interval_frames = 0; ///< a sync point every this many frames (0: none)
+  std::uint32_t sync_interval_frames = 0; ///< stream mode: a sync point every this many frames (0: none)
+  compress_mode mode = compress_mode::stream;  ///< offline and sync use only config.error_bound_mm
 };
 
-/// Encode every frame of `t` (frame index = row). Errors: invalid configuration.
+/// Encode every frame of `t` (frame index = row). Stream mode feeds the frames one at a time; the
+/// offline modes see the whole recording and emit one payload per group of channels (usually one),
+/// having proved every valid sample within the bound with the decoder's arithmetic.
+/// Errors: invalid configuration.
 result<encoded_stream> compress_trajectory(const trajectory& t, const compress_options& options);
 /// Bytes of the codec's output: descriptor + every batch payload + every sync point.
 std::size_t encoded_bytes(const encoded_stream& s);

@@ -20,7 +20,15 @@ inline constexpr std::size_t k_descriptor_size = 64;
 /// Which curve the knots describe. Serialised: values never renumbered.
 enum class spline_kind : std::uint8_t {
   hermite_stream = 1,  ///< piecewise cubic Hermite, knots carry position and tangent (stream mode)
+  natural_cubic_offline = 2,  ///< the paper's greedy: natural cubic spline per run, knots per channel
+  natural_cubic_sync = 3,     ///< the sync baseline: natural cubic spline per run, shared key frames
 };
+
+/// True for the offline file formats (natural cubic spline kinds): whole-recording payloads, no
+/// latency bound, no sync points; tangent_divisor, max_latency_frames and batch_frames are 1, 0, 1.
+[[nodiscard]] constexpr bool is_natural(spline_kind k) {
+  return k == spline_kind::natural_cubic_offline || k == spline_kind::natural_cubic_sync;
+}
 
 /// The stream's parameters. Plain value type.
 struct codec_descriptor {

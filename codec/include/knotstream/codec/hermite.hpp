@@ -19,6 +19,18 @@ struct hermite_knot {
   vec3 tangent_mm_per_frame;  ///< dequantised tangent (derivative along frame time), mm/frame
 };
 
+/// The segment a→b from its four basis values (h00, h10, h01, h11 at some s, the tangent ones
+/// already scaled by the segment length): per axis h00·P₀ + h10·V₀ + h01·P₁ + h11·V₁, in this order.
+inline vec3 hermite_combine(const hermite_knot& a, const hermite_knot& b, double h00, double h10, double h01,
+                            double h11) {
+  auto axis = [&](double p0, double m0, double p1, double m1) {
+    return h00 * p0 + h10 * m0 + h01 * p1 + h11 * m1;
+  };
+  return {axis(a.position_mm.x, a.tangent_mm_per_frame.x, b.position_mm.x, b.tangent_mm_per_frame.x),
+          axis(a.position_mm.y, a.tangent_mm_per_frame.y, b.position_mm.y, b.tangent_mm_per_frame.y),
+          axis(a.position_mm.z, a.tangent_mm_per_frame.z, b.position_mm.z, b.tangent_mm_per_frame.z)};
+}
+
 /// Position on the segment a→b at s = offset / (b.frame - a.frame), 0 <= s <= 1.
 /// Pure, deterministic; `offset` is frame time minus a.frame (exact for integer frames).
 inline vec3 hermite_eval(const hermite_knot& a, const hermite_knot& b, double offset) {
@@ -30,12 +42,7 @@ inline vec3 hermite_eval(const hermite_knot& a, const hermite_knot& b, double of
   const double h10 = (s3 - 2.0 * s2 + s) * dt;
   const double h01 = 3.0 * s2 - 2.0 * s3;
   const double h11 = (s3 - s2) * dt;
-  auto axis = [&](double p0, double m0, double p1, double m1) {
-    return h00 * p0 + h10 * m0 + h01 * p1 + h11 * m1;
-  };
-  return {axis(a.position_mm.x, a.tangent_mm_per_frame.x, b.position_mm.x, b.tangent_mm_per_frame.x),
-          axis(a.position_mm.y, a.tangent_mm_per_frame.y, b.position_mm.y, b.tangent_mm_per_frame.y),
-          axis(a.position_mm.z, a.tangent_mm_per_frame.z, b.position_mm.z, b.tangent_mm_per_frame.z)};
+  return hermite_combine(a, b, h00, h10, h01, h11);
 }
 
 }  // namespace knotstream::codec

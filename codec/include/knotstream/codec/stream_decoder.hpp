@@ -2,6 +2,8 @@
 /// \file
 /// stream_decoder: pure reconstruction of a knotstream codec stream (descriptor, batches, sync
 /// points). Reconstructs any frame of any channel and evaluates the continuous curve at any time.
+/// It also decodes the offline file formats (spline kinds natural_cubic_offline and
+/// natural_cubic_sync): the same calls, with payloads that each carry whole channels.
 
 #include <cstddef>
 #include <cstdint>
@@ -21,7 +23,15 @@ namespace knotstream::codec {
 struct decoded_run {
   std::vector<hermite_knot> knots;  ///< at least one; a run is closed when `closed`
   bool closed = false;              ///< the encoder signalled the run's end (a gap follows)
+  /// Natural spline kinds: second derivative at each knot, mm/frame² (the curve is the natural
+  /// cubic spline through the knots' positions; their tangents are its slopes, informative).
+  /// Empty for the Hermite stream, whose curve is hermite_eval between knots.
+  std::vector<vec3> moments_mm_per_frame2;
 };
+
+/// The curve of run `r` at frame time t, r.knots.front().frame <= t <= r.knots.back().frame: the
+/// decoder's own evaluation (Hermite or natural by the run), as sample() and evaluate() use it.
+vec3 evaluate_run(const decoded_run& r, double t);
 
 /// The decoder. Not thread-safe; never throws except std::bad_alloc. Malformed input gives an
 /// error and leaves the decoder in an unspecified (but memory-safe) state: apply a sync point.
@@ -40,8 +50,10 @@ class stream_decoder {
   [[nodiscard]] const codec_descriptor& descriptor() const;
 
   /// Start (or restart) from a sync point: drops nothing already decoded, replaces channel state.
+  /// Offline kinds have no sync points: an error.
   result<void> apply_sync(std::span<const std::uint8_t> sync_bytes);
-  /// Decode the next batch, in stream order. Returns the number of knots it carried.
+  /// Decode the next batch, in stream order. Returns the number of knots it carried. Offline
+  /// kinds: the next payload (channels in order); frames are decoded once the last one is in.
   result<std::uint32_t> decode_batch(std::span<const std::uint8_t> payload);
 
   /// The reconstructed sample of `channel` at integer frame index, or nullopt when the encoder saw

@@ -61,6 +61,9 @@ struct encoder_stats {
   std::uint64_t payload_bytes = 0;      ///< sum of batch payload sizes
   std::uint64_t batches = 0;
   std::uint32_t max_latency_frames = 0; ///< worst observed sample-to-emission delay, frames
+  /// Largest Euclidean error (mm) of any committed valid sample, as the decoder will reconstruct it
+  /// (computed with the decoder's arithmetic during the encoder's proof; always <= the bound).
+  double max_error_mm = 0;
 };
 
 /// The streaming encoder. Not thread-safe (one owner); memory per channel is bounded by the
