@@ -46,7 +46,7 @@ endif()
 
 # Pure libraries (no sockets, threads, clocks, files-as-I/O or logging), innermost first.
 add_subdirectory(core)
-foreach(_dir formats codec protocol client drivers sim daemon tools)
+foreach(_dir formats codec protocol session client drivers sim daemon tools)
   if(EXISTS "${PROJECT_SOURCE_DIR}/${_dir}/CMakeLists.txt" AND NOT _dir IN_LIST KNOTSTREAM_SKIP_MODULES)
     add_subdirectory(${_dir})
   endif()

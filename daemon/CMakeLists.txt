@@ -1,9 +1,9 @@
 # knotstreamd — the capture-side daemon.
-#   knotstream_daemon         the pure core: configuration, session pipeline (frames -> numbered
-#                             session records), retention log, per-client delivery policy, globs.
-#                             No sockets, threads, clocks, files-as-I/O or logging.
-#   knotstream_daemon_shell   the imperative shell: Asio server, spool files, replay source,
-#                             handshake crypto (OpenSSL), systemd notification.
+#   knotstream_daemon         the pure core: configuration, retention log, per-client delivery
+#                             policy, globs. No sockets, threads, clocks, files-as-I/O or logging.
+#                             (The session pipeline, frames -> numbered records, is knotstream::session.)
+#   knotstream_daemon_shell   the imperative shell: Asio server, spool files, the drivers' frame
+#                             sources, handshake crypto (OpenSSL), systemd notification.
 #   knotstreamd               main: config file + flags, logging, signals, watchdog.
 find_package(OpenSSL REQUIRED)
 find_package(Threads REQUIRED)
@@ -13,26 +13,24 @@ add_library(knotstream_daemon
   src/delivery.cpp
   src/glob.cpp
   src/retention_log.cpp
-  src/session_pipeline.cpp
 )
 add_library(knotstream::daemon ALIAS knotstream_daemon)
 target_include_directories(knotstream_daemon PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(knotstream_daemon PUBLIC knotstream::core knotstream::codec knotstream::protocol
+target_link_libraries(knotstream_daemon PUBLIC knotstream::core knotstream::session knotstream::protocol
                       PRIVATE PkgConfig::TOMLPP)
 knotstream_target_defaults(knotstream_daemon)
 
 add_library(knotstream_daemon_shell
   src/auth.cpp
-  src/device_source.cpp
   src/notify.cpp
-  src/replay_source.cpp
   src/server.cpp
+  src/sources.cpp
   src/spool.cpp
 )
 add_library(knotstream::daemon_shell ALIAS knotstream_daemon_shell)
 target_link_libraries(knotstream_daemon_shell
-  PUBLIC knotstream::daemon Boost::headers spdlog::spdlog Threads::Threads
-  PRIVATE knotstream::formats knotstream::drivers OpenSSL::Crypto)
+  PUBLIC knotstream::daemon knotstream::drivers Boost::headers spdlog::spdlog Threads::Threads
+  PRIVATE OpenSSL::Crypto)
 knotstream_target_defaults(knotstream_daemon_shell)
 
 add_executable(knotstreamd src/main.cpp)

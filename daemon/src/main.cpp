@@ -18,9 +18,9 @@
 
 #include "knotstream/daemon/auth.hpp"
 #include "knotstream/daemon/config.hpp"
-#include "knotstream/daemon/frame_source.hpp"
 #include "knotstream/daemon/notify.hpp"
 #include "knotstream/daemon/server.hpp"
+#include "knotstream/daemon/sources.hpp"
 
 namespace {
 
@@ -81,19 +81,21 @@ int run(int argc, char** argv) {
   // Flags override keys of the file; each is only applied when given.
   std::optional<std::string> source_kind_s, replay_path, serial_device, usb_id, error_bound, max_latency, sync_interval,
       listen_address, metrics_address, retention, stall_timeout, spool_dir, flush_interval, rotate_bytes, rotate_interval,
-      token_file, log_level, log_file, client_queue;
-  std::optional<double> rate_hz;
+      token_file, log_level, log_file, client_queue, usb_serial;
+  std::optional<double> rate_hz, device_rate_hz;
   std::optional<bool> paced, loop;
   std::optional<std::uint32_t> baud, max_clients;
   std::optional<std::uint16_t> port, metrics_port;
   app.add_option("--source", source_kind_s, "source.kind: replay, serial or usb")->check(CLI::IsMember({"replay", "serial", "usb"}));
   app.add_option("--replay", replay_path, "source.path: recording to replay (C3D or TRC); implies --source replay");
-  app.add_option("--rate", rate_hz, "source.rate_hz: replay rate in Hz (0 = the recording's own)");
+  app.add_option("--rate", rate_hz, "source.rate_hz: replay rate in Hz, resampled by a cubic spline (0 = the recording's own)");
   app.add_option("--paced", paced, "source.paced: replay in real time (true) or as fast as possible (false)");
   app.add_option("--loop", loop, "source.loop: start the replay over at its end");
-  app.add_option("--device", serial_device, "source.device: serial tty of the capture unit");
+  app.add_option("--device", serial_device, "source.device: serial tty of the capture unit; implies --source serial");
   app.add_option("--baud", baud, "source.baud: serial link speed");
-  app.add_option("--usb-id", usb_id, "source.usb_id: VID:PID of the USB capture unit (hex)");
+  app.add_option("--usb-id", usb_id, "source.usb_id: VID:PID of the USB capture unit (hex); implies --source usb");
+  app.add_option("--usb-serial", usb_serial, "source.usb_serial: only the USB unit with this serial number");
+  app.add_option("--device-rate", device_rate_hz, "source.device_rate_hz: frame rate to set on the device, 60-1000 Hz (0 = keep)");
   app.add_option("--error-bound", error_bound, "codec.error_bound: ErrLim, e.g. 5mm or 0.5cm");
   app.add_option("--max-latency", max_latency, "codec.max_latency: e.g. 100ms");
   app.add_option("--sync-interval", sync_interval, "codec.sync_interval: SYNC points this often, e.g. 1s");
@@ -136,6 +138,8 @@ int run(int argc, char** argv) {
     over[table] += std::string(key) + " = " + value + "\n";
   };
   if (replay_path && !source_kind_s) source_kind_s = "replay";
+  if (serial_device && !source_kind_s) source_kind_s = "serial";
+  if (usb_id && !source_kind_s) source_kind_s = "usb";
   if (source_kind_s) kv("source", "kind", q(*source_kind_s));
   if (replay_path) kv("source", "path", q(*replay_path));
   if (rate_hz) kv("source", "rate_hz", std::to_string(*rate_hz));
@@ -144,6 +148,8 @@ int run(int argc, char** argv) {
   if (serial_device) kv("source", "device", q(*serial_device));
   if (baud) kv("source", "baud", std::to_string(*baud));
   if (usb_id) kv("source", "usb_id", q(*usb_id));
+  if (usb_serial) kv("source", "usb_serial", q(*usb_serial));
+  if (device_rate_hz) kv("source", "device_rate_hz", std::to_string(*device_rate_hz));
   if (error_bound) kv("codec", "error_bound", q(*error_bound));
   if (max_latency) kv("codec", "max_latency", q(*max_latency));
   if (sync_interval) kv("codec", "sync_interval", q(*sync_interval));
@@ -183,24 +189,13 @@ int run(int argc, char** argv) {
     log->warn("listening on {} without auth.token_file: only loopback clients will be accepted", c.listen.address);
   }
 
-  std::unique_ptr<frame_source> source;
-  switch (c.source.kind) {
-    case source_kind::replay:
-      source = make_replay_source(c.source.replay_path.string(),
-                                  replay_options{c.source.replay_rate_hz, c.source.replay_paced, c.source.replay_loop});
-      break;
-    case source_kind::serial:
-      source = make_serial_source(c.source.serial_device.string(), c.source.serial_baud, c.source.device_rate_hz);
-      break;
-    case source_kind::usb:
-      source = make_usb_source(c.source.usb_vid, c.source.usb_pid, c.source.usb_serial, c.source.device_rate_hz);
-      break;
-  }
+  const std::unique_ptr<drivers::frame_source> source = make_source(c.source);
 
   asio::io_context io(1);
   server srv(io, c, std::move(token), log);
   srv.start();
   notifier notify;
+  srv.attach(*source);
   source->start(srv.sink());
   log->info("source: {}", source->describe());
   notify.send("READY=1\nSTATUS=" + srv.status_line());
@@ -212,8 +207,10 @@ int run(int argc, char** argv) {
     stopping = true;
     log->info("{}: finishing the session", why);
     notify.send("STOPPING=1\nSTATUS=stopping");
-    source->stop();
+    // The server stops taking frames first: an unpaced replay held back by the sink lets go, so
+    // the join below (on this loop's thread) cannot wait for the loop.
     srv.shutdown([&] { io.stop(); });
+    source->stop();
   };
   if (exit_when_done) srv.on_source_finished([&] { stop("the source ended"); });
 

@@ -26,8 +26,9 @@
 #include "knotstream/daemon/delivery.hpp"
 #include "knotstream/daemon/glob.hpp"
 #include "knotstream/daemon/retention_log.hpp"
-#include "knotstream/daemon/session_pipeline.hpp"
+#include "knotstream/daemon/sources.hpp"
 #include "knotstream/daemon/spool.hpp"
+#include "knotstream/session/session_pipeline.hpp"
 #include "knotstream/protocol/encoder.hpp"
 #include "knotstream/protocol/handshake.hpp"
 #include "knotstream/protocol/stream_decoder.hpp"
@@ -47,6 +48,7 @@ constexpr auto k_sweep_interval = std::chrono::milliseconds(200);
 constexpr auto k_closing_grace = std::chrono::seconds(2);
 constexpr std::int64_t k_max_frames_in_flight = 8192;       // device frames waiting for the loop
 constexpr std::int64_t k_throttle_frames = 64;              // replay: wait beyond this
+constexpr std::size_t k_max_early_frames = 4096;            // frames before the device said what it is
 
 std::int64_t mono_ns() {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(clock_type::now().time_since_epoch()).count();
@@ -95,7 +97,7 @@ struct server::impl : std::enable_shared_from_this<server::impl> {
   asio::steady_timer sweep_timer;
   protocol::session_id session{};
   retention_log retention;
-  std::optional<session_pipeline> pipeline;
+  std::optional<session::session_pipeline> pipeline;
   std::unique_ptr<spool> spool_;
   bool spool_reported_unhealthy = false;
   clock_type::time_point last_flush = clock_type::now();
@@ -110,11 +112,19 @@ struct server::impl : std::enable_shared_from_this<server::impl> {
   std::function<void()> shutdown_done;
   clock_type::time_point shutdown_deadline{};
   std::string source_state = "waiting for the source";
+  const drivers::frame_source* source = nullptr;  // attach(): its counters go into STATS and metrics
+  [[nodiscard]] drivers::source_stats source_stats() const { return source ? source->stats() : drivers::source_stats{}; }
 
-  // Frame hand-over from the source thread.
-  struct sink_impl final : frame_sink {
+  // Frame hand-over from the source thread: drivers::frame_sink calls become posts to the loop.
+  struct sink_impl final : drivers::frame_sink {
     std::weak_ptr<impl> owner;
     asio::io_context& io;
+    // Set by attach() before the source starts; read on the source's thread.
+    const drivers::frame_source* source = nullptr;
+    bool replay = false;   // a replay that played to its end reports "disconnected": the end
+    bool loop = false;     // a looping replay never ends by itself
+    bool unpaced = false;  // an unpaced replay may be held back (throttled); a device never is
+    std::string replay_name;
     std::atomic<std::int64_t> in_flight{0};
     std::atomic<bool> closed{false};
     // Source-thread state: a host overflow range not yet announced.
@@ -127,12 +137,46 @@ struct server::impl : std::enable_shared_from_this<server::impl> {
         if (auto s = w.lock()) f(*s);
       });
     }
-    void on_connected(const source_identity& id) override {
-      post([id](impl& s) { s.source_connected(id); });
+    // Source-thread state: has this connection been announced to the loop? A device streams as
+    // soon as it acknowledges "start", so its first frames can come before its connected event
+    // (and, the first time, before it can say what it is): those wait here, in order, and follow
+    // the announcement.
+    bool announced = false;
+    std::vector<frame> early;
+
+    // Reads the source's identity (on the source's thread, right after the source set it) and
+    // tells the loop; false when the source cannot say what it is.
+    bool announce(const std::string& what) {
+      auto id = source != nullptr ? identity_of(*source) : std::nullopt;
+      if (!id) return false;
+      if (replay) id->device_serial = replay_name;
+      post([id = std::move(*id), what](impl& s) { s.source_connected(id, what); });
+      announced = true;
+      for (auto& f : early) hand_over(std::move(f));
+      early.clear();
+      return true;
     }
-    void on_frame(frame f) override {
-      if (in_flight.load() > k_max_frames_in_flight) {
-        // The loop is behind: drop rather than queue without bound, and say so (DROP).
+
+    void hand_over(frame&& f) {
+      in_flight.fetch_add(1);
+      post([this, f = std::move(f)](impl& s) mutable {
+        in_flight.fetch_sub(1);
+        s.source_frame(f);
+      });
+    }
+
+    void on_frame(frame&& f) override {
+      if (closed.load()) return;
+      if (!announced && !announce(source != nullptr ? source->describe() : std::string("source"))) {
+        if (early.size() < k_max_early_frames) early.push_back(std::move(f));
+        else post([c = f.counter](impl& s) { s.source_dropped(c, c + 1, protocol::drop_reason::host_overflow); });
+        return;
+      }
+      if (unpaced) {
+        // "As fast as the sink takes frames": this sink takes them as fast as the loop encodes.
+        while (in_flight.load() > k_throttle_frames && !closed.load()) std::this_thread::sleep_for(std::chrono::microseconds(200));
+      } else if (in_flight.load() > k_max_frames_in_flight) {
+        // The loop is behind a device: drop rather than queue without bound, and say so (DROP).
         if (!overflow) overflow = std::pair{f.counter, f.counter + 1};
         else overflow->second = f.counter + 1;
         return;
@@ -142,27 +186,29 @@ struct server::impl : std::enable_shared_from_this<server::impl> {
         overflow.reset();
         post([r](impl& s) { s.source_dropped(r.first, r.second, protocol::drop_reason::host_overflow); });
       }
-      in_flight.fetch_add(1);
-      post([this, f = std::move(f)](impl& s) mutable {
-        in_flight.fetch_sub(1);
-        s.source_frame(f);
-      });
+      hand_over(std::move(f));
     }
-    void on_dropped(std::uint64_t b, std::uint64_t e) override {
-      post([b, e](impl& s) { s.source_dropped(b, e, protocol::drop_reason::device_reported); });
-    }
-    void on_disconnected(const std::string& why) override {
-      post([why](impl& s) { s.source_disconnected(why); });
-    }
-    void on_error(const std::string& what) override {
-      post([what](impl& s) { s.source_error(what); });
-    }
-    void on_finished() override {
-      post([](impl& s) { s.source_finished(); });
-    }
-    void throttle() override {
-      while (in_flight.load() > k_throttle_frames && !closed.load()) {
-        std::this_thread::sleep_for(std::chrono::microseconds(200));
+    void on_event(const drivers::source_event& e) override {
+      switch (e.kind) {
+        case drivers::source_event_kind::connected:
+          if (!announced && !announce(e.message)) {
+            post([m = e.message](impl& s) { s.source_error("the source connected without saying what it is: " + m); });
+          }
+          return;
+        case drivers::source_event_kind::disconnected:
+          announced = false;
+          if (replay && !loop && source != nullptr && replay_finished(*source)) {
+            post([m = e.message](impl& s) { s.source_finished(m); });
+          } else {
+            post([m = e.message](impl& s) { s.source_disconnected(m); });
+          }
+          return;
+        case drivers::source_event_kind::dropped:
+          post([b = e.first, n = e.count](impl& s) { s.source_dropped(b, b + n, protocol::drop_reason::device_reported); });
+          return;
+        case drivers::source_event_kind::error:
+          post([m = e.message](impl& s) { s.source_error(m); });
+          return;
       }
     }
   };
@@ -191,18 +237,17 @@ struct server::impl : std::enable_shared_from_this<server::impl> {
     wake_all();
   }
 
-  void source_connected(const source_identity& id) {
-    source_state = "source connected (" + id.device_model + " " + id.device_serial + ", " +
-                   std::to_string(id.labels.size()) + " markers at " + std::to_string(id.rate_hz) + " Hz)";
+  void source_connected(const session::source_identity& id, const std::string& what) {
+    source_state = "source connected: " + what;
     log->info("{}", source_state);
     if (stopping || session_ended) return;
     if (!pipeline) {
-      pipeline_config pc;
+      session::pipeline_config pc;
       pc.error_bound_mm = cfg.codec.error_bound_mm;
       pc.max_latency = std::chrono::duration_cast<std::chrono::microseconds>(cfg.codec.max_latency);
       pc.sync_interval = cfg.codec.sync_interval;
       pc.session = session;
-      auto p = session_pipeline::create(pc, id);
+      auto p = session::session_pipeline::create(pc, id);
       if (!p) {
         log->error("cannot start a session for this source: {}", p.err().message);
         return;
@@ -252,15 +297,14 @@ struct server::impl : std::enable_shared_from_this<server::impl> {
 
   void source_error(const std::string& what) {
     log->error("source: {}", what);
-    if (what.rfind("crc", 0) == 0) counters.crc_errors += 1;
     if (!pipeline || pipeline->finished()) return;
     pipeline->device_event(protocol::device_event_kind::error, what, scratch);
     publish();
   }
 
-  void source_finished() {
-    source_state = "source ended";
-    log->info("the source ended");
+  void source_finished(const std::string& why) {
+    source_state = "source ended: " + why;
+    log->info("the source ended: {}", why);
     end_session(protocol::end_reason::source_ended);
     if (source_finished_cb) source_finished_cb();
   }
@@ -791,17 +835,28 @@ protocol::stats server::impl::build_stats(const connection* c) const {
     if (std::isnan(v)) v = 0;
     s.entries.push_back({std::move(name), v});
   };
-  const session_counters none;
+  const session::session_counters none;
   const auto& pc = pipeline ? pipeline->counters() : none;
+  const auto src = source_stats();
   add("frames_in", double(pc.frames_in));
   add("frames_dropped", double(pc.frames_dropped));
-  add("crc_errors", double(counters.crc_errors));
+  // The driver's own counters (the packet decoder's), not an interpretation of its messages.
+  add("crc_errors", double(src.stream.packets.crc_failures));
+  add("device.frames_dropped", double(src.stream.frames_dropped));
+  add("device.bytes_skipped", double(src.stream.packets.bytes_skipped));
+  add("device.header_errors", double(src.stream.packets.header_errors));
+  add("device.malformed_frames", double(src.stream.malformed_frames));
+  add("device.connects", double(src.connects));
+  add("device.disconnects", double(src.disconnects));
+  add("device.errors", double(src.errors));
+  add("host_overflow_frames", double(counters.host_overflow_frames));
   add("knots_out", double(pc.knots));
   add("knot_records", double(pc.knot_records));
   add("bytes_out", double(bytes_out_total));
   add("payload_bytes", double(pc.payload_bytes));
   add("compression_ratio", pc.compression_ratio());
-  add("max_error_mm", cfg.codec.error_bound_mm);
+  add("error_bound_mm", cfg.codec.error_bound_mm);
+  add("max_error_mm", pc.max_error_mm);
   add("clients", double(clients.size()));
   add("session.records", double(retention.next_seq()));
   add("spool.healthy", spool_ ? (spool_->status().healthy ? 1.0 : 0.0) : 1.0);
@@ -818,21 +873,36 @@ protocol::stats server::impl::build_stats(const connection* c) const {
 
 std::string server::impl::metrics() const {
   std::ostringstream o;
-  const session_counters none;
+  const session::session_counters none;
   const auto& pc = pipeline ? pipeline->counters() : none;
+  const auto src = source_stats();
   const auto metric = [&](const char* name, const char* type, const char* help, double v) {
     o << "# HELP " << name << ' ' << help << "\n# TYPE " << name << ' ' << type << '\n' << name << ' ' << v << '\n';
   };
   metric("knotstream_frames_in_total", "counter", "Frames received from the source.", double(pc.frames_in));
-  metric("knotstream_frames_dropped_total", "counter", "Device frames lost (DROP records).", double(pc.frames_dropped));
+  metric("knotstream_frames_dropped_total", "counter", "Session frames lost (DROP records).", double(pc.frames_dropped));
   metric("knotstream_host_overflow_frames_total", "counter", "Frames dropped because the daemon fell behind.", double(counters.host_overflow_frames));
-  metric("knotstream_crc_errors_total", "counter", "Device packets with a bad CRC.", double(counters.crc_errors));
+  metric("knotstream_crc_errors_total", "counter", "Device packets with a good header and a bad CRC-32 (driver).",
+         double(src.stream.packets.crc_failures));
+  metric("knotstream_device_frames_dropped_total", "counter", "Frames the device's counter says never arrived (driver).",
+         double(src.stream.frames_dropped));
+  metric("knotstream_device_bytes_skipped_total", "counter", "Device bytes outside any packet (driver resync).",
+         double(src.stream.packets.bytes_skipped));
+  metric("knotstream_device_header_errors_total", "counter", "Device sync words with a bad header (driver).",
+         double(src.stream.packets.header_errors));
+  metric("knotstream_device_malformed_frames_total", "counter", "Device frame packets with a bad payload (driver).",
+         double(src.stream.malformed_frames));
+  metric("knotstream_device_connects_total", "counter", "Times the source connected.", double(src.connects));
+  metric("knotstream_device_disconnects_total", "counter", "Times the source went away.", double(src.disconnects));
+  metric("knotstream_device_errors_total", "counter", "Source errors reported.", double(src.errors));
   metric("knotstream_knots_out_total", "counter", "Knots emitted by the codec.", double(pc.knots));
   metric("knotstream_knot_records_total", "counter", "KNOTS records emitted.", double(pc.knot_records));
   metric("knotstream_payload_bytes_total", "counter", "Bytes of codec payload.", double(pc.payload_bytes));
   metric("knotstream_bytes_out_total", "counter", "Bytes written to clients.", double(bytes_out_total));
   metric("knotstream_compression_ratio", "gauge", "Raw float32 positions over codec payload bytes.", pc.compression_ratio());
-  metric("knotstream_max_error_mm", "gauge", "Error bound every reconstructed sample meets, mm.", cfg.codec.error_bound_mm);
+  metric("knotstream_error_bound_mm", "gauge", "The configured error bound (ErrLim), mm.", cfg.codec.error_bound_mm);
+  metric("knotstream_max_error_mm", "gauge", "Largest reconstruction error of any committed sample so far, mm (measured by the encoder with the decoder's arithmetic).",
+         pc.max_error_mm);
   metric("knotstream_clients", "gauge", "Connected clients.", double(clients.size()));
   metric("knotstream_clients_dropped_slow_total", "counter", "Clients disconnected by the stall timeout.", double(counters.clients_dropped_slow));
   metric("knotstream_retention_bytes", "gauge", "Bytes held in the in-memory retention log.", double(retention.bytes()));
@@ -924,7 +994,17 @@ std::uint16_t server::metrics_port() const {
   auto ep = impl_->metrics_acceptor.local_endpoint(ec);
   return ec ? 0 : ep.port();
 }
-frame_sink& server::sink() { return *impl_->sink; }
+drivers::frame_sink& server::sink() { return *impl_->sink; }
+
+void server::attach(const drivers::frame_source& source) {
+  auto& k = *impl_->sink;
+  k.source = &source;
+  impl_->source = &source;
+  k.replay = impl_->cfg.source.kind == source_kind::replay;
+  k.loop = impl_->cfg.source.replay_loop;
+  k.unpaced = k.replay && !impl_->cfg.source.replay_paced;
+  k.replay_name = impl_->cfg.source.replay_path.filename().string();
+}
 
 void server::shutdown(std::function<void()> done, std::chrono::milliseconds drain) {
   auto& s = *impl_;
@@ -960,10 +1040,17 @@ std::string server::status_line() const {
 server_totals server::totals() const {
   const auto& s = *impl_;
   server_totals t = s.counters;
+  const auto src = s.source_stats();
+  t.crc_errors = src.stream.packets.crc_failures;
+  t.device_frames_dropped = src.stream.frames_dropped;
+  t.bytes_skipped = src.stream.packets.bytes_skipped;
+  t.source_connects = src.connects;
+  t.source_disconnects = src.disconnects;
   if (s.pipeline) {
     t.frames_in = s.pipeline->counters().frames_in;
     t.frames_dropped = s.pipeline->counters().frames_dropped;
     t.knots = s.pipeline->counters().knots;
+    t.max_error_mm = s.pipeline->counters().max_error_mm;
   }
   t.bytes_out = s.bytes_out_total;
   t.clients = s.clients.size();

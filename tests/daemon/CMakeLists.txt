@@ -1,24 +1,40 @@
 knotstream_add_test(daemon_tests
-  SOURCES config_test.cpp delivery_test.cpp pipeline_test.cpp
-  LIBS knotstream::daemon knotstream::formats knotstream::codec knotstream::protocol)
+  SOURCES config_test.cpp delivery_test.cpp glob_test.cpp
+  LIBS knotstream::daemon knotstream::protocol)
 target_compile_definitions(daemon_tests PRIVATE
   KNOTSTREAM_EXAMPLE_CONFIG="${PROJECT_SOURCE_DIR}/systemd/knotstreamd.toml")
 
 # Integration tests: the server on 127.0.0.1 port 0, the replay of the bundled recording.
 knotstream_add_test(daemon_server_tests
   SOURCES server_test.cpp spool_test.cpp
-  LIBS knotstream::daemon_shell knotstream::formats knotstream::codec knotstream::protocol)
+  LIBS knotstream::daemon_shell knotstream::formats knotstream::codec knotstream::protocol
+  PROPERTIES TIMEOUT 120)
+# session_check.hpp (decode a session and compare it with its source) is the session tests'.
+target_include_directories(daemon_server_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/session)
 
 # knotstreamd as a process: notify socket, signals, kill -9, --help.
 knotstream_add_test(daemon_process_tests
   SOURCES process_test.cpp
-  LIBS knotstream::daemon_shell knotstream::protocol)
+  LIBS knotstream::daemon_shell knotstream::protocol
+  PROPERTIES TIMEOUT 120)
 target_compile_definitions(daemon_process_tests PRIVATE KNOTSTREAMD_PATH="$<TARGET_FILE:knotstreamd>")
 add_dependencies(daemon_process_tests knotstreamd)
 if(TARGET knotstream)
   # The recorder of the command-line tool against the daemon.
   target_compile_definitions(daemon_process_tests PRIVATE KNOTSTREAM_TOOL_PATH="$<TARGET_FILE:knotstream>")
   add_dependencies(daemon_process_tests knotstream)
+endif()
+
+# Device unplug/replug through the emulator: knotstream-sim on a pty -> knotstreamd's serial
+# source -> a recorder. Processes, so bounded by ctest's TIMEOUT (and a watchdog inside).
+if(TARGET knotstream-sim)
+  knotstream_add_test(daemon_device_tests
+    SOURCES device_unplug_test.cpp
+    LIBS knotstream::daemon_shell knotstream::protocol knotstream::codec knotstream::formats
+    PROPERTIES TIMEOUT 120)
+  target_compile_definitions(daemon_device_tests PRIVATE KNOTSTREAMD_PATH="$<TARGET_FILE:knotstreamd>"
+                             KNOTSTREAM_SIM_PATH="$<TARGET_FILE:knotstream-sim>")
+  add_dependencies(daemon_device_tests knotstreamd knotstream-sim)
 endif()
 
 # The shipped unit passes systemd-analyze verify (and the check fails on a bad unit: see

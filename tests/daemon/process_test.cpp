@@ -6,6 +6,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
@@ -15,87 +16,23 @@
 
 #include "knotstream/protocol/recording.hpp"
 #include "knotstream/test/corpus.hpp"
-#include "test_client.hpp"
+#include "knotstream/test/process.hpp"
+#include "knotstream/test/test_client.hpp"
 
 namespace {
 
 using namespace std::chrono_literals;
 
-// A fake service manager: the NOTIFY_SOCKET datagram socket.
-struct notify_socket {
-  int fd = -1;
-  std::string path;
-  notify_socket() {
-    path = (std::filesystem::temp_directory_path() / ("knotstreamd-notify-" + std::to_string(::getpid()))).string();
-    ::unlink(path.c_str());
-    fd = ::socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0);
-    sockaddr_un a{};
-    a.sun_family = AF_UNIX;
-    std::strncpy(a.sun_path, path.c_str(), sizeof a.sun_path - 1);
-    if (::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0) throw std::runtime_error("bind notify socket");
-    timeval tv{0, 200'000};
-    ::setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
-  }
-  ~notify_socket() {
-    ::close(fd);
-    ::unlink(path.c_str());
-  }
-  std::optional<std::string> receive() {
-    char buf[4096];
-    const ssize_t n = ::recv(fd, buf, sizeof buf, 0);
-    if (n <= 0) return std::nullopt;
-    return std::string(buf, static_cast<std::size_t>(n));
-  }
-};
+using knotstream::test::listen_endpoint;
+using knotstream::test::notify_socket;
 
-// knotstreamd in a child process; killed (SIGKILL) if still running at the end.
-struct daemon_process {
+// knotstreamd (or, with exe_override, another program) in a child process.
+struct daemon_process : knotstream::test::child_process {
   static inline std::string exe_override;  // run another program (the knotstream tool)
-  pid_t pid = -1;
-  daemon_process(std::vector<std::string> args, std::vector<std::string> env) {
-    pid = ::fork();
-    if (pid == 0) {
-      for (auto& e : env) ::putenv(e.data());
-      std::vector<char*> argv;
-      std::string exe = exe_override.empty() ? std::string(KNOTSTREAMD_PATH) : exe_override;
-      argv.push_back(exe.data());
-      for (auto& a : args) argv.push_back(a.data());
-      argv.push_back(nullptr);
-      ::execv(exe.c_str(), argv.data());
-      ::_exit(127);
-    }
-  }
-  int wait_exit(std::chrono::milliseconds limit) {
-    const auto t0 = std::chrono::steady_clock::now();
-    while (std::chrono::steady_clock::now() - t0 < limit) {
-      int status = 0;
-      if (::waitpid(pid, &status, WNOHANG) == pid) {
-        pid = -1;
-        return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-      }
-      std::this_thread::sleep_for(10ms);
-    }
-    return -1;
-  }
-  ~daemon_process() {
-    if (pid > 0) {
-      ::kill(pid, SIGKILL);
-      ::waitpid(pid, nullptr, 0);
-    }
-  }
+  daemon_process(std::vector<std::string> args, std::vector<std::string> env)
+      : child_process(exe_override.empty() ? std::string(KNOTSTREAMD_PATH) : exe_override, std::move(args),
+                      std::move(env)) {}
 };
-
-// "... listening on 127.0.0.1:PORT; ..." -> "127.0.0.1:PORT" (empty when absent). (No std::regex:
-// GCC 12 warns inside it under -O1 with the sanitizers.)
-std::string listen_endpoint(const std::string& status) {
-  const std::string key = "listening on 127.0.0.1:";
-  const auto at = status.find(key);
-  if (at == std::string::npos) return {};
-  auto end = at + key.size();
-  while (end < status.size() && std::isdigit(static_cast<unsigned char>(status[end]))) ++end;
-  if (end == at + key.size()) return {};
-  return status.substr(at + key.size() - 10, end - (at + key.size() - 10));
-}
 
 std::vector<std::string> replay_args() {
   return {"--replay", knotstream::test::bundled_recording().string(), "--paced", "true", "--rate", "1000",
@@ -104,7 +41,7 @@ std::vector<std::string> replay_args() {
 
 TEST(Process, NotifySocketSeesReadyAfterTheListenerIsBoundThenWatchdogPings) {
   notify_socket ns;
-  daemon_process d(replay_args(), {"NOTIFY_SOCKET=" + ns.path, "WATCHDOG_USEC=200000"});
+  daemon_process d(replay_args(), {"NOTIFY_SOCKET=" + ns.path(), "WATCHDOG_USEC=200000"});
   std::optional<std::string> ready;
   int watchdogs = 0;
   const auto t0 = std::chrono::steady_clock::now();
@@ -126,7 +63,7 @@ TEST(Process, NotifySocketSeesReadyAfterTheListenerIsBoundThenWatchdogPings) {
   EXPECT_NO_THROW(c.handshake());
   c.close();
   // SIGTERM: a clean finish, STOPPING=1, exit 0.
-  ::kill(d.pid, SIGTERM);
+  ::kill(d.pid(), SIGTERM);
   bool stopping = false;
   for (int i = 0; i < 25 && !stopping; ++i) {
     if (auto s = ns.receive()) stopping = s->find("STOPPING=1") != std::string::npos;
@@ -140,28 +77,33 @@ TEST(Process, KillNineLeavesASpoolThatReadsBackUpToItsLastFlush) {
   std::filesystem::remove_all(dir);
   notify_socket ns;
   auto args = replay_args();
-  args.insert(args.end(), {"--spool", dir.string(), "--flush-interval", "50ms", "--rotate-bytes", "8KiB", "--sync-interval", "100ms"});
-  daemon_process d(args, {"NOTIFY_SOCKET=" + ns.path});
+  args.insert(args.end(), {"--spool", dir.string(), "--flush-interval", "50ms", "--rotate-bytes", "4KiB", "--sync-interval", "100ms"});
+  daemon_process d(args, {"NOTIFY_SOCKET=" + ns.path()});
   for (int i = 0; i < 25; ++i) {
     auto m = ns.receive();
     if (m && m->find("READY=1") != std::string::npos) break;
   }
   std::this_thread::sleep_for(1500ms);
-  ::kill(d.pid, SIGKILL);
+  ::kill(d.pid(), SIGKILL);
   EXPECT_EQ(d.wait_exit(5s), 128 + SIGKILL);
+  std::vector<std::filesystem::path> paths;
+  for (const auto& f : std::filesystem::directory_iterator(dir)) paths.push_back(f.path());
+  std::sort(paths.begin(), paths.end());  // session-<id>-NNNN: in the order they were opened
   std::size_t files = 0, records = 0;
-  for (const auto& f : std::filesystem::directory_iterator(dir)) {
-    std::ifstream in(f.path(), std::ios::binary);
+  for (const auto& p : paths) {
+    std::ifstream in(p, std::ios::binary);
     std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
     auto rec = knotstream::protocol::read_recording(bytes);
-    EXPECT_FALSE(rec.failure.has_value()) << f.path() << ": " << rec.failure->describe();
-    EXPECT_EQ(rec.discarded_bytes, 0u) << f.path();  // whole records only, at every flush
-    ASSERT_FALSE(rec.records.empty());
+    EXPECT_FALSE(rec.failure.has_value()) << p << ": " << rec.failure->describe();
+    EXPECT_EQ(rec.discarded_bytes, 0u) << p;  // whole records only, at every flush
+    ++files;
+    // The newest file may have been opened after the last flush: it then reads back empty.
+    if (rec.records.empty() && p == paths.back()) continue;
+    ASSERT_FALSE(rec.records.empty()) << p;
     EXPECT_TRUE(std::holds_alternative<knotstream::protocol::descriptor>(rec.records.front().body));
     records += rec.records.size();
-    ++files;
   }
-  EXPECT_GE(files, 2u);  // rotated at 20 KiB
+  EXPECT_GE(files, 2u);  // rotated at 4 KiB
   EXPECT_GT(records, 30u);
   std::filesystem::remove_all(dir);
 }
@@ -186,7 +128,7 @@ TEST(Process, RecorderKilledAndRestartedWritesTheSameSessionAsAnUninterruptedOne
   notify_socket ns;
   daemon_process d({"--replay", knotstream::test::bundled_recording().string(), "--paced", "true", "--rate", "400",
                     "--port", "0", "--log-level", "warn"},
-                   {"NOTIFY_SOCKET=" + ns.path});
+                   {"NOTIFY_SOCKET=" + ns.path()});
   std::string ready;
   for (int i = 0; i < 25 && ready.empty(); ++i) {
     auto m = ns.receive();
@@ -200,7 +142,7 @@ TEST(Process, RecorderKilledAndRestartedWritesTheSameSessionAsAnUninterruptedOne
   daemon_process a({"record", ep, "-o", whole.string(), "-q"}, {});
   daemon_process b({"record", ep, "-o", cut.string(), "-q"}, {});
   std::this_thread::sleep_for(800ms);  // mid-session (1.65 s at 400 Hz)
-  ::kill(b.pid, SIGKILL);              // the recorder dies
+  ::kill(b.pid(), SIGKILL);              // the recorder dies
   EXPECT_EQ(b.wait_exit(5s), 128 + SIGKILL);
   daemon_process b2({"record", ep, "-o", cut.string(), "--append", "-q"}, {});
   daemon_process::exe_override.clear();

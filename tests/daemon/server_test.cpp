@@ -1,6 +1,8 @@
 // Integration tests of knotstreamd's server on 127.0.0.1 (port 0) with the replay source of the
 // bundled recording. Each test is bounded in time: replays run as fast as the daemon takes them.
 #include "knotstream/daemon/server.hpp"
+#include "knotstream/daemon/sources.hpp"
+#include "knotstream/drivers/replay_source.hpp"
 
 #include <gtest/gtest.h>
 #include <spdlog/sinks/ostream_sink.h>
@@ -19,7 +21,7 @@
 #include "knotstream/protocol/recording.hpp"
 #include "knotstream/test/corpus.hpp"
 #include "session_check.hpp"
-#include "test_client.hpp"
+#include "knotstream/test/test_client.hpp"
 
 namespace knotstream::daemon {
 namespace {
@@ -53,7 +55,7 @@ struct daemon_fixture {
   std::ostringstream log_text;
   std::shared_ptr<spdlog::logger> log;
   std::unique_ptr<server> srv;
-  std::unique_ptr<frame_source> source;
+  std::unique_ptr<drivers::frame_source> source;
   std::thread loop;
   std::uint16_t port = 0;
   trajectory source_trajectory;
@@ -64,10 +66,10 @@ struct daemon_fixture {
     srv = std::make_unique<server>(io, cfg, std::move(token), log);
     srv->start();
     port = srv->port();
-    source = make_replay_source(cfg.source.replay_path.string(),
-                                replay_options{cfg.source.replay_rate_hz, cfg.source.replay_paced, cfg.source.replay_loop});
-    auto t = formats::load_recording(cfg.source.replay_path);
-    if (t) source_trajectory = std::move(*t);
+    source = make_source(cfg.source);
+    srv->attach(*source);
+    // What the replay plays (resampled when cfg.source.replay_rate_hz differs from the file's).
+    source_trajectory = dynamic_cast<const drivers::replay_source&>(*source).recording();
     loop = std::thread([this] { io.run(); });
     if (start_source) start();
   }
@@ -236,6 +238,10 @@ TEST(Server, AClientThatStopsReadingDelaysNobodyAndIsDisconnected) {
   EXPECT_EQ(t.frames_dropped, 0u);
   EXPECT_EQ(t.host_overflow_frames, 0u);
   EXPECT_NE(d.logs().find("stall timeout"), std::string::npos);
+  // The looping replay has played its recording many times over; stopping it is not its end.
+  d.source->stop();
+  const auto after = d.on_loop([&] { return d.srv->totals(); });
+  EXPECT_FALSE(after.session_ended) << d.logs();
 }
 
 TEST(Server, SlowLiveViewerGetsSkipsNotStalls) {
@@ -389,6 +395,15 @@ TEST(Server, StatsPingAndHeartbeat) {
       EXPECT_GT(m["compression_ratio"], 1.0);
       EXPECT_GT(m["knots_out"], 0.0);
       EXPECT_EQ(m["clients"], 1.0);
+      // The bound as configured, and the error the encoder measured: positive, within it.
+      EXPECT_EQ(m["error_bound_mm"], d.cfg.codec.error_bound_mm);
+      EXPECT_GT(m["max_error_mm"], 0.0);
+      EXPECT_LE(m["max_error_mm"], d.cfg.codec.error_bound_mm);
+      // A replay has no packet layer: the driver's counters are zero, and they are there.
+      EXPECT_EQ(m.count("crc_errors"), 1u);
+      EXPECT_EQ(m["crc_errors"], 0.0);
+      EXPECT_EQ(m["device.frames_dropped"], 0.0);
+      EXPECT_EQ(m["device.connects"], 1.0);
     }
     if (auto* p = std::get_if<protocol::pong>(&r->body)) {
       pong = p->id == 42 && p->origin_ns == 1234;
@@ -421,6 +436,10 @@ TEST(Server, PrometheusEndpointServesTheCounters) {
   EXPECT_NE(resp.find("# TYPE knotstream_frames_in_total counter"), std::string::npos);
   EXPECT_NE(resp.find("knotstream_frames_in_total " + std::to_string(d.source_trajectory.frames)), std::string::npos) << resp;
   EXPECT_NE(resp.find("knotstream_compression_ratio "), std::string::npos);
+  EXPECT_NE(resp.find("knotstream_error_bound_mm " + std::to_string(int(cfg.codec.error_bound_mm))), std::string::npos) << resp;
+  EXPECT_NE(resp.find("knotstream_max_error_mm "), std::string::npos);
+  EXPECT_NE(resp.find("knotstream_crc_errors_total 0"), std::string::npos);
+  EXPECT_NE(resp.find("knotstream_device_frames_dropped_total 0"), std::string::npos);
 }
 
 TEST(Server, ShutdownSendsEndToEveryClientAndClosesTheSpool) {

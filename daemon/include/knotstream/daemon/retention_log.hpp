@@ -12,28 +12,14 @@
 #include <optional>
 #include <vector>
 
+#include "knotstream/session/session_record.hpp"
+
 namespace knotstream::daemon {
 
-/// What a logged record means to delivery (the log does not parse records).
-enum class record_kind : std::uint8_t {
-  data = 0,        ///< KNOTS, GAP, DROP, TIME, DEVICE_EVENT, END
-  sync = 1,        ///< SYNC: a client may start decoding here
-  descriptor = 2,  ///< DESCRIPTOR: needed by every decoder of its epoch
-};
-
-/// Encoded bytes of one record, shared by every client queue that holds it.
-using shared_bytes = std::shared_ptr<const std::vector<std::uint8_t>>;
-
-/// One session record as it goes on the wire.
-struct logged_record {
-  std::uint64_t seq = 0;
-  record_kind kind = record_kind::data;
-  std::chrono::steady_clock::time_point logged_at{};  ///< set by append
-  std::uint64_t stream_offset = 0;  ///< bytes of all records before this one (set by append)
-  shared_bytes bytes;
-
-  [[nodiscard]] std::uint64_t size() const noexcept { return bytes ? bytes->size() : 0; }
-};
+// The record type is the session pipeline's (knotstream::session); the daemon names it as its own.
+using session::logged_record;
+using session::record_kind;
+using session::shared_bytes;
 
 /// The in-memory retention buffer: records with consecutive sequence numbers, trimmed from the
 /// front by age and total size, never trimmed past the newest SYNC (so a late joiner can always

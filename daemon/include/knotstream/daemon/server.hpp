@@ -3,7 +3,8 @@
 /// server: knotstreamd's imperative shell. One io_context; the listener, every client
 /// connection, the session pipeline, the retention log, the spool and the optional Prometheus
 /// endpoint all live on it. The frame source runs on its own thread and reaches the server only
-/// through sink(), which posts to the io_context.
+/// through sink() (a drivers::frame_sink), which posts to the io_context and never blocks a
+/// device (only an unpaced replay is held back until the loop has caught up).
 ///
 /// Decisions are delegated to the pure core: session_pipeline (what records the session has),
 /// delivery_cursor (what each client gets next), retention_log (what is kept).
@@ -17,7 +18,7 @@
 #include <vector>
 
 #include "knotstream/daemon/config.hpp"
-#include "knotstream/daemon/frame_source.hpp"
+#include "knotstream/drivers/frame_source.hpp"
 
 namespace spdlog {
 class logger;
@@ -30,7 +31,12 @@ struct server_totals {
   std::uint64_t frames_in = 0;
   std::uint64_t frames_dropped = 0;
   std::uint64_t host_overflow_frames = 0;
-  std::uint64_t crc_errors = 0;
+  std::uint64_t crc_errors = 0;             ///< device packets with a bad CRC-32 (the driver's count)
+  std::uint64_t device_frames_dropped = 0;  ///< frames the device's counter says were lost (driver)
+  std::uint64_t bytes_skipped = 0;          ///< device bytes outside any packet (driver)
+  std::uint64_t source_connects = 0;
+  std::uint64_t source_disconnects = 0;
+  double max_error_mm = 0;                  ///< largest reconstruction error of a committed sample
   std::uint64_t records = 0;
   std::uint64_t knots = 0;
   std::uint64_t bytes_out = 0;
@@ -59,7 +65,13 @@ class server {
   [[nodiscard]] std::uint16_t metrics_port() const;
 
   /// The sink the frame source calls, from its own thread. Valid for the server's lifetime.
-  frame_sink& sink();
+  drivers::frame_sink& sink();
+  /// Name the source whose frames reach sink(), before source.start(sink()): its identity
+  /// (markers, rate, device) is read when it connects, and its counters (CRC errors, frames the
+  /// device dropped, bytes skipped, connects) go into STATS, the metrics and totals(). The source
+  /// must outlive the server. A replay source (config source.kind) ends the session when it
+  /// reports its end.
+  void attach(const drivers::frame_source& source);
 
   /// Finish: END to every client (flushing what they are owed, for at most `drain`), close the
   /// spool, stop listening; then call `done` on the io_context. Idempotent.

@@ -1,14 +1,13 @@
-#include "knotstream/daemon/session_pipeline.hpp"
+#include "knotstream/session/session_pipeline.hpp"
 
 #include <gtest/gtest.h>
 
-#include "knotstream/daemon/glob.hpp"
 #include "knotstream/formats/load.hpp"
 #include "knotstream/protocol/stream_decoder.hpp"
 #include "knotstream/test/corpus.hpp"
 #include "session_check.hpp"
 
-namespace knotstream::daemon {
+namespace knotstream::session {
 namespace {
 
 source_identity identity_of(const trajectory& t) {
@@ -77,6 +76,36 @@ TEST(SessionPipeline, BundledRecordingDecodesWithinTheBoundWithGapsWhereTheSourc
   EXPECT_GT(n, fx.t.frames * fx.t.marker_count() * 9 / 10);
   EXPECT_GT(p->counters().compression_ratio(), 1.0);
   EXPECT_EQ(p->counters().frames_in, fx.t.frames);
+}
+
+TEST(SessionPipeline, MaxErrorIsTheMeasuredWorstSampleNotTheBound) {
+  fixture fx;
+  for (const double bound : {0.5, 2.0, 10.0}) {
+    pipeline_config pc;
+    pc.error_bound_mm = bound;
+    auto p = session_pipeline::create(pc, identity_of(fx.t));
+    ASSERT_TRUE(p.ok()) << p.err().message;
+    std::vector<logged_record> recs;
+    EXPECT_EQ(p->counters().max_error_mm, 0.0);
+    for (std::size_t i = 0; i < fx.t.frames; ++i) p->push(frame_of(fx.t, i, i), 0, recs);
+    p->finish(protocol::end_reason::source_ended, recs);
+    auto d = test::decode_session(parse(recs));
+    ASSERT_TRUE(d.ended) << d.error;
+    // What a client reconstructs, measured here, against what the pipeline reports.
+    double worst = 0;
+    for (std::size_t f = 0; f < fx.t.frames; ++f) {
+      for (std::size_t m = 0; m < fx.t.marker_count(); ++m) {
+        const auto r = d.decoder->sample(m, static_cast<std::int64_t>(f));
+        if (fx.t.is_valid(f, m) && r) worst = std::max(worst, distance(*r, fx.t.at(f, m)));
+      }
+    }
+    const double reported = p->counters().max_error_mm;
+    EXPECT_GT(reported, 0.0) << bound;
+    EXPECT_LE(reported, bound) << bound;
+    // The encoder works close to the bound, so the check that this is a measurement is that it
+    // is what the decoded samples show.
+    EXPECT_NEAR(reported, worst, 1e-6 * bound) << bound;
+  }
 }
 
 TEST(SessionPipeline, LateJoinerDecodesFromAnySyncOnward) {
@@ -183,18 +212,5 @@ TEST(SessionPipeline, RefusesSourcesWithoutMarkersOrRate) {
   EXPECT_FALSE(session_pipeline::create(pipeline_config{}, source_identity{{"a"}, 0, "", ""}).ok());
 }
 
-TEST(Glob, MatchesLabelsAndWildcards) {
-  EXPECT_TRUE(glob_match("LASI", "LASI"));
-  EXPECT_TRUE(glob_match("L*", "LASI"));
-  EXPECT_TRUE(glob_match("*S?", "LASI"));
-  EXPECT_TRUE(glob_match("*", ""));
-  EXPECT_FALSE(glob_match("R*", "LASI"));
-  EXPECT_FALSE(glob_match("LAS", "LASI"));
-  EXPECT_TRUE(any_label_matches({"x", "R*"}, {"LASI", "RASI"}));
-  EXPECT_FALSE(any_label_matches({"Q*"}, {"LASI", "RASI"}));
-  // Hostile patterns stay fast.
-  EXPECT_FALSE(glob_match(std::string(200, '*') + "b", std::string(5000, 'a')));
-}
-
 }  // namespace
-}  // namespace knotstream::daemon
+}  // namespace knotstream::session

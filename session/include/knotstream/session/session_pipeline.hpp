@@ -5,7 +5,8 @@
 /// The one place where a session's records are made: it runs the codec's stream encoder over the
 /// frames and wraps every output in a protocol record (DESCRIPTOR, SYNC, KNOTS, GAP, DROP, TIME,
 /// DEVICE_EVENT, END), numbered once, encoded once. Every client and the spool are served these
-/// same bytes. Pure: time arrives as arguments (frame host times, UTC), no I/O, no logging.
+/// same bytes, and `knotstream compress` writes them to a file. Pure: time arrives as arguments
+/// (frame host times, UTC), no I/O, no logging.
 
 #include <chrono>
 #include <cstdint>
@@ -15,10 +16,10 @@
 
 #include "knotstream/core/frame.hpp"
 #include "knotstream/core/result.hpp"
-#include "knotstream/daemon/retention_log.hpp"
+#include "knotstream/session/session_record.hpp"
 #include "knotstream/protocol/records.hpp"
 
-namespace knotstream::daemon {
+namespace knotstream::session {
 
 /// What the source says about itself when it connects.
 struct source_identity {
@@ -51,6 +52,9 @@ struct session_counters {
   std::uint64_t syncs = 0;            ///< SYNC records
   std::uint64_t raw_bytes = 0;        ///< frames × markers × 12 (three float32): the ratio's base
   std::uint64_t invalid_frames = 0;   ///< frames with the wrong marker count (ignored)
+  double max_error_mm = 0;            ///< largest reconstruction error of any committed sample, mm
+                                      ///< (the encoder's measurement with the decoder's arithmetic;
+                                      ///< never above pipeline_config::error_bound_mm)
 
   /// raw_bytes / payload_bytes (0 before any payload).
   [[nodiscard]] double compression_ratio() const {
@@ -100,4 +104,4 @@ class session_pipeline {
   std::unique_ptr<impl> impl_;
 };
 
-}  // namespace knotstream::daemon
+}  // namespace knotstream::session

@@ -1,4 +1,4 @@
-#include "knotstream/daemon/session_pipeline.hpp"
+#include "knotstream/session/session_pipeline.hpp"
 
 #include <algorithm>
 #include <cassert>
@@ -8,7 +8,7 @@
 #include "knotstream/codec/stream_encoder.hpp"
 #include "knotstream/protocol/encoder.hpp"
 
-namespace knotstream::daemon {
+namespace knotstream::session {
 namespace {
 
 std::string clip(std::string s, std::size_t n) {
@@ -95,6 +95,7 @@ struct session_pipeline::impl {
   }
 
   void emit_batches(bool final_flush, std::vector<logged_record>& out) {
+    counters.max_error_mm = encoder.stats().max_error_mm;
     const std::uint64_t latency = encoder.descriptor().max_latency_frames;
     for (auto& b : batches) {
       protocol::knots k;
@@ -268,4 +269,4 @@ std::uint64_t session_pipeline::next_frame() const noexcept { return impl_->next
 const source_identity& session_pipeline::identity() const noexcept { return impl_->id; }
 const pipeline_config& session_pipeline::config() const noexcept { return impl_->cfg; }
 
-}  // namespace knotstream::daemon
+}  // namespace knotstream::session

@@ -1,0 +1,30 @@
+#pragma once
+/// \file
+/// The daemon's frame sources are the drivers' (drivers::device_source over a serial or USB
+/// link, drivers::replay_source): these two functions build one from the configuration and say
+/// what a connected one is, for the session's DESCRIPTOR.
+
+#include <memory>
+#include <optional>
+
+#include "knotstream/daemon/config.hpp"
+#include "knotstream/drivers/frame_source.hpp"
+#include "knotstream/session/session_pipeline.hpp"
+
+namespace knotstream::daemon {
+
+/// The source `c` describes, not started. Throws std::runtime_error naming the file or device
+/// when it cannot be built (a recording that does not load, libusb that does not initialise) and
+/// std::invalid_argument for a rate the source refuses.
+[[nodiscard]] std::unique_ptr<drivers::frame_source> make_source(const source_config& c);
+
+/// What a connected source is: markers, rate and device (from the device's identify reply, or
+/// the replayed recording). nullopt before a device has identified itself, or for a source type
+/// this function does not know. Thread-safe (called on the source's thread).
+[[nodiscard]] std::optional<session::source_identity> identity_of(const drivers::frame_source& s);
+
+/// True when `s` is a replay that has played its whole recording at least once: for a replay
+/// that does not loop, its "disconnected" is then the end of the source, not a stop. Thread-safe.
+[[nodiscard]] bool replay_finished(const drivers::frame_source& s);
+
+}  // namespace knotstream::daemon
