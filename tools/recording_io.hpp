@@ -1,13 +1,65 @@
 #pragma once
 /// \file
-/// Reading a knotstream recording file back into a trajectory, for the tools that need samples.
+/// Reading a knotstream recording file (docs/protocol.md §7) for the tools: one pass that
+/// decodes every frame and accounts for every record, for `info`, `decode` and `compress`.
 
 #include <cstdint>
 #include <filesystem>
+#include <map>
+#include <optional>
+#include <vector>
 
+#include "knotstream/codec/descriptor.hpp"
+#include "knotstream/core/result.hpp"
 #include "knotstream/core/trajectory.hpp"
+#include "knotstream/protocol/records.hpp"
 
 namespace knotstream::tools {
+
+/// Everything one reading of a recording file found. A file cut short or corrupt is described,
+/// not refused: the records before the damage are accounted for and decoded.
+struct recording_scan {
+  std::uint64_t file_size = 0;
+  std::uint64_t complete_size = 0;     ///< offset after the last complete record
+  std::uint64_t discarded_bytes = 0;   ///< after the last complete record (cut short, or corrupt)
+  std::optional<error> corruption;     ///< a bad header, CRC or record stopped the reading
+  std::optional<error> codec_error;    ///< the first payload or state the codec refused
+
+  std::uint64_t records = 0;
+  std::map<protocol::record_type, std::uint64_t> records_by_type;  ///< in type order
+  std::vector<protocol::descriptor> descriptors;                    ///< one per epoch, in order
+  std::vector<protocol::gap> gaps;
+  std::vector<protocol::drop> drops;
+  std::vector<protocol::skip> skips;
+  std::vector<protocol::device_event> device_events;
+  std::vector<protocol::index_entry> sync_points;  ///< every SYNC, with its file offset
+  std::optional<protocol::time_sync> first_time, last_time;
+  std::optional<protocol::end> end;
+  std::optional<std::uint64_t> first_seq, last_seq;
+  bool has_index = false;  ///< an INDEX closes the file
+
+  std::uint64_t knots = 0;          ///< knots in the decoded KNOTS payloads (all channels)
+  std::uint64_t knot_payload_bytes = 0;
+  std::uint64_t undecoded_batches = 0;  ///< KNOTS the decoder had no state for (after a SKIP)
+  std::uint64_t frames_end = 0;     ///< frame_end of the last KNOTS (device frame number)
+
+  /// The decoded frames of the first epoch, from its DESCRIPTOR's first frame.
+  knotstream::trajectory trajectory;
+};
+
+/// Read and decode a recording file. Throws command_error only when the file cannot be opened or
+/// read; damage is reported in the result.
+recording_scan scan_recording(const std::filesystem::path& path);
+
+/// True when the file starts with a valid recording file header (magic "KNSTREC\0", CRC).
+bool looks_like_recording(const std::filesystem::path& path);
+
+/// Names for a human of the enums a recording carries ("source ended"); never null.
+const char* to_text(protocol::end_reason r) noexcept;
+const char* to_text(protocol::drop_reason r) noexcept;
+const char* to_text(protocol::skip_reason r) noexcept;
+const char* to_text(protocol::device_event_kind k) noexcept;
+const char* to_text(codec::spline_kind k) noexcept;
 
 /// A decoded recording and what reading it found.
 struct decoded_recording {
@@ -19,7 +71,8 @@ struct decoded_recording {
   double error_bound_mm = 0;          ///< the bound the DESCRIPTOR states
 };
 
-/// Decode every frame of a recording. Throws command_error on an unreadable or corrupt file.
+/// Decode every frame of a recording. Throws command_error on an unreadable or corrupt file (a
+/// file merely cut short is decoded up to its last complete record).
 decoded_recording read_recording_as_trajectory(const std::filesystem::path& path);
 
 }  // namespace knotstream::tools

@@ -224,8 +224,11 @@ struct connection::impl : std::enable_shared_from_this<impl> {
     retry.reset();
     if (handler.on_welcome) handler.on_welcome(welcome);
 
-    const bool resuming = have_state && state.session() && *state.session() == welcome.session && state.last_seq();
-    if (resuming) {
+    const bool resuming =
+        opts.subscribe && have_state && state.session() && *state.session() == welcome.session && state.last_seq();
+    if (!opts.subscribe) {
+      // Handshake only: the caller asks for what it wants (STATS, PING).
+    } else if (resuming) {
       decoder.set_validator(state);
       send(l, proto::resume{welcome.session, *state.last_seq(), opts.delivery_class, opts.channels});
     } else {
@@ -238,7 +241,7 @@ struct connection::impl : std::enable_shared_from_this<impl> {
       if (resuming) ++c.resumes;
     });
     streaming = true;
-    set_state(connection_state::streaming, resuming ? "resumed" : "subscribed");
+    set_state(connection_state::streaming, !opts.subscribe ? "connected" : resuming ? "resumed" : "subscribed");
 
     for (;;) {
       auto r = co_await next_record(*l, decoder, queue, pos, opts.idle_timeout, why);

@@ -102,11 +102,13 @@ result<void> sample_decoder::on_record(const proto::record& r, std::vector<decod
       ++s.stats.batches_unusable;
       return {};
     }
-    if (auto ok = s.decoder->decode_batch(k->payload); !ok) {
+    auto knots = s.decoder->decode_batch(k->payload);
+    if (!knots) {
       s.usable = false;
-      return make_error("knots payload: " + ok.err().describe());
+      return make_error("knots payload: " + knots.err().describe());
     }
     ++s.stats.batches;
+    s.stats.knots += *knots;
     if (!s.next) s.next = static_cast<std::int64_t>(k->frame_begin);
     s.emit_through(s.decoded_through() - s.latency, out);
     return {};

@@ -1,6 +1,10 @@
 // `knotstream compress IN -o OUT`: a C3D/TRC recording into a knotstream recording file.
 //
-// The file is made by the daemon's own session pipeline (daemon/session_pipeline.hpp), so it is
+// --mode offline|sync: the paper's greedy or the sync baseline on the whole recording, written as
+// the same recording file (DESCRIPTOR whose codec descriptor has a natural-cubic spline kind,
+// KNOTS carrying whole channels, END), decoded by the same readers.
+//
+// Stream mode: the file is made by the daemon's own session pipeline (knotstream/session/session_pipeline.hpp), so it is
 // byte for byte what knotstreamd would spool for the same frames: one way of making records.
 // After writing, the file is decoded again and every valid input sample is checked against the
 // error bound: a compress that printed a ratio has also proved the bound on this input.
@@ -15,7 +19,7 @@
 #include "knotstream/client/sample_decoder.hpp"
 #include "knotstream/codec/compress.hpp"
 #include "knotstream/core/units.hpp"
-#include "knotstream/daemon/session_pipeline.hpp"
+#include "knotstream/session/session_pipeline.hpp"
 #include "knotstream/formats/load.hpp"
 #include "knotstream/protocol/recording.hpp"
 #include "recording_io.hpp"
@@ -33,49 +37,113 @@ struct compress_args {
   bool quiet = false;
 };
 
-void run_compress(const compress_args& a) {
-  if (a.mode != "stream") {
-    throw command_error("--mode " + a.mode +
-                        " has no file format: the offline and sync modes are the paper's "
-                        "reference algorithms; `knotstream report` gives their knots and ratios");
+// What was written, for the summary.
+struct written {
+  std::vector<std::uint8_t> file;
+  std::uint64_t knots = 0, records = 0, syncs = 0, gaps = 0;
+};
+
+// The offline modes: one DESCRIPTOR, the codec's payloads as KNOTS, END. No SYNC (a whole-channel
+// payload has no restart point) and no GAP (the decoder reports missing samples from the runs).
+written write_offline(const compress_args& a, const trajectory& t, double bound_mm, codec::compress_mode mode) {
+  codec::compress_options o;
+  o.config.error_bound_mm = bound_mm;
+  o.mode = mode;
+  auto s = codec::compress_trajectory(t, o);
+  if (!s) throw command_error("codec: " + s.err().describe());
+  const std::uint64_t base = t.first_frame > 0 ? static_cast<std::uint64_t>(t.first_frame) : 0;
+  written w;
+  protocol::recording_writer writer;
+  writer.begin(w.file);
+  std::uint64_t seq = 0;
+  auto append = [&](const protocol::message& m) {
+    if (auto r = writer.append(m, w.file); !r) throw command_error("writing the recording: " + r.err().describe());
+    ++w.records;
+  };
+  protocol::descriptor d;
+  d.seq = seq++;
+  d.rate_hz = t.rate_hz;
+  d.first_frame = base;
+  d.error_bound_mm = bound_mm;
+  d.device_model = "file";
+  d.device_serial = std::filesystem::path(a.input).filename().string().substr(0, 255);
+  d.labels = t.labels;
+  for (auto& l : d.labels) l = l.substr(0, 255);
+  d.codec_descriptor = s->descriptor;
+  append(d);
+  std::uint64_t payload_bytes = 0;
+  for (std::size_t i = 0; i < s->records.size(); ++i) {
+    protocol::knots k;
+    k.seq = seq++;
+    k.frame_begin = base;
+    // Frames are final once the last payload is in.
+    k.frame_end = i + 1 == s->records.size() ? base + t.frames : base;
+    k.payload = s->records[i].bytes;
+    payload_bytes += k.payload.size();
+    w.knots += s->records[i].knots;
+    append(k);
   }
-  auto bound = parse_length_mm(a.error_bound, 10.0);
-  if (!bound) throw command_error("--err: " + bound.err().message);
-  if (!(*bound > 0)) throw command_error("--err must be positive");
+  protocol::end e;
+  e.seq = seq++;
+  e.reason = protocol::end_reason::source_ended;
+  e.frames_in = t.frames;
+  e.knot_records = s->records.size();
+  e.payload_bytes = payload_bytes;
+  append(e);
+  return w;
+}
+
+written write_stream(const compress_args& a, const trajectory& t, double bound_mm) {
   auto latency = parse_duration(a.max_latency);
   if (!latency) throw command_error("--max-latency: " + latency.err().message);
   auto sync = parse_duration(a.sync_interval);
   if (!sync) throw command_error("--sync-interval: " + sync.err().message);
+  session::pipeline_config pc;
+  pc.error_bound_mm = bound_mm;
+  pc.max_latency = *latency;
+  pc.sync_interval = std::chrono::duration_cast<std::chrono::milliseconds>(*sync);
+  session::source_identity id;
+  id.labels = t.labels;
+  id.rate_hz = t.rate_hz;
+  id.device_model = "file";
+  id.device_serial = std::filesystem::path(a.input).filename().string();
+  auto pipeline = session::session_pipeline::create(pc, id);
+  if (!pipeline) throw command_error("codec: " + pipeline.err().describe());
+
+  written w;
+  protocol::encode_file_header(w.file);
+  std::vector<session::logged_record> out;
+  const std::uint64_t base = t.first_frame > 0 ? static_cast<std::uint64_t>(t.first_frame) : 0;
+  for (std::size_t i = 0; i < t.frames; ++i) {
+    frame f = t.frame_at(i);
+    f.counter = base + i;
+    f.device_time_us = static_cast<std::uint64_t>(double(i) * 1e6 / t.rate_hz);
+    pipeline->push(f, 0, out);
+  }
+  pipeline->finish(protocol::end_reason::source_ended, out);
+  for (const auto& r : out) w.file.insert(w.file.end(), r.bytes->begin(), r.bytes->end());
+  const auto& c = pipeline->counters();
+  w.knots = c.knots;
+  w.records = c.records;
+  w.syncs = c.syncs;
+  w.gaps = c.gaps;
+  return w;
+}
+
+void run_compress(const compress_args& a) {
+  auto bound = parse_length_mm(a.error_bound, 10.0);
+  if (!bound) throw command_error("--err: " + bound.err().message);
+  if (!(*bound > 0)) throw command_error("--err must be positive");
 
   auto t = formats::load_recording(a.input);
   if (!t) throw command_error(t.err().describe());
   if (t->frames == 0 || t->marker_count() == 0) throw command_error(a.input + ": no frames or no markers");
+  if (!(t->rate_hz > 0)) throw command_error(a.input + ": no frame rate");
 
-  daemon::pipeline_config pc;
-  pc.error_bound_mm = *bound;
-  pc.max_latency = *latency;
-  pc.sync_interval = std::chrono::duration_cast<std::chrono::milliseconds>(*sync);
-  daemon::source_identity id;
-  id.labels = t->labels;
-  id.rate_hz = t->rate_hz;
-  id.device_model = "file";
-  id.device_serial = std::filesystem::path(a.input).filename().string();
-  auto pipeline = daemon::session_pipeline::create(pc, id);
-  if (!pipeline) throw command_error("codec: " + pipeline.err().describe());
-
-  std::vector<std::uint8_t> file;
-  protocol::encode_file_header(file);
-  std::vector<daemon::logged_record> out;
-  const std::uint64_t base = t->first_frame > 0 ? static_cast<std::uint64_t>(t->first_frame) : 0;
-  for (std::size_t i = 0; i < t->frames; ++i) {
-    frame f = t->frame_at(i);
-    f.counter = base + i;
-    f.device_time_us = static_cast<std::uint64_t>(double(i) * 1e6 / t->rate_hz);
-    pipeline->push(f, 0, out);
-  }
-  pipeline->finish(protocol::end_reason::source_ended, out);
-  for (const auto& r : out) file.insert(file.end(), r.bytes->begin(), r.bytes->end());
-
+  const written w = a.mode == "stream"    ? write_stream(a, *t, *bound)
+                    : a.mode == "offline" ? write_offline(a, *t, *bound, codec::compress_mode::offline)
+                                          : write_offline(a, *t, *bound, codec::compress_mode::sync);
+  const auto& file = w.file;
   std::ofstream os(a.output, std::ios::binary | std::ios::trunc);
   if (!os) throw command_error("cannot create " + a.output);
   os.write(reinterpret_cast<const char*>(file.data()), static_cast<std::streamsize>(file.size()));
@@ -85,12 +153,12 @@ void run_compress(const compress_args& a) {
   // Prove the bound on this input with the decoder, reading the file just written.
   auto decoded = read_recording_as_trajectory(a.output);
   const auto err = codec::compare(*t, decoded.trajectory, *bound);
-  const auto& c = pipeline->counters();
   if (!a.quiet) {
     const double raw = double(t->frames) * double(t->marker_count()) * 12.0;
-    fmt::print("{}: {} frames x {} markers at {:.3f} Hz ({:.1f} s), ErrLim {} mm, max latency {}\n",
-               a.input, t->frames, t->marker_count(), t->rate_hz, t->duration_s(), *bound, a.max_latency);
-    fmt::print("  knots {}  records {}  syncs {}  gaps {}\n", c.knots, c.records, c.syncs, c.gaps);
+    fmt::print("{}: {} frames x {} markers at {:.3f} Hz ({:.1f} s), ErrLim {} mm, mode {}{}\n", a.input,
+               t->frames, t->marker_count(), t->rate_hz, t->duration_s(), *bound, a.mode,
+               a.mode == "stream" ? ", max latency " + a.max_latency : std::string());
+    fmt::print("  knots {}  records {}  syncs {}  gaps {}\n", w.knots, w.records, w.syncs, w.gaps);
     fmt::print("  {} bytes written ({:.1f}x smaller than float32 xyz: {:.0f} bytes)\n", file.size(),
                raw / double(file.size()), raw);
     fmt::print("  decoded back: max error {:.4f} mm, rms {:.4f} mm over {} valid samples, {} violations\n",
@@ -108,11 +176,13 @@ void setup_compress(CLI::App& app) {
   cmd->add_option("input", a->input, "C3D or TRC recording")->required()->check(CLI::ExistingFile);
   cmd->add_option("-o,--output", a->output, "knotstream recording file to write (.ksr)")->required();
   cmd->add_option("--err", a->error_bound, "error bound ErrLim: 0.5cm, 5mm (a bare number is cm)")->capture_default_str();
-  cmd->add_option("--mode", a->mode, "stream (the live codec); offline and sync exist only in `report`")
+  cmd->add_option("--mode", a->mode,
+                  "stream (the live codec), offline (the paper's greedy) or sync (shared key frames); "
+                  "offline and sync see the whole recording")
       ->check(CLI::IsMember({"stream", "offline", "sync"}))
       ->capture_default_str();
-  cmd->add_option("--max-latency", a->max_latency, "every sample is covered by knots within this")->capture_default_str();
-  cmd->add_option("--sync-interval", a->sync_interval, "restart points this often")->capture_default_str();
+  cmd->add_option("--max-latency", a->max_latency, "stream mode: every sample is covered by knots within this")->capture_default_str();
+  cmd->add_option("--sync-interval", a->sync_interval, "stream mode: restart points this often")->capture_default_str();
   cmd->add_flag("-q,--quiet", a->quiet, "print nothing on success");
   cmd->callback([a] { run_compress(*a); });
 }

@@ -1,24 +1,28 @@
 // `knotstream info FILE`: what a motion-capture engineer needs to know about a recording.
 //
 // Each file kind has a describer that turns the file into a report (common trajectory facts,
-// format-specific details as ordered key/value pairs, per-marker gaps, warnings); the report is
-// then printed as text or JSON. A new kind of file (e.g. knotstream recordings) adds one
+// format-specific details as ordered key/value pairs, lists such as a recording's gaps, per-marker
+// gaps, warnings); the report is then printed as text or JSON. A new kind of file adds one
 // describer to k_describers and nothing else.
 #include <fmt/core.h>
 
 #include <algorithm>
 #include <cstdint>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
 
 #include "command.hpp"
+#include "knotstream/codec/descriptor.hpp"
 #include "knotstream/formats/c3d.hpp"
 #include "knotstream/formats/trc.hpp"
+#include "recording_io.hpp"
 
 namespace {
 
@@ -33,6 +37,17 @@ struct marker_row {
   bool model_output = false;
 };
 
+// A list in the report (a recording's gaps, drops, ...): objects for JSON, lines for text.
+struct section {
+  std::string name;
+  json items = json::array();
+  std::vector<std::string> lines;
+};
+
+// Exit code of `info` for a file that is readable but not whole (cut short, corrupt after some
+// records, or without the session's END).
+constexpr int k_exit_incomplete = 4;
+
 struct report {
   std::string format;
   double rate_hz = 0;
@@ -41,8 +56,10 @@ struct report {
   std::string units;
   json details = json::object();   // format-specific, in display order
   json parameters = json::array(); // optional full listing (C3D groups)
+  std::vector<section> sections;   // optional lists, after the details
   std::vector<marker_row> markers;
   std::vector<std::string> warnings;
+  std::optional<std::string> incomplete;  // why the file is not whole: info exits 4
 };
 
 void add_trajectory(report& r, const knotstream::trajectory& t) {
@@ -79,7 +96,14 @@ std::string describe_frames(const std::optional<std::uint64_t>& v) {
   return v ? std::to_string(*v) : std::string("absent");
 }
 
-knotstream::result<report> describe_c3d(std::span<const std::uint8_t> bytes) {
+std::vector<std::uint8_t> read_all(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw knotstream::tools::command_error(path.string() + ": cannot open");
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+knotstream::result<report> describe_c3d(const fs::path& path) {
+  const auto bytes = read_all(path);
   auto r = fmts::read_c3d(bytes);
   if (!r) return r.err();
   const auto& info = r->info;
@@ -128,7 +152,8 @@ knotstream::result<report> describe_c3d(std::span<const std::uint8_t> bytes) {
   return out;
 }
 
-knotstream::result<report> describe_trc(std::span<const std::uint8_t> bytes) {
+knotstream::result<report> describe_trc(const fs::path& path) {
+  const auto bytes = read_all(path);
   auto r = fmts::read_trc({reinterpret_cast<const char*>(bytes.data()), bytes.size()});
   if (!r) return r.err();
   report out;
@@ -143,21 +168,164 @@ knotstream::result<report> describe_trc(std::span<const std::uint8_t> bytes) {
   return out;
 }
 
+std::string hex(std::span<const std::uint8_t> bytes) {
+  std::string out;
+  for (auto b : bytes) out += fmt::format("{:02x}", b);
+  return out;
+}
+
+std::string utc_text(std::int64_t utc_ns) {
+  const std::time_t secs = static_cast<std::time_t>(utc_ns / 1'000'000'000);
+  std::tm tm{};
+  if (gmtime_r(&secs, &tm) == nullptr) return std::to_string(utc_ns) + " ns";
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%S", &tm);
+  return fmt::format("{}.{:03}Z", buf, (utc_ns / 1'000'000) % 1000);
+}
+
+// A knotstream recording (docs/protocol.md §7): its session, source, codec, what it holds and
+// whether it is whole. Read with the same decoder as `decode`.
+knotstream::result<report> describe_recording(const fs::path& path) {
+  namespace proto = knotstream::protocol;
+  using knotstream::tools::to_text;
+  const auto scan = knotstream::tools::scan_recording(path);
+  if (scan.records == 0 && scan.corruption) {
+    return knotstream::make_error("not a knotstream recording: " + scan.corruption->describe());
+  }
+  report out;
+  out.format = "knotstream recording";
+  out.units = "mm";
+  auto& d = out.details;
+  const proto::descriptor* desc = scan.descriptors.empty() ? nullptr : &scan.descriptors.front();
+  if (desc != nullptr) {
+    add_trajectory(out, scan.trajectory);
+    out.units = "mm";
+    d["session"] = hex(desc->session);
+    d["source_model"] = desc->device_model;
+    d["source_serial"] = desc->device_serial;
+    d["epochs"] = scan.descriptors.size();
+    d["error_bound_mm"] = desc->error_bound_mm;
+    if (auto c = knotstream::codec::parse_descriptor(desc->codec_descriptor)) {
+      d["codec_version"] = int(c->version);
+      d["spline_kind"] = to_text(c->kind);
+      d["position_step_mm"] = c->position_step_mm;
+      d["tangent_step_mm_per_frame"] = c->tangent_step();
+      d["max_latency_frames"] = c->max_latency_frames;
+      if (desc->rate_hz > 0) d["max_latency_ms"] = 1000.0 * double(c->max_latency_frames) / desc->rate_hz;
+      d["batch_frames"] = c->batch_frames;
+    } else {
+      out.warnings.push_back("codec descriptor: " + c.err().describe());
+    }
+  } else {
+    out.warnings.push_back("no DESCRIPTOR record: nothing to decode");
+  }
+  const double raw = double(out.frames) * double(out.markers.size()) * 12.0;
+  // Frames the KNOTS records declare final; `frames` above also counts the decoder's last,
+  // provisional ones (what decode writes), which differ only in a file without END.
+  if (desc != nullptr) d["frames_complete"] = scan.frames_end - std::min(scan.frames_end, desc->first_frame);
+  d["knots"] = scan.knots;
+  d["knot_payload_bytes"] = scan.knot_payload_bytes;
+  d["file_bytes"] = scan.file_size;
+  d["ratio_vs_float32"] = scan.file_size > 0 ? raw / double(scan.file_size) : 0.0;
+  d["records"] = scan.records;
+  json by_type = json::object();
+  for (const auto& [type, n] : scan.records_by_type) by_type[proto::to_string(type)] = n;
+  d["records_by_type"] = by_type;
+  if (scan.first_seq) {
+    d["first_seq"] = *scan.first_seq;
+    d["last_seq"] = *scan.last_seq;
+  }
+  // TIME records map frames to UTC; 0 means the writer had no clock (a file made by compress).
+  if (scan.first_time && scan.first_time->utc_ns > 0) d["start_utc"] = utc_text(scan.first_time->utc_ns);
+  if (scan.last_time && scan.last_time->utc_ns > 0) d["last_time_utc"] = utc_text(scan.last_time->utc_ns);
+  std::uint64_t gap_frames = 0, dropped = 0, skipped = 0;
+  for (const auto& g : scan.gaps) gap_frames += g.frame_end - g.frame_begin;
+  for (const auto& x : scan.drops) dropped += x.frame_end - x.frame_begin;
+  for (const auto& x : scan.skips) skipped += x.seq_end - x.seq_begin;
+  d["gaps"] = scan.gaps.size();
+  d["gap_frames"] = gap_frames;
+  d["dropped_frames"] = dropped;
+  d["device_events"] = scan.device_events.size();
+  d["sync_points"] = scan.sync_points.size();
+  d["skipped_records"] = skipped;
+  d["index"] = scan.has_index;
+  if (scan.end) {
+    d["end_reason"] = to_text(scan.end->reason);
+    d["end_frames_in"] = scan.end->frames_in;
+    d["end_frames_dropped"] = scan.end->frames_dropped;
+    d["end_knot_records"] = scan.end->knot_records;
+    d["end_payload_bytes"] = scan.end->payload_bytes;
+  }
+  d["complete_bytes"] = scan.complete_size;
+  d["discarded_bytes"] = scan.discarded_bytes;
+  // Whole, cut short, corrupt, or merely without END (a spool file being written or rotated).
+  std::string ending = "clean";
+  if (scan.corruption) {
+    ending = "corrupt";
+    out.incomplete = fmt::format("corrupt after byte {}: {}", scan.complete_size, scan.corruption->describe());
+  } else if (scan.discarded_bytes > 0) {
+    ending = "truncated";
+    out.incomplete = fmt::format("truncated: cut short {} bytes into a record after byte {}", scan.discarded_bytes,
+                                 scan.complete_size);
+  } else if (!scan.end) {
+    ending = "no_end";
+    out.incomplete = fmt::format("no END record: the session goes on after byte {}", scan.complete_size);
+  }
+  d["ending"] = ending;
+  if (out.incomplete) out.warnings.push_back(*out.incomplete);
+  if (scan.codec_error) out.warnings.push_back("codec: " + scan.codec_error->describe());
+  if (scan.undecoded_batches > 0) {
+    out.warnings.push_back(fmt::format("{} KNOTS records could not be decoded (no SYNC before them)",
+                                       scan.undecoded_batches));
+  }
+
+  const auto label = [&](std::uint16_t channel) {
+    return desc != nullptr && channel < desc->labels.size() ? desc->labels[channel] : "#" + std::to_string(channel);
+  };
+  section gaps{"gap_list", json::array(), {}};
+  for (const auto& g : scan.gaps) {
+    gaps.items.push_back({{"channel", g.channel}, {"label", label(g.channel)}, {"frame_begin", g.frame_begin},
+                          {"frame_end", g.frame_end}, {"epoch", g.epoch}});
+    gaps.lines.push_back(fmt::format("{} frames {} to {} ({} frames)", label(g.channel), g.frame_begin,
+                                     g.frame_end - 1, g.frame_end - g.frame_begin));
+  }
+  section drops{"dropped_ranges", json::array(), {}};
+  for (const auto& x : scan.drops) {
+    drops.items.push_back({{"frame_begin", x.frame_begin}, {"frame_end", x.frame_end}, {"reason", to_text(x.reason)}});
+    drops.lines.push_back(fmt::format("frames {} to {} ({} frames): {}", x.frame_begin, x.frame_end - 1,
+                                      x.frame_end - x.frame_begin, to_text(x.reason)));
+  }
+  section events{"device_event_list", json::array(), {}};
+  for (const auto& e : scan.device_events) {
+    events.items.push_back({{"seq", e.seq}, {"kind", to_text(e.kind)}, {"frame", e.frame}, {"text", e.text}});
+    events.lines.push_back(fmt::format("frame {}: {}{}", e.frame, to_text(e.kind), e.text.empty() ? "" : ": " + e.text));
+  }
+  section skips{"skip_list", json::array(), {}};
+  for (const auto& x : scan.skips) {
+    skips.items.push_back({{"seq_begin", x.seq_begin}, {"seq_end", x.seq_end}, {"reason", to_text(x.reason)}});
+    skips.lines.push_back(fmt::format("records {} to {} ({}): {}", x.seq_begin, x.seq_end - 1,
+                                      x.seq_end - x.seq_begin, to_text(x.reason)));
+  }
+  section syncs{"sync_point_list", json::array(), {}};
+  for (const auto& x : scan.sync_points) {
+    syncs.items.push_back({{"seq", x.seq}, {"frame", x.frame}, {"offset", x.offset}});
+    syncs.lines.push_back(fmt::format("frame {} (record {}, byte {})", x.frame, x.seq, x.offset));
+  }
+  for (auto* sec : {&gaps, &drops, &events, &skips, &syncs}) out.sections.push_back(std::move(*sec));
+  return out;
+}
+
 struct describer {
   const char* extension;  // lower case, with the dot
-  knotstream::result<report> (*describe)(std::span<const std::uint8_t>);
+  knotstream::result<report> (*describe)(const fs::path&);
 };
 
 constexpr describer k_describers[] = {
     {".c3d", describe_c3d},
     {".trc", describe_trc},
+    {".ksr", describe_recording},
+    {".knrec", describe_recording},  // the daemon's spool files
 };
-
-std::vector<std::uint8_t> read_all(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw knotstream::tools::command_error(path.string() + ": cannot open");
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
 
 double share(std::size_t missing, std::size_t total) {
   return total == 0 ? 0.0 : double(missing) / double(total);
@@ -181,6 +349,7 @@ json to_json(const fs::path& path, const report& r, bool with_parameters) {
   j["marker_count"] = r.markers.size();
   j["missing_share"] = share(samples - valid, samples);
   j["details"] = r.details;
+  for (const auto& sec : r.sections) j[sec.name] = sec.items;
   j["markers"] = json::array();
   for (const auto& m : r.markers) {
     json jm;
@@ -192,14 +361,23 @@ json to_json(const fs::path& path, const report& r, bool with_parameters) {
     j["markers"].push_back(std::move(jm));
   }
   j["warnings"] = r.warnings;
+  j["complete"] = !r.incomplete.has_value();
   if (with_parameters) j["parameters"] = r.parameters;
   return j;
 }
 
 std::string plain(const json& v) {
   if (v.is_string()) return v.get<std::string>();
+  if (v.is_object()) {
+    std::string out;
+    for (const auto& [key, value] : v.items()) out += (out.empty() ? "" : ", ") + key + " " + plain(value);
+    return out;
+  }
   return v.dump();
 }
+
+// Lines of a section shown in text; --json lists every item.
+constexpr std::size_t k_text_section_lines = 20;
 
 void print_text(const fs::path& path, const report& r, bool with_parameters) {
   std::size_t samples = 0, valid = 0, model = 0;
@@ -219,6 +397,14 @@ void print_text(const fs::path& path, const report& r, bool with_parameters) {
              model > 0 ? fmt::format(" ({} model outputs)", model) : "");
   fmt::print("missing:     {:.1f}% of {} samples\n", 100.0 * share(samples - valid, samples), samples);
   for (const auto& [key, value] : r.details.items()) fmt::print("  {:<28} {}\n", key, plain(value));
+  for (const auto& sec : r.sections) {
+    if (sec.lines.empty()) continue;
+    fmt::print("\n{} ({}):\n", sec.name, sec.lines.size());
+    for (std::size_t i = 0; i < sec.lines.size() && i < k_text_section_lines; ++i) fmt::print("  {}\n", sec.lines[i]);
+    if (sec.lines.size() > k_text_section_lines) {
+      fmt::print("  ... {} more (--json lists all)\n", sec.lines.size() - k_text_section_lines);
+    }
+  }
 
   std::size_t width = 5;
   for (const auto& m : r.markers) width = std::max(width, m.label.size());
@@ -252,31 +438,40 @@ void setup_info(CLI::App& app) {
     bool parameters = false;
   };
   auto opt = std::make_shared<options>();
-  auto* cmd = app.add_subcommand("info", "Describe a recording (.c3d, .trc): rate, frames, "
-                                         "markers and their gaps, storage, units, warnings");
+  auto* cmd = app.add_subcommand("info", "Describe a recording (.c3d, .trc, or a knotstream recording .ksr/.knrec): "
+                                         "rate, frames, markers and their gaps, storage, units, codec, warnings");
   cmd->add_option("file", opt->file, "recording to describe")->required();
   cmd->add_flag("--json", opt->json, "print JSON instead of text");
   cmd->add_flag("--parameters", opt->parameters, "also list every C3D parameter");
+  cmd->footer("Exit status: 0 described; 1 unreadable or unknown; 4 a knotstream recording that is not whole "
+              "(cut short, corrupt after some records, or without END): described up to the damage.");
   cmd->callback([opt] {
     const fs::path path = opt->file;
     std::string ext = path.extension().string();
     std::transform(ext.begin(), ext.end(), ext.begin(),
                    [](unsigned char c) { return char(std::tolower(c)); });
+    // A knotstream recording is known by its header, whatever its name.
+    if (knotstream::tools::looks_like_recording(path)) ext = ".ksr";
     const describer* d = nullptr;
     for (const auto& candidate : k_describers) {
       if (ext == candidate.extension) d = &candidate;
     }
     if (d == nullptr) {
       throw knotstream::tools::command_error(path.string() + ": unknown file type '" + ext +
-                                             "' (known: .c3d, .trc)");
+                                             "' (known: .c3d, .trc, .ksr, .knrec)");
     }
-    const auto bytes = read_all(path);
-    auto r = d->describe(bytes);
+    if (!fs::is_regular_file(path)) throw knotstream::tools::command_error(path.string() + ": cannot open");
+    auto r = d->describe(path);
     if (!r) throw knotstream::tools::command_error(path.string() + ": " + r.err().describe());
     if (opt->json) {
       fmt::print("{}\n", to_json(path, *r, opt->parameters).dump(2));
     } else {
       print_text(path, *r, opt->parameters);
+    }
+    std::fflush(stdout);
+    if (r->incomplete) {
+      throw knotstream::tools::command_error(path.string() + ": incomplete recording: " + *r->incomplete,
+                                             k_exit_incomplete);
     }
   });
 }

@@ -11,7 +11,6 @@
 
 #include "command.hpp"
 #include "knotstream/codec/compress.hpp"
-#include "knotstream/codec/offline.hpp"
 #include "knotstream/codec/stream_decoder.hpp"
 #include "knotstream/formats/load.hpp"
 
@@ -42,37 +41,27 @@ void run_plot(const plot_args& a) {
   // Curve points (time s, position) per run, and knots (time s, position).
   std::vector<std::vector<std::pair<double, vec3>>> curves;
   std::vector<std::pair<double, vec3>> knots;
-  if (a.mode == "stream") {
-    codec::compress_options o;
-    o.config.error_bound_mm = mm;
-    o.config.max_latency = std::chrono::microseconds(tools::parse_latency_us(a.latency));
-    auto s = codec::compress_trajectory(*t, o);
-    if (!s) throw tools::command_error(s.err().describe());
-    auto dec = codec::stream_decoder::create(s->descriptor);
-    if (!dec) throw tools::command_error(dec.err().describe());
-    for (const auto& r : s->records)
-      if (r.type == codec::stream_record::kind::batch) {
-        if (auto k = dec->decode_batch(r.bytes); !k) throw tools::command_error(k.err().describe());
-      }
-    for (const auto& run : dec->runs(m)) {
-      curves.emplace_back();
-      const double f0 = double(run.knots.front().frame), f1 = double(run.knots.back().frame);
-      for (double f = f0; f <= f1 + 1e-9; f += 0.25)
-        if (auto p = dec->evaluate(m, std::min(f, f1))) curves.back().push_back({f / rate, *p});
-      for (const auto& k : run.knots) knots.push_back({double(k.frame) / rate, k.position_mm});
+  // Every mode through its file format and the decoder: the knots and curve a reader gets.
+  codec::compress_options o;
+  o.config.error_bound_mm = mm;
+  o.config.max_latency = std::chrono::microseconds(tools::parse_latency_us(a.latency));
+  if (a.mode == "offline") o.mode = codec::compress_mode::offline;
+  else if (a.mode == "sync") o.mode = codec::compress_mode::sync;
+  else if (a.mode != "stream") throw tools::command_error("--mode must be stream, offline or sync", 2);
+  auto s = codec::compress_trajectory(*t, o);
+  if (!s) throw tools::command_error(s.err().describe());
+  auto dec = codec::stream_decoder::create(s->descriptor);
+  if (!dec) throw tools::command_error(dec.err().describe());
+  for (const auto& r : s->records)
+    if (r.type == codec::stream_record::kind::batch) {
+      if (auto k = dec->decode_batch(r.bytes); !k) throw tools::command_error(k.err().describe());
     }
-  } else if (a.mode == "offline") {
-    const auto off = codec::resample_offline(*t, mm);
-    const auto rec = codec::reconstruct_offline(*t, off);
-    for (const auto& run : off.runs) {
-      if (run.channel != m) continue;
-      curves.emplace_back();
-      for (auto f = run.knot_frames.front(); f <= run.knot_frames.back(); ++f)
-        curves.back().push_back({double(f) / rate, rec.at(std::size_t(f), m)});
-      for (auto f : run.knot_frames) knots.push_back({double(f) / rate, t->at(std::size_t(f), m)});
-    }
-  } else {
-    throw tools::command_error("--mode must be stream or offline", 2);
+  for (const auto& run : dec->runs(m)) {
+    curves.emplace_back();
+    const double f0 = double(run.knots.front().frame), f1 = double(run.knots.back().frame);
+    for (double f = f0; f <= f1 + 1e-9; f += 0.25)
+      if (auto p = dec->evaluate(m, std::min(f, f1))) curves.back().push_back({f / rate, *p});
+    for (const auto& k : run.knots) knots.push_back({double(k.frame) / rate, k.position_mm});
   }
 
   const double W = 900, H = 220, left = 70, right = 20, top = 30, gap = 40;
@@ -123,7 +112,7 @@ void setup_plot(CLI::App& app) {
   cmd->add_option("--marker", args->marker, "marker label")->required();
   cmd->add_option("--err", args->err, "error bound (e.g. 0.5cm, 5mm)");
   cmd->add_option("--max-latency", args->latency, "stream latency bound (e.g. 100ms)");
-  cmd->add_option("--mode", args->mode, "stream or offline");
+  cmd->add_option("--mode", args->mode, "stream, offline (the paper's greedy) or sync (shared key frames)");
   cmd->add_option("-o,--output", args->output, "SVG file to write");
   cmd->callback([args] { run_plot(*args); });
 }

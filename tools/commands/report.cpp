@@ -1,7 +1,10 @@
 // `knotstream report FILES... [--err 0.1,0.5,1,1.5,2] [--latency 100ms] [--json]`: the paper's
 // Table 1 for the stream codec and the paper's offline and synchronous algorithms, per file and in
 // aggregate: knots, the paper's CR, bytes and byte ratio against float32 xyz, errors, latency and
-// speed. Bytes are codec::encoded_bytes (descriptor + batch payloads + sync points).
+// speed. Bytes are codec::encoded_bytes (descriptor + batch payloads + sync points); for offline and
+// sync they are those of the offline file formats (knot values on the grid, range coded), whose
+// knots differ slightly from the paper's (the greedy measures the spline through rounded values);
+// the paper's CR columns are the faithful algorithms on the samples themselves.
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
@@ -71,9 +74,28 @@ struct row {  // one file × bound
   // stream
   double s_knots = 0, s_bytes = 0, s_max = 0, s_rms2 = 0, s_samples = 0, s_lat_ms = 0, enc_s = 0, dec_s = 0;
   std::size_t s_viol = 0;
-  // offline / sync
+  // offline / sync: the paper's algorithms (CR), and their file formats (bytes, decoded error)
   double o_knots = 0, o_max = 0, k_frames = 0, k_max = 0;
+  double o_bytes = 0, o_file_knots = 0, o_file_max = 0, k_bytes = 0, k_file_knots = 0, k_file_max = 0;
+  std::size_t o_viol = 0, k_viol = 0;
 };
+
+// One offline file format run: bytes, knots, decoded max error and violations (bound, validity).
+struct file_mode {
+  double bytes = 0, knots = 0, max_mm = 0;
+  std::size_t violations = 0;
+};
+file_mode run_file_mode(const trajectory& t, double mm, codec::compress_mode mode) {
+  codec::compress_options o;
+  o.config.error_bound_mm = mm;
+  o.mode = mode;
+  auto s = codec::compress_trajectory(t, o);
+  if (!s) throw tools::command_error(s.err().describe());
+  auto d = codec::decompress_stream(*s, t.frames, t.labels);
+  if (!d) throw tools::command_error(d.err().describe());
+  const auto e = codec::compare(t, *d, mm);
+  return {double(codec::encoded_bytes(*s)), double(s->stats.knots), e.max_mm, e.violations + e.validity_mismatches};
+}
 
 double paper_cr_async(double markers, double frames, double units) { return units > 0 ? (markers + 1) * frames / units : 0; }
 
@@ -122,10 +144,21 @@ void run_report(const report_args& a) {
       const auto off = codec::resample_offline(*t, mm);
       r.o_knots = double(off.total_knots);
       r.o_max = off.max_error_mm;
+      const auto of = run_file_mode(*t, mm, codec::compress_mode::offline);
+      r.o_bytes = of.bytes;
+      r.o_file_knots = of.knots;
+      r.o_file_max = of.max_mm;
+      r.o_viol = of.violations;
+      file_mode kf;
       if (!a.no_sync) {
         const auto sy = codec::resample_sync(*t, mm);
         r.k_frames = double(sy.key_frames.size());
         r.k_max = sy.max_error_mm;
+        kf = run_file_mode(*t, mm, codec::compress_mode::sync);
+        r.k_bytes = kf.bytes;
+        r.k_file_knots = kf.knots;
+        r.k_file_max = kf.max_mm;
+        r.k_viol = kf.violations;
       }
       auto& T = total[b];
       T.raw_bytes += r.raw_bytes;
@@ -142,6 +175,14 @@ void run_report(const report_args& a) {
       T.o_knots += r.o_knots;
       T.o_max = std::max(T.o_max, r.o_max);
       T.k_frames += r.k_frames;
+      T.o_bytes += r.o_bytes;
+      T.o_file_knots += r.o_file_knots;
+      T.o_file_max = std::max(T.o_file_max, r.o_file_max);
+      T.o_viol += r.o_viol;
+      T.k_bytes += r.k_bytes;
+      T.k_file_knots += r.k_file_knots;
+      T.k_file_max = std::max(T.k_file_max, r.k_file_max);
+      T.k_viol += r.k_viol;
       T.markers += r.markers * r.frames;  // for the aggregate CR: Σ (N+1)·frames below
       const double slots = r.frames * r.markers;
       jf["bounds"].push_back({{"err_cm", bounds_cm[b]},
@@ -150,15 +191,22 @@ void run_report(const report_args& a) {
                                           {"max_error_mm", r.s_max}, {"rms_error_mm", e.rms_mm}, {"violations", r.s_viol},
                                           {"max_latency_ms", r.s_lat_ms}, {"encode_msamples_s", slots / r.enc_s / 1e6},
                                           {"decode_msamples_s", slots / r.dec_s / 1e6}}},
-                              {"offline", {{"knots", r.o_knots}, {"paper_cr", off.paper_cr}, {"max_error_mm", r.o_max}}},
-                              {"sync", {{"key_frames", r.k_frames}, {"paper_cr", r.k_frames > 0 ? r.frames / r.k_frames : 0}, {"max_error_mm", r.k_max}}}});
+                              {"offline", {{"knots", r.o_knots}, {"paper_cr", off.paper_cr}, {"max_error_mm", r.o_max},
+                                           {"file_knots", r.o_file_knots}, {"bytes", r.o_bytes},
+                                           {"byte_ratio", r.raw_bytes / r.o_bytes}, {"file_max_error_mm", r.o_file_max},
+                                           {"violations", r.o_viol}}},
+                              {"sync", {{"key_frames", r.k_frames}, {"paper_cr", r.k_frames > 0 ? r.frames / r.k_frames : 0}, {"max_error_mm", r.k_max},
+                                        {"file_knots", r.k_file_knots}, {"bytes", r.k_bytes},
+                                        {"byte_ratio", r.k_bytes > 0 ? r.raw_bytes / r.k_bytes : 0}, {"file_max_error_mm", r.k_file_max},
+                                        {"violations", r.k_viol}}}});
       if (!a.json_out) {
         if (b == 0) std::printf("%s  (%zu frames, %zu markers, %.3f Hz)\n", file.c_str(), t->frames, t->marker_count(), t->rate_hz);
         std::printf("  %4.1f cm  stream %7.0f knots CR %6.2f  %9.0f B %7.1fx  max %6.3f rms %6.3f mm  viol %zu  lat %5.1f ms | "
-                    "offline CR %6.2f | sync CR %6.2f\n",
+                    "offline CR %6.2f %7.1fx | sync CR %6.2f %7.1fx\n",
                     bounds_cm[b], r.s_knots, paper_cr_async(r.markers, r.frames, 3 * r.s_knots), r.s_bytes,
                     r.raw_bytes / r.s_bytes, r.s_max, e.rms_mm, r.s_viol, r.s_lat_ms, off.paper_cr,
-                    r.k_frames > 0 ? r.frames / r.k_frames : 0.0);
+                    r.raw_bytes / r.o_bytes, r.k_frames > 0 ? r.frames / r.k_frames : 0.0,
+                    r.k_bytes > 0 ? r.raw_bytes / r.k_bytes : 0.0);
       }
     }
     out["files"].push_back(jf);
@@ -166,7 +214,8 @@ void run_report(const report_args& a) {
   out["aggregate"] = json::array();
   if (!a.json_out) {
     std::printf("\nAggregate over %zu files (latency %lld us)\n", a.files.size(), static_cast<long long>(lat_us));
-    std::printf("  bound   stream knots  stream CR  bytes       byte ratio  max err mm  rms mm  viol  max lat ms  enc Ms/s  dec Ms/s  offline CR  sync CR\n");
+    std::printf("  bound   stream knots  stream CR  bytes       byte ratio  max err mm  rms mm  viol  max lat ms  enc Ms/s  dec Ms/s  offline CR  sync CR"
+                "  offline bytes  ratio    max mm  viol  sync bytes  ratio    max mm  viol\n");
   }
   for (std::size_t b = 0; b < bounds_cm.size(); ++b) {
     const auto& T = total[b];
@@ -181,15 +230,24 @@ void run_report(const report_args& a) {
                                 {"bytes", T.s_bytes}, {"byte_ratio", T.raw_bytes / T.s_bytes}, {"max_error_mm", T.s_max},
                                 {"rms_error_mm", rms}, {"violations", T.s_viol}, {"max_latency_ms", T.s_lat_ms},
                                 {"encode_msamples_s", slots / T.enc_s / 1e6}, {"decode_msamples_s", slots / T.dec_s / 1e6},
-                                {"offline_paper_cr", o_cr}, {"sync_paper_cr", k_cr}});
+                                {"offline_paper_cr", o_cr}, {"sync_paper_cr", k_cr},
+                                {"offline_bytes", T.o_bytes}, {"offline_byte_ratio", T.raw_bytes / T.o_bytes},
+                                {"offline_file_knots", T.o_file_knots}, {"offline_max_error_mm", T.o_file_max},
+                                {"offline_violations", T.o_viol}, {"sync_bytes", T.k_bytes},
+                                {"sync_byte_ratio", T.k_bytes > 0 ? T.raw_bytes / T.k_bytes : 0},
+                                {"sync_file_knots", T.k_file_knots}, {"sync_max_error_mm", T.k_file_max},
+                                {"sync_violations", T.k_viol}});
     if (!a.json_out)
-      std::printf("  %4.1f cm  %12.0f  %9.2f  %10.0f  %10.2fx  %10.3f  %6.3f  %4zu  %10.1f  %8.1f  %8.1f  %10.2f  %7.2f\n",
+      std::printf("  %4.1f cm  %12.0f  %9.2f  %10.0f  %10.2fx  %10.3f  %6.3f  %4zu  %10.1f  %8.1f  %8.1f  %10.2f  %7.2f"
+                  "  %13.0f  %6.2fx  %7.3f  %4zu  %10.0f  %6.2fx  %7.3f  %4zu\n",
                   bounds_cm[b], T.s_knots, s_cr, T.s_bytes, T.raw_bytes / T.s_bytes, T.s_max, rms, T.s_viol,
-                  T.s_lat_ms, slots / T.enc_s / 1e6, slots / T.dec_s / 1e6, o_cr, k_cr);
+                  T.s_lat_ms, slots / T.enc_s / 1e6, slots / T.dec_s / 1e6, o_cr, k_cr, T.o_bytes,
+                  T.raw_bytes / T.o_bytes, T.o_file_max, T.o_viol, T.k_bytes,
+                  T.k_bytes > 0 ? T.raw_bytes / T.k_bytes : 0.0, T.k_file_max, T.k_viol);
   }
   if (a.json_out) std::printf("%s\n", out.dump(2).c_str());
   for (const auto& T : total)
-    if (T.s_viol != 0) throw tools::command_error("error-bound violations found", 3);
+    if (T.s_viol + T.o_viol + T.k_viol != 0) throw tools::command_error("error-bound violations found", 3);
 }
 
 void setup_report(CLI::App& app) {

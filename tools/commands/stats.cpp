@@ -1,74 +1,52 @@
 // `knotstream stats HOST:PORT`: one-shot counters of a running knotstreamd (the protocol's STATS).
-#include <boost/asio/io_context.hpp>
-#include <boost/asio/steady_timer.hpp>
 #include <nlohmann/json.hpp>
 
 #include <chrono>
 #include <cstdio>
 #include <optional>
 
+#include "client_session.hpp"
 #include "command.hpp"
-#include "knotstream/client/connection.hpp"
-
-namespace knotstream::tools {
-std::pair<std::string, std::uint16_t> parse_endpoint(const std::string& text);  // record.cpp
-std::string read_token(const std::string& path);                                // record.cpp
-}  // namespace knotstream::tools
 
 namespace {
 
 using namespace knotstream;
 
 struct stats_args {
-  std::string endpoint;
-  std::string token_file;
+  tools::server_args server;
   bool json = false;
   double timeout_s = 5;
 };
 
 void run_stats(const stats_args& a) {
-  const auto [host, port] = tools::parse_endpoint(a.endpoint);
-  client::client_options o;
-  o.host = host;
-  o.port = port;
-  o.client_name = "knotstream-stats";
-  o.client_role = protocol::role::viewer;
-  o.delivery_class = protocol::delivery::live;
+  auto o = tools::make_client_options(a.server, "knotstream-stats", protocol::role::viewer, protocol::delivery::live);
   o.reconnect = false;
-  if (!a.token_file.empty()) o.token = tools::read_token(a.token_file);
-  boost::asio::io_context io;
+  o.subscribe = false;  // counters only: no session records (an ended session would send its END)
+  tools::client_session session(o);
   std::optional<protocol::stats> got;
-  std::string why;
+  bool timed_out = false;
   client::client_handler h;
-  std::unique_ptr<client::connection> conn;
-  h.on_state = [&](client::connection_state s, const std::string& reason) {
-    if (s == client::connection_state::streaming) conn->request_stats();
-    if (s == client::connection_state::stopped) {
-      why = reason;
-      io.stop();
-    }
+  h.on_state = [&](client::connection_state s, const std::string&) {
+    if (s == client::connection_state::streaming) session.request_stats();
   };
   h.on_record = [&](const protocol::record& r) {
     if (const auto* s = std::get_if<protocol::stats>(&r.body)) {
       got = *s;
-      conn->stop();
+      session.stop();
     }
   };
-  conn = std::make_unique<client::connection>(io.get_executor(), o, h);
-  boost::asio::steady_timer deadline(io, std::chrono::milliseconds(static_cast<long long>(a.timeout_s * 1000)));
-  deadline.async_wait([&](const boost::system::error_code& ec) {
-    if (!ec) {
-      why = "no STATS within the timeout";
-      io.stop();
-    }
+  const auto timeout = std::chrono::milliseconds(static_cast<long long>(a.timeout_s * 1000));
+  const auto outcome = session.run(std::move(h), timeout, [&](std::chrono::steady_clock::duration) {
+    timed_out = true;
+    return false;
   });
-  conn->start();
-  io.run();
-  conn->stop();
-  conn.reset();
-  if (!got) throw tools::command_error(a.endpoint + ": " + (why.empty() ? "no answer" : why));
+  if (!got) {
+    const std::string why = timed_out ? "no STATS within " + std::to_string(timeout.count()) + " ms"
+                                      : (outcome.reason.empty() ? std::string("no answer") : outcome.reason);
+    throw tools::command_error(a.server.endpoint + ": " + why);
+  }
   if (a.json) {
-    nlohmann::json j = nlohmann::json::object();
+    nlohmann::ordered_json j = nlohmann::ordered_json::object();
     for (const auto& e : got->entries) j[e.name] = e.value;
     std::printf("%s\n", j.dump(2).c_str());
     return;
@@ -79,10 +57,11 @@ void run_stats(const stats_args& a) {
 void setup_stats(CLI::App& app) {
   auto args = std::make_shared<stats_args>();
   auto* cmd = app.add_subcommand("stats", "Print the counters of a running knotstreamd once");
-  cmd->add_option("endpoint", args->endpoint, "knotstreamd address, HOST:PORT")->required();
-  cmd->add_option("--token-file", args->token_file, "pre-shared token (the server's auth.token_file)");
+  tools::add_server_options(cmd, args->server);
   cmd->add_flag("--json", args->json, "print a JSON object");
-  cmd->add_option("--timeout", args->timeout_s, "seconds to wait for the answer");
+  cmd->add_option("--timeout", args->timeout_s, "seconds to wait for the answer")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   cmd->callback([args] { run_stats(*args); });
 }
 

@@ -36,6 +36,9 @@ struct client_options {
   std::chrono::milliseconds backoff_initial{100};
   std::chrono::milliseconds backoff_max{5000};
   bool reconnect = true;
+  /// false: after the handshake send neither SUBSCRIBE nor RESUME; no session records arrive,
+  /// only what the client asks for (STATS, PONG). For one-shot queries such as counters.
+  bool subscribe = true;
   std::uint32_t max_body_length = protocol::k_max_body_length;
   /// Continue a session already partly received (e.g. read back from a recording file being
   /// appended to): the first connection RESUMEs after its last sequence number.

@@ -26,6 +26,7 @@ struct decoded_frame {
 /// Statistics of a sample_decoder.
 struct sample_decoder_stats {
   std::uint64_t batches = 0;           ///< KNOTS payloads decoded
+  std::uint64_t knots = 0;             ///< knots those payloads carried (all channels)
   std::uint64_t batches_unusable = 0;  ///< KNOTS received while no decoder state was valid
   std::uint64_t frames = 0;            ///< frames emitted
   std::uint64_t syncs_applied = 0;

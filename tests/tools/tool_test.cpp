@@ -1,0 +1,421 @@
+// The `knotstream` tool as a black box: `info` on recordings that `compress` made from corpus
+// files (its figures equal what compress and decode report), on damaged copies (a defined exit
+// code and a clear message), and `record`, `stats` and `tail` against a real knotstreamd on
+// loopback replaying a corpus recording.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <optional>
+#include <set>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "knotstream/test/corpus.hpp"
+#include "knotstream/test/process.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+using namespace std::chrono_literals;
+using knotstream::test::child_process;
+
+const std::string k_tool = KNOTSTREAM_TOOL_PATH;
+const std::string k_daemon = KNOTSTREAMD_PATH;
+
+struct temp_dir {
+  fs::path path;
+  explicit temp_dir(const std::string& name)
+      : path(fs::temp_directory_path() / ("knotstream-tools-" + name + "-" + std::to_string(::getpid()))) {
+    fs::remove_all(path);
+    fs::create_directories(path);
+  }
+  ~temp_dir() {
+    std::error_code ec;
+    fs::remove_all(path, ec);
+  }
+  [[nodiscard]] std::string operator/(const std::string& leaf) const { return (path / leaf).string(); }
+};
+
+std::string read_text(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+struct run_result {
+  int exit_code = -1;  // -1: still running after the limit (then killed)
+  std::string out, err;
+};
+
+// Run the tool to completion (bounded), capturing its output.
+run_result run_tool(const temp_dir& dir, std::vector<std::string> args, std::chrono::milliseconds limit = 60s) {
+  static int n = 0;
+  const std::string out = dir / ("out-" + std::to_string(n) + ".txt"), err = dir / ("err-" + std::to_string(n) + ".txt");
+  ++n;
+  run_result r;
+  {
+    child_process p(k_tool, std::move(args), {}, {out, err});
+    r.exit_code = p.wait_exit(limit);
+  }
+  r.out = read_text(out);
+  r.err = read_text(err);
+  return r;
+}
+
+json parse_json(const run_result& r) {
+  try {
+    return json::parse(r.out);
+  } catch (const json::exception& e) {
+    ADD_FAILURE() << "not JSON (" << e.what() << "):\n" << r.out << "\nstderr:\n" << r.err;
+    return json::object();
+  }
+}
+
+// The first integer after `key` in `text` (e.g. "knots " in "knots 1234  records 56").
+std::optional<std::uint64_t> number_after(const std::string& text, const std::string& key) {
+  const auto at = text.find(key);
+  if (at == std::string::npos) return std::nullopt;
+  std::size_t p = at + key.size();
+  while (p < text.size() && text[p] == ' ') ++p;
+  std::size_t e = p;
+  while (e < text.size() && std::isdigit(static_cast<unsigned char>(text[e]))) ++e;
+  if (e == p) return std::nullopt;
+  return std::stoull(text.substr(p, e - p));
+}
+
+std::vector<std::string> labels_of(const json& info) {
+  std::vector<std::string> out;
+  for (const auto& m : info["markers"]) out.push_back(m["label"].get<std::string>());
+  return out;
+}
+
+std::uint64_t valid_samples_of(const json& info) {
+  std::uint64_t n = 0;
+  for (const auto& m : info["markers"]) n += m["valid"].get<std::uint64_t>();
+  return n;
+}
+
+void copy_prefix(const fs::path& from, const fs::path& to, std::uint64_t bytes) {
+  fs::copy_file(from, to, fs::copy_options::overwrite_existing);
+  fs::resize_file(to, bytes);
+}
+
+// A few corpus recordings that differ: gaps, rates (50, 65.036, 240, 250 Hz), TRC, metres.
+std::vector<fs::path> sample_of_corpus() {
+  std::vector<fs::path> out{knotstream::test::bundled_recording()};
+  for (const char* name : {"Eb015pi.c3d", "Dance1.c3d", "Walking_Hybrid_2.c3d", "SprintMotion.trc",
+                           "kinematics_tennis_serve_nan.c3d", "BTS.c3d"}) {
+    out.push_back(knotstream::test::corpus_dir() / name);
+  }
+  return out;
+}
+
+TEST(Info, ARecordingMadeByCompressShowsWhatCompressAndDecodeReport) {
+  KNOTSTREAM_REQUIRE_CORPUS();
+  knotstream::test::watchdog w(240s, "Info.ARecordingMadeByCompress...");
+  temp_dir dir("info");
+  for (const auto& source : sample_of_corpus()) {
+    SCOPED_TRACE(source.string());
+    const std::string ksr = dir / "out.ksr";
+    const auto c = run_tool(dir, {"compress", source.string(), "-o", ksr, "--err", "5mm"});
+    ASSERT_EQ(c.exit_code, 0) << c.out << c.err;
+    const auto knots = number_after(c.out, "knots "), records = number_after(c.out, "records "),
+               syncs = number_after(c.out, "syncs "), gaps = number_after(c.out, "gaps ");
+    ASSERT_TRUE(knots && records && syncs && gaps) << c.out;
+    auto src = parse_json(run_tool(dir, {"info", source.string(), "--json"}));
+
+    const auto r = run_tool(dir, {"info", ksr, "--json"});
+    ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+    auto j = parse_json(r);
+    auto& d = j["details"];
+    EXPECT_EQ(j["format"], "knotstream recording");
+    EXPECT_EQ(d["knots"].get<std::uint64_t>(), *knots);
+    EXPECT_GT(*knots, 0u);
+    EXPECT_EQ(d["records_by_type"]["SYNC"].get<std::uint64_t>(), *syncs);
+    EXPECT_EQ(d["records_by_type"].value("GAP", 0u), *gaps);
+    EXPECT_EQ(d["gaps"].get<std::uint64_t>(), *gaps);
+    EXPECT_EQ(j["gap_list"].size(), *gaps);
+    EXPECT_EQ(d["records_by_type"]["DESCRIPTOR"], 1);
+    EXPECT_EQ(d["records_by_type"]["END"], 1);
+    EXPECT_FALSE(d["records_by_type"].contains("INDEX")) << "compress writes no INDEX";
+    // compress counts the session records; the file holds exactly those.
+    EXPECT_EQ(d["records"].get<std::uint64_t>(), *records);
+    EXPECT_EQ(d["file_bytes"].get<std::uint64_t>(), fs::file_size(ksr));
+    EXPECT_NE(c.out.find(std::to_string(fs::file_size(ksr)) + " bytes written"), std::string::npos) << c.out;
+    EXPECT_EQ(d["ending"], "clean");
+    EXPECT_EQ(j["complete"], true);
+    EXPECT_EQ(d["discarded_bytes"], 0);
+    EXPECT_EQ(d["error_bound_mm"].get<double>(), 5.0);
+    EXPECT_EQ(d["codec_version"], 1);
+    EXPECT_EQ(d["spline_kind"], "hermite_stream");
+    EXPECT_GT(d["position_step_mm"].get<double>(), 0.0);
+    EXPECT_EQ(d["source_serial"], source.filename().string());
+    EXPECT_EQ(d["sync_points"].get<std::uint64_t>(), *syncs);
+    EXPECT_EQ(d["end_reason"], "source ended");
+    EXPECT_EQ(d["end_knot_records"], d["records_by_type"]["KNOTS"]);
+    EXPECT_EQ(d["end_frames_in"], src["frames"]);
+    EXPECT_EQ(d["session"].get<std::string>().size(), 32u);
+
+    // The same frames, markers and rate as the source.
+    EXPECT_EQ(j["frames"], src["frames"]);
+    EXPECT_EQ(d["frames_complete"], src["frames"]);
+    EXPECT_EQ(j["marker_count"], src["marker_count"]);
+    EXPECT_NEAR(j["rate_hz"].get<double>(), src["rate_hz"].get<double>(), 1e-9);
+    EXPECT_EQ(labels_of(j), labels_of(src));
+
+    // What decode reconstructs: records, frames, valid samples.
+    const auto dec = run_tool(dir, {"decode", ksr, "-o", dir / "out.csv"});
+    ASSERT_EQ(dec.exit_code, 0) << dec.out << dec.err;
+    EXPECT_EQ(number_after(dec.out, ksr + ":"), d["records"].get<std::uint64_t>()) << dec.out;
+    EXPECT_EQ(number_after(dec.out, "-> "), j["frames"].get<std::uint64_t>()) << dec.out;
+    EXPECT_EQ(number_after(dec.out, "Hz, "), valid_samples_of(j)) << dec.out;
+
+    // Text: every label, the codec, the ending.
+    const auto t = run_tool(dir, {"info", ksr});
+    ASSERT_EQ(t.exit_code, 0) << t.err;
+    for (const auto& l : labels_of(src)) EXPECT_NE(t.out.find(l), std::string::npos) << l;
+    EXPECT_NE(t.out.find("knotstream recording"), std::string::npos);
+    EXPECT_NE(t.out.find("hermite_stream"), std::string::npos);
+    EXPECT_NE(t.out.find("clean"), std::string::npos);
+  }
+}
+
+TEST(Info, ADamagedRecordingIsDescribedUpToTheDamageAndExitsFour) {
+  knotstream::test::watchdog w(120s, "Info.ADamagedRecording...");
+  temp_dir dir("damaged");
+  const std::string whole = dir / "whole.ksr";
+  ASSERT_EQ(run_tool(dir, {"compress", knotstream::test::bundled_recording().string(), "-o", whole, "--err", "2mm",
+                           "--sync-interval", "250ms", "-q"})
+                .exit_code,
+            0);
+  auto full = parse_json(run_tool(dir, {"info", whole, "--json"}));
+  const auto size = fs::file_size(whole);
+  auto& syncs = full["sync_point_list"];
+  ASSERT_GE(syncs.size(), 3u);
+
+  {  // Cut in the middle of a record (one byte after the third SYNC starts).
+    SCOPED_TRACE("cut inside a record");
+    const std::string cut = dir / "cut.ksr";
+    const std::uint64_t at = syncs[2]["offset"].get<std::uint64_t>() + 1;
+    copy_prefix(whole, cut, at);
+    const auto r = run_tool(dir, {"info", cut, "--json"});
+    EXPECT_EQ(r.exit_code, 4) << r.err;
+    EXPECT_NE(r.err.find("incomplete recording: truncated"), std::string::npos) << r.err;
+    auto j = parse_json(r);
+    EXPECT_EQ(j["complete"], false);
+    EXPECT_EQ(j["details"]["ending"], "truncated");
+    EXPECT_EQ(j["details"]["complete_bytes"], syncs[2]["offset"]);
+    EXPECT_EQ(j["details"]["discarded_bytes"], 1);
+    EXPECT_EQ(j["details"]["file_bytes"], at);
+    EXPECT_EQ(j["sync_point_list"].size(), 2u);
+    EXPECT_LT(j["frames"].get<std::uint64_t>(), full["frames"].get<std::uint64_t>());
+    EXPECT_LE(j["details"]["frames_complete"].get<std::uint64_t>(), j["frames"].get<std::uint64_t>());
+    EXPECT_LT(j["details"]["knots"].get<std::uint64_t>(), full["details"]["knots"].get<std::uint64_t>());
+    EXPECT_GT(j["details"]["knots"].get<std::uint64_t>(), 0u);
+    EXPECT_EQ(labels_of(j), labels_of(full));
+    // Text mode says it too, on standard output and standard error.
+    const auto t = run_tool(dir, {"info", cut});
+    EXPECT_EQ(t.exit_code, 4);
+    EXPECT_NE(t.out.find("truncated"), std::string::npos) << t.out;
+  }
+  {  // Cut exactly at a record boundary: whole records, but no END.
+    SCOPED_TRACE("cut at a record boundary");
+    const std::string cut = dir / "boundary.ksr";
+    copy_prefix(whole, cut, syncs[1]["offset"].get<std::uint64_t>());
+    const auto r = run_tool(dir, {"info", cut, "--json"});
+    EXPECT_EQ(r.exit_code, 4) << r.err;
+    EXPECT_NE(r.err.find("no END record"), std::string::npos) << r.err;
+    auto j = parse_json(r);
+    EXPECT_EQ(j["details"]["ending"], "no_end");
+    EXPECT_EQ(j["details"]["discarded_bytes"], 0);
+    EXPECT_EQ(j["sync_point_list"].size(), 1u);
+  }
+  {  // A flipped byte inside a record: the CRC fails there.
+    SCOPED_TRACE("corrupt byte");
+    const std::string bad = dir / "bad.ksr";
+    fs::copy_file(whole, bad, fs::copy_options::overwrite_existing);
+    const std::uint64_t at = syncs[1]["offset"].get<std::uint64_t>() + 12;  // inside the SYNC's body
+    {
+      std::fstream f(bad, std::ios::in | std::ios::out | std::ios::binary);
+      f.seekg(static_cast<std::streamoff>(at));
+      char c = 0;
+      f.read(&c, 1);
+      c = static_cast<char>(c ^ 0x5A);
+      f.seekp(static_cast<std::streamoff>(at));
+      f.write(&c, 1);
+    }
+    const auto r = run_tool(dir, {"info", bad, "--json"});
+    EXPECT_EQ(r.exit_code, 4) << r.err;
+    EXPECT_NE(r.err.find("corrupt after byte " + syncs[1]["offset"].dump()), std::string::npos) << r.err;
+    auto j = parse_json(r);
+    EXPECT_EQ(j["details"]["ending"], "corrupt");
+    EXPECT_EQ(j["details"]["complete_bytes"], syncs[1]["offset"]);
+    EXPECT_EQ(j["details"]["discarded_bytes"].get<std::uint64_t>(), size - syncs[1]["offset"].get<std::uint64_t>());
+  }
+  {  // Cut inside the file header, and a file that is not a recording at all.
+    const std::string tiny = dir / "tiny.ksr";
+    copy_prefix(whole, tiny, 10);
+    const auto r = run_tool(dir, {"info", tiny});
+    EXPECT_EQ(r.exit_code, 4) << r.out << r.err;
+    EXPECT_NE(r.err.find("truncated"), std::string::npos) << r.err;
+    const std::string junk = dir / "junk.ksr";
+    std::ofstream(junk) << "this is not a knotstream recording, only text long enough";
+    const auto k = run_tool(dir, {"info", junk});
+    EXPECT_EQ(k.exit_code, 1);
+    EXPECT_NE(k.err.find("not a knotstream recording"), std::string::npos) << k.err;
+  }
+  {  // Known by its header, whatever its name (the daemon's spool files are .knrec).
+    const std::string other = dir / "session.bin";
+    fs::copy_file(whole, other, fs::copy_options::overwrite_existing);
+    const auto r = run_tool(dir, {"info", other, "--json"});
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    EXPECT_EQ(parse_json(r)["details"]["knots"], full["details"]["knots"]);
+  }
+}
+
+// knotstreamd replaying a recording, on 127.0.0.1 and a free port; killed at the end of the test.
+struct live_daemon {
+  knotstream::test::notify_socket ns;
+  std::unique_ptr<child_process> process;
+  std::string endpoint;
+  live_daemon(const temp_dir& dir, std::vector<std::string> args) {
+    args.insert(args.end(), {"--port", "0", "--log-level", "warn", "--log-file", dir / "knotstreamd.log"});
+    process = std::make_unique<child_process>(k_daemon, std::move(args), std::vector<std::string>{ns.env()});
+    // A loaded machine may take a while to start it; READY=1 carries the bound address.
+    if (auto ready = ns.wait_for("READY=1", 20s)) endpoint = knotstream::test::listen_endpoint(*ready);
+  }
+};
+
+fs::path corpus_file(const char* name) { return knotstream::test::corpus_dir() / name; }
+
+TEST(Live, RecordAndStatsAgreeWithTheSourceAndWithInfo) {
+  KNOTSTREAM_REQUIRE_CORPUS();
+  knotstream::test::watchdog w(120s, "Live.RecordAndStatsAgree...");
+  temp_dir dir("live-record");
+  // 541 frames at 240 Hz (2.3 s in real time), 73 markers, gappy.
+  const auto source = corpus_file("Walking_Hybrid_2.c3d");
+  auto src = parse_json(run_tool(dir, {"info", source.string(), "--json"}));
+  const auto frames = src["frames"].get<std::uint64_t>();
+  live_daemon d(dir, {"--replay", source.string(), "--paced", "true", "--error-bound", "3mm"});
+  ASSERT_FALSE(d.endpoint.empty()) << read_text(dir / "knotstreamd.log");
+
+  const std::string rec = dir / "session.ksr";
+  const auto r = run_tool(dir, {"record", d.endpoint, "-o", rec, "-q"}, 60s);
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  const auto info = run_tool(dir, {"info", rec, "--json"});
+  ASSERT_EQ(info.exit_code, 0) << info.out << info.err;
+  auto j = parse_json(info);
+  auto& jd = j["details"];
+  EXPECT_EQ(j["frames"].get<std::uint64_t>(), frames);
+  EXPECT_EQ(labels_of(j), labels_of(src));
+  EXPECT_EQ(jd["ending"], "clean");
+  EXPECT_EQ(jd["index"], true) << "record closes its file with an INDEX";
+  EXPECT_EQ(jd["error_bound_mm"].get<double>(), 3.0);
+  EXPECT_EQ(jd["end_frames_in"].get<std::uint64_t>(), frames);
+  // The recorder's summary counts knots (not KNOTS records), as info does.
+  EXPECT_EQ(number_after(r.out, "), "), jd["knots"].get<std::uint64_t>()) << r.out;
+  EXPECT_EQ(number_after(r.out, "knots in "), jd["records_by_type"]["KNOTS"].get<std::uint64_t>()) << r.out;
+  EXPECT_NE(r.out.find(std::to_string(frames) + " frames x " + std::to_string(labels_of(src).size()) + " markers"),
+            std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find(std::to_string(fs::file_size(rec)) + " bytes"), std::string::npos) << r.out;
+  EXPECT_GT(jd["knots"].get<std::uint64_t>(), 0u);
+
+  // --append to a recording that already holds the END: nothing to wait for, the file unchanged.
+  const auto size = fs::file_size(rec);
+  const auto again = run_tool(dir, {"record", d.endpoint, "-o", rec, "--append", "-q"}, 30s);
+  EXPECT_EQ(again.exit_code, 0) << again.out << again.err;
+  EXPECT_NE(again.out.find("already complete"), std::string::npos) << again.out;
+  EXPECT_EQ(fs::file_size(rec), size);
+
+  // The source has ended; the daemon stays up: its counters are the whole session's.
+  const auto s = run_tool(dir, {"stats", d.endpoint, "--json"}, 30s);
+  ASSERT_EQ(s.exit_code, 0) << s.out << s.err;
+  auto st = parse_json(s);
+  EXPECT_EQ(st["frames_in"].get<double>(), double(frames));
+  EXPECT_EQ(st["frames_dropped"].get<double>(), 0.0);
+  EXPECT_EQ(st["knots_out"].get<double>(), jd["knots"].get<double>());
+  EXPECT_EQ(st["knot_records"].get<double>(), jd["records_by_type"]["KNOTS"].get<double>());
+  EXPECT_LE(st["max_error_mm"].get<double>(), 3.0);
+  EXPECT_GT(st["max_error_mm"].get<double>(), 0.0);
+  EXPECT_GT(st["compression_ratio"].get<double>(), 1.0);
+  // Text: one counter a line.
+  const auto text = run_tool(dir, {"stats", d.endpoint}, 30s);
+  ASSERT_EQ(text.exit_code, 0) << text.err;
+  EXPECT_EQ(number_after(text.out, "frames_in"), frames) << text.out;
+}
+
+TEST(Live, TailShowsEveryMarkerAndStopsOnItsBound) {
+  KNOTSTREAM_REQUIRE_CORPUS();
+  knotstream::test::watchdog w(120s, "Live.TailShowsEveryMarker...");
+  temp_dir dir("live-tail");
+  // 340 frames at 200 Hz, 55 markers; looped, so a viewer can join at any time.
+  const auto source = corpus_file("Qualisys.c3d");
+  const auto labels = labels_of(parse_json(run_tool(dir, {"info", source.string(), "--json"})));
+  live_daemon d(dir, {"--replay", source.string(), "--paced", "true", "--loop", "true", "--sync-interval", "200ms"});
+  ASSERT_FALSE(d.endpoint.empty()) << read_text(dir / "knotstreamd.log");
+
+  // 12 updates, 2 a second: it ends by itself after about 6 s, exit 0.
+  const auto t = run_tool(dir, {"tail", d.endpoint, "--plain", "--updates", "12"}, 60s);
+  ASSERT_EQ(t.exit_code, 0) << t.out << t.err;
+  EXPECT_EQ(t.out.find("\033["), std::string::npos) << "--plain writes no control codes";
+  // Each update is a header line; each lists every marker.
+  std::size_t updates = 0;
+  for (std::size_t p = t.out.find(d.endpoint + "  frame"); p != std::string::npos;
+       p = t.out.find(d.endpoint + "  frame", p + 1)) {
+    ++updates;
+  }
+  EXPECT_EQ(updates, 12u) << t.out;
+  const auto last_update = t.out.substr(t.out.rfind(d.endpoint + "  frame"));
+  for (const auto& l : labels) EXPECT_NE(last_update.find("  " + l + " "), std::string::npos) << l;
+  // By the last update the viewer has joined at a SYNC and decoded positions of every marker the
+  // source shows (Qualisys.c3d has no gaps).
+  std::size_t positions = 0;
+  for (std::size_t p = last_update.find(" mm  (frame "); p != std::string::npos;
+       p = last_update.find(" mm  (frame ", p + 1)) {
+    ++positions;
+  }
+  EXPECT_EQ(positions, labels.size()) << last_update;
+  EXPECT_NE(last_update.find("knots/s"), std::string::npos);
+
+  // --duration bounds it by time instead.
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto t2 = run_tool(dir, {"tail", d.endpoint, "--plain", "--duration", "1"}, 60s);
+  EXPECT_EQ(t2.exit_code, 0) << t2.err;
+  EXPECT_GE(std::chrono::steady_clock::now() - t0, 1s);
+
+  // stats on a live session: the counters grow.
+  auto a = parse_json(run_tool(dir, {"stats", d.endpoint, "--json"}, 30s));
+  std::this_thread::sleep_for(500ms);
+  auto b = parse_json(run_tool(dir, {"stats", d.endpoint, "--json"}, 30s));
+  EXPECT_GT(a["frames_in"].get<double>(), 0.0);
+  EXPECT_GT(b["frames_in"].get<double>(), a["frames_in"].get<double>());
+  EXPECT_GE(b["knots_out"].get<double>(), a["knots_out"].get<double>());
+  EXPECT_GT(b["knots_out"].get<double>(), 0.0);
+}
+
+TEST(Live, ABadEndpointOrAnAbsentServerIsAClearErrorNotAHang) {
+  knotstream::test::watchdog w(60s, "Live.ABadEndpoint...");
+  temp_dir dir("bad-endpoint");
+  const auto bad = run_tool(dir, {"stats", "localhost"});
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.err.find("is not HOST:PORT"), std::string::npos) << bad.err;
+  const auto port = run_tool(dir, {"tail", "127.0.0.1:99999"});
+  EXPECT_EQ(port.exit_code, 2);
+  EXPECT_NE(port.err.find("the port must be 1-65535"), std::string::npos) << port.err;
+  // Nothing listens there (a port that was free a moment ago): stats gives up with the reason.
+  const auto ep = "127.0.0.1:" + std::to_string(knotstream::test::free_tcp_port());
+  const auto none = run_tool(dir, {"stats", ep, "--timeout", "2"}, 30s);
+  EXPECT_EQ(none.exit_code, 1);
+  EXPECT_NE(none.err.find(ep), std::string::npos) << none.err;
+  EXPECT_NE(none.err.find("connect"), std::string::npos) << none.err;
+}
+
+}  // namespace
