@@ -4,6 +4,7 @@
 
 #include <array>
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 #include "knotstream/codec/descriptor.hpp"
@@ -55,7 +56,12 @@ struct models {
   std::array<int_model, 3> start_tan{};
 };
 
-inline std::int64_t abs64(std::int64_t x) { return x < 0 ? -x : x; }
+/// |x|, saturated: INT64_MIN (a hostile varint can decode to it) maps to INT64_MAX instead of
+/// overflowing, so every range check that uses it stays defined.
+inline std::int64_t abs64(std::int64_t x) {
+  if (x >= 0) return x;
+  return x == std::numeric_limits<std::int64_t>::min() ? std::numeric_limits<std::int64_t>::max() : -x;
+}
 
 /// Round-half-away-from-zero of a / d, d > 0.
 inline std::int64_t div_round(std::int64_t a, std::int64_t d) {
