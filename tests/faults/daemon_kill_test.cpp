@@ -1,0 +1,132 @@
+// (d) knotstreamd killed with SIGKILL mid-session and restarted on the same port and spool
+// directory, with a recorder connected throughout. The dead session's spool reads back whole up
+// to its last flush and holds the same records the recorder got; the restart leaves those files
+// alone; the recorder is told the session is gone (a new session: another session id, seq from 0)
+// and records it to the end. (tests/daemon/process_test.cpp checks one spool's readability after
+// a kill; this is the restart, the recorder and the comparison.)
+#include <gtest/gtest.h>
+
+#include "fault_support.hpp"
+
+namespace knotstream::faults {
+namespace {
+
+std::vector<std::string> daemon_args(std::uint16_t port, const std::string& spool) {
+  // The bundled recording (18 markers) at its own 240 Hz, looped.
+  return {"--replay",         test::bundled_recording().string(),
+          "--paced",          "true",
+          "--loop",           "true",
+          "--port",           std::to_string(port),
+          "--spool",          spool,
+          "--flush-interval", "50ms",
+          "--rotate-bytes",   "4KiB",
+          "--sync-interval",  "100ms",
+          "--error-bound",    "1mm",
+          "--log-level",      "info"};
+}
+
+// The spool files of one daemon run (name prefix "session-<id>"), by file name.
+std::map<std::string, std::vector<std::uint8_t>> spool_files(const std::filesystem::path& dir) {
+  std::map<std::string, std::vector<std::uint8_t>> out;
+  for (const auto& f : std::filesystem::directory_iterator(dir))
+    out[f.path().filename().string()] = read_bytes(f.path());
+  return out;
+}
+
+TEST(DaemonKill, SigkillAndRestartOnTheSameSpoolLosesOnlyWhatIsReported) {
+  test::watchdog w(100s, "DaemonKill.SigkillAndRestartOnTheSameSpool...");
+  temp_dir dir("daemon-kill");
+  const auto spool = dir.path / "spool";
+  const auto port = test::free_tcp_port();
+  const std::string rec_path = dir / "rec.knrec";
+
+  auto first =
+      std::make_unique<daemon_process>(daemon_args(port, spool.string()), dir / "daemon1.log");
+  ASSERT_TRUE(first->ready()) << read_text(dir / "daemon1.log");
+  auto rec = start_recorder(first->endpoint, rec_path);
+  std::this_thread::sleep_for(2s);
+  first->process().signal(SIGKILL);
+  ASSERT_EQ(first->process().wait_exit(5s), 128 + SIGKILL);
+  first.reset();
+  const auto dead = spool_files(spool);
+  std::printf("injected: SIGKILL of knotstreamd after 2 s at 240 Hz; %zu spool files left\n",
+              dead.size());
+  ASSERT_GE(dead.size(), 2u);
+
+  daemon_process second(daemon_args(port, spool.string()), dir / "daemon2.log");
+  ASSERT_TRUE(second.ready()) << read_text(dir / "daemon2.log");
+  // The recorder reconnects by itself; let it record the new session a while, then end it.
+  std::this_thread::sleep_for(2s);
+  second.process().signal(SIGTERM);
+  EXPECT_EQ(second.process().wait_exit(10s), 0);
+  EXPECT_EQ(rec->wait_exit(15s), 0);
+
+  // 1. The restart left the dead session's files as they were, and started files of its own.
+  const auto now = spool_files(spool);
+  for (const auto& [name, bytes] : dead) {
+    ASSERT_TRUE(now.count(name)) << name << " vanished";
+    EXPECT_TRUE(now.at(name) == bytes) << name << " was changed by the restarted daemon";
+  }
+  EXPECT_GT(now.size(), dead.size());
+
+  // 2. The dead session's spool: whole records only, every seq from 0 to the last flush once
+  // (each file repeats the DESCRIPTOR in force: the same record, the same seq).
+  std::map<std::uint64_t, protocol::record> spooled;
+  for (const auto& [name, bytes] : dead) {
+    auto c = protocol::read_recording(bytes);
+    EXPECT_FALSE(c.failure.has_value()) << name << ": " << c.failure->describe();
+    EXPECT_EQ(c.discarded_bytes, 0u) << name;
+    for (auto& r : c.records) {
+      const auto s = protocol::session_seq(r.body);
+      if (!s) continue;
+      auto [it, fresh] = spooled.emplace(*s, r);
+      if (!fresh) {
+        EXPECT_TRUE(it->second == r) << name << ": seq " << *s << " differs between files";
+      }
+    }
+  }
+  ASSERT_TRUE(contiguous_from_zero(spooled)) << "the spool has holes";
+
+  // 3. The recorder's file: the dead session (no END), then the new one from seq 0 to its END.
+  const auto records = recorded_session(rec_path);
+  std::vector<protocol::record> old_part, new_part;
+  std::optional<protocol::session_id> first_session;
+  for (const auto& r : records) {
+    if (const auto* d = std::get_if<protocol::descriptor>(&r.body); d && !first_session)
+      first_session = d->session;
+    const auto* d = std::get_if<protocol::descriptor>(&r.body);
+    if (!new_part.empty() || (d && first_session && d->session != *first_session))
+      new_part.push_back(r);
+    else
+      old_part.push_back(r);
+  }
+  const auto old_seq = by_seq(old_part);
+  ASSERT_TRUE(contiguous_from_zero(old_seq));
+  for (const auto& [s, r] : old_seq) EXPECT_FALSE(std::holds_alternative<protocol::end>(r.body));
+  ASSERT_FALSE(new_part.empty()) << "the recorder did not record the restarted daemon's session";
+  ASSERT_TRUE(std::holds_alternative<protocol::descriptor>(new_part.front().body));
+  EXPECT_EQ(*protocol::session_seq(new_part.front().body), 0u);
+  // What both hold of the dead session is identical: the spool is what the clients were sent.
+  std::size_t common = 0;
+  for (const auto& [s, r] : old_seq) {
+    if (!spooled.count(s)) continue;
+    EXPECT_TRUE(spooled.at(s) == r) << "seq " << s << " differs between the recorder and the spool";
+    ++common;
+  }
+  std::printf(
+      "dead session: recorder has seq 0..%llu, spool has 0..%llu (%zu in common); "
+      "the recorder then got a new session of %zu records\n",
+      static_cast<unsigned long long>(old_seq.rbegin()->first),
+      static_cast<unsigned long long>(spooled.rbegin()->first), common, new_part.size());
+  EXPECT_GT(common, 30u);
+  // Both runs are complete and within the bound as far as they go.
+  const auto a_old = account_replay(old_part, bundled());
+  expect_nothing_lost_silently(a_old, "the killed session as recorded");
+  const auto a_new = account_replay(new_part, bundled());
+  expect_nothing_lost_silently(a_new, "the restarted session");
+  EXPECT_TRUE(a_new.end.has_value()) << "no END for the restarted session";
+  EXPECT_TRUE(a_old.dropped.empty() && a_new.dropped.empty()) << "a replay drops no frame";
+}
+
+}  // namespace
+}  // namespace knotstream::faults
