@@ -3,8 +3,10 @@
 knotstream_add_fuzzer(fuzz_c3d_reader
   SOURCES c3d_reader_fuzz.cpp
   LIBS knotstream::formats
-  INPUTS ${KNOTSTREAM_CORPUS_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/regressions/c3d)
+  REGRESSIONS ${CMAKE_CURRENT_SOURCE_DIR}/regressions/c3d
+  INPUTS ${KNOTSTREAM_CORPUS_DIR})
 knotstream_add_fuzzer(fuzz_trc_reader
   SOURCES trc_reader_fuzz.cpp
   LIBS knotstream::formats
-  INPUTS ${KNOTSTREAM_CORPUS_DIR}/SprintMotion.trc ${CMAKE_CURRENT_SOURCE_DIR}/regressions/trc)
+  REGRESSIONS ${CMAKE_CURRENT_SOURCE_DIR}/regressions/trc
+  INPUTS ${KNOTSTREAM_CORPUS_DIR}/SprintMotion.trc)
