@@ -227,6 +227,9 @@ struct server::impl : std::enable_shared_from_this<server::impl> {
 
   // ---- session ----------------------------------------------------------------------------
   void publish() {
+    // Most frames produce no record (a batch closes every max_latency): waking every writer then
+    // would cost a coroutine resumption per client per frame for nothing (32 000/s at 1 kHz × 32).
+    if (scratch.empty()) return;
     const auto now = clock_type::now();
     for (auto& r : scratch) {
       if (spool_) spool_->append(r, now);
@@ -1033,7 +1036,14 @@ std::string server::status_line() const {
     o.precision(3);
     o << c.compression_ratio() << ", dropped " << c.frames_dropped;
   }
-  if (s.spool_) o << "; spool " << (s.spool_->status().healthy ? "ok" : "FAILING: " + s.spool_->status().last_error);
+  if (s.spool_) {
+    // A failure stays in the status after the spool recovers: STATUS= is sampled every few
+    // seconds, and a disk that was full for less than that must still be visible in it.
+    const auto& sp = s.spool_->status();
+    o << "; spool " << (sp.healthy ? "ok" : "FAILING: " + sp.last_error);
+    if (sp.healthy && sp.records_lost > 0)
+      o << " (" << sp.records_lost << " records lost earlier: " << sp.last_error << ")";
+  }
   return o.str();
 }
 

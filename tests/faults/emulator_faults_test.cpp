@@ -154,15 +154,22 @@ TEST(EmulatorFaults, EveryInjectedLossIsReportedAndEveryDeliveredSampleIsWithinT
   // ...and every other reported loss lies in an unplug: from the frame the unplug began with to
   // the first frame after the tty came back (the emulator counts on while unplugged).
   const auto per_ms = double(k_rate_hz) / 1000.0;
-  std::size_t unexplained = 0, in_unplugs = 0;
+  // The emulator counts a frame as sent once written to the pty; the last few still in the
+  // kernel's buffer when the tty is pulled are lost with it (the same allowance as
+  // tests/daemon/device_unplug_test.cpp): they may be reported lost just before an unplug.
+  constexpr std::uint64_t k_lost_in_flight = 64;
+  std::size_t unexplained = 0, in_unplugs = 0, in_flight = 0;
   for (auto f : a.dropped) {
     if (faults.dropped.count(f) || faults.bitflipped.count(f)) continue;
-    bool in = false;
-    for (const auto& [c, ms] : faults.unplugs)
+    bool in = false, before = false;
+    for (const auto& [c, ms] : faults.unplugs) {
       in |= f >= c && f < c + std::uint64_t(double(ms) * per_ms) + 1;
-    (in ? in_unplugs : unexplained) += 1;
+      before |= f < c && f + k_lost_in_flight >= c;
+    }
+    (in ? in_unplugs : before ? in_flight : unexplained) += 1;
   }
-  EXPECT_EQ(unexplained, 0u) << "frames reported lost that the emulator did not lose";
+  EXPECT_EQ(unexplained, 0u) << "frames reported lost that the emulator did not lose ("
+                             << in_flight << " more were still in the pty when it was pulled)";
   std::uint64_t unplugged = 0;
   for (const auto& [c, ms] : faults.unplugs) unplugged += std::uint64_t(double(ms) * per_ms);
   EXPECT_EQ(in_unplugs, unplugged) << "the frames of each unplug are reported";
