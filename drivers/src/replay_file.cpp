@@ -1,9 +1,6 @@
 #include "knotstream/drivers/replay_file.hpp"
 
 #include <algorithm>
-#include <cerrno>
-#include <cstring>
-#include <fstream>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -12,6 +9,7 @@
 
 #include "knotstream/client/sample_decoder.hpp"
 #include "knotstream/formats/c3d.hpp"
+#include "knotstream/formats/load.hpp"
 #include "knotstream/formats/trc.hpp"
 #include "knotstream/protocol/recording.hpp"
 
@@ -41,19 +39,6 @@ std::string lower_extension(const std::filesystem::path& path) {
   return ext;
 }
 
-result<std::vector<std::uint8_t>> read_whole_file(const std::filesystem::path& path) {
-  std::error_code ec;
-  const auto size = std::filesystem::file_size(path, ec);
-  if (ec) return make_error(path.string() + ": " + ec.message());
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return make_error(path.string() + ": cannot open: " + std::strerror(errno));
-  std::vector<std::uint8_t> bytes(static_cast<std::size_t>(size));
-  in.read(reinterpret_cast<char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
-  if (static_cast<std::uintmax_t>(in.gcount()) != size)
-    return make_error(path.string() + ": read " + std::to_string(in.gcount()) + " of " + std::to_string(size) +
-                      " bytes");
-  return bytes;
-}
 
 }  // namespace
 
@@ -143,7 +128,7 @@ result<trajectory> decode_knotstream_recording(std::span<const std::uint8_t> fil
 }
 
 result<trajectory> load_replay_recording(const std::filesystem::path& path) {
-  auto bytes = read_whole_file(path);
+  auto bytes = formats::read_file(path);
   if (!bytes) return bytes.err();
   recording_kind kind = sniff_recording(*bytes);
   if (kind == recording_kind::unknown) {

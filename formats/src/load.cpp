@@ -27,6 +27,17 @@ error prefixed(const std::filesystem::path& path, const error& e) {
   return error{path.string() + ": " + e.message, e.offset};
 }
 
+result<void> write_file(const std::filesystem::path& path, const void* data, std::size_t size) {
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  if (!out) return make_error(path.string() + ": cannot create: " + std::strerror(errno));
+  out.write(static_cast<const char*>(data), static_cast<std::streamsize>(size));
+  out.close();
+  if (!out) return make_error(path.string() + ": write failed: " + std::strerror(errno));
+  return {};
+}
+
+}  // namespace
+
 result<std::vector<std::uint8_t>> read_file(const std::filesystem::path& path) {
   std::error_code ec;
   const auto size = std::filesystem::file_size(path, ec);
@@ -41,17 +52,6 @@ result<std::vector<std::uint8_t>> read_file(const std::filesystem::path& path) {
   }
   return bytes;
 }
-
-result<void> write_file(const std::filesystem::path& path, const void* data, std::size_t size) {
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  if (!out) return make_error(path.string() + ": cannot create: " + std::strerror(errno));
-  out.write(static_cast<const char*>(data), static_cast<std::streamsize>(size));
-  out.close();
-  if (!out) return make_error(path.string() + ": write failed: " + std::strerror(errno));
-  return {};
-}
-
-}  // namespace
 
 result<trajectory> load_recording(const std::filesystem::path& path) {
   const std::string ext = lower_extension(path);
