@@ -70,9 +70,12 @@ class cutting_proxy {
         fds.push_back({p.server, POLLIN, 0});
       }
       if (::poll(fds.data(), fds.size(), 20) <= 0) continue;
+      // Only the pairs that were polled have entries in fds; one accepted now waits a round.
+      const std::size_t polled = pairs_.size();
       if (fds[0].revents & POLLIN) accept_one();
       std::vector<pair_fds> keep;
-      for (std::size_t i = 0; i < pairs_.size(); ++i) {
+      for (std::size_t i = polled; i < pairs_.size(); ++i) keep.push_back(pairs_[i]);
+      for (std::size_t i = 0; i < polled; ++i) {
         auto& p = pairs_[i];
         const bool ok =
             relay(fds[1 + 2 * i], p.client, p.server) && relay(fds[2 + 2 * i], p.server, p.client);
