@@ -33,20 +33,9 @@ std::vector<std::uint8_t> make_recording(const knotstream::trajectory& t) {
   knotstream::session::source_identity id;
   id.labels = t.labels;
   id.rate_hz = t.rate_hz;
-  auto p = knotstream::session::session_pipeline::create(pc, id);
-  if (!p) std::abort();
-  std::vector<std::uint8_t> file;
-  knotstream::protocol::encode_file_header(file);
-  std::vector<knotstream::session::logged_record> out;
-  for (std::size_t i = 0; i < t.frames; ++i) {
-    auto f = t.frame_at(i);
-    f.counter = i;
-    f.device_time_us = static_cast<std::uint64_t>(double(i) * 1e6 / t.rate_hz);
-    p->push(f, 0, out);
-  }
-  p->finish(knotstream::protocol::end_reason::source_ended, out);
-  for (const auto& r : out) file.insert(file.end(), r.bytes->begin(), r.bytes->end());
-  return file;
+  auto rec = knotstream::session::compress_to_recording(t, pc, id);
+  if (!rec) std::abort();
+  return std::move(rec->bytes);
 }
 
 void BM_decode_ksr(benchmark::State& state) {

@@ -39,21 +39,9 @@ std::vector<std::uint8_t> compress_to_recording(const trajectory& t, double boun
   id.rate_hz = t.rate_hz;
   id.device_model = "file";
   id.device_serial = "test";
-  auto pipeline = dm::session_pipeline::create(pc, id);
-  EXPECT_TRUE(pipeline.ok()) << pipeline.err().describe();
-  std::vector<std::uint8_t> file;
-  knotstream::protocol::encode_file_header(file);
-  std::vector<dm::logged_record> out;
-  const std::uint64_t base = t.first_frame > 0 ? static_cast<std::uint64_t>(t.first_frame) : 0;
-  for (std::size_t i = 0; i < t.frames; ++i) {
-    knotstream::frame f = t.frame_at(i);
-    f.counter = base + i;
-    f.device_time_us = static_cast<std::uint64_t>(double(i) * 1e6 / t.rate_hz);
-    pipeline->push(f, 0, out);
-  }
-  pipeline->finish(knotstream::protocol::end_reason::source_ended, out);
-  for (const auto& r : out) file.insert(file.end(), r.bytes->begin(), r.bytes->end());
-  return file;
+  auto rec = dm::compress_to_recording(t, pc, id);
+  EXPECT_TRUE(rec.ok()) << rec.err().describe();
+  return rec.ok() ? std::move(rec->bytes) : std::vector<std::uint8_t>{};
 }
 
 /// What a subscriber reconstructs from the file, frame by frame (independently of the

@@ -107,22 +107,11 @@ written write_stream(const compress_args& a, const trajectory& t, double bound_m
   id.rate_hz = t.rate_hz;
   id.device_model = "file";
   id.device_serial = std::filesystem::path(a.input).filename().string();
-  auto pipeline = session::session_pipeline::create(pc, id);
-  if (!pipeline) throw command_error("codec: " + pipeline.err().describe());
-
+  auto rec = session::compress_to_recording(t, pc, id);
+  if (!rec) throw command_error("codec: " + rec.err().describe());
   written w;
-  protocol::encode_file_header(w.file);
-  std::vector<session::logged_record> out;
-  const std::uint64_t base = t.first_frame > 0 ? static_cast<std::uint64_t>(t.first_frame) : 0;
-  for (std::size_t i = 0; i < t.frames; ++i) {
-    frame f = t.frame_at(i);
-    f.counter = base + i;
-    f.device_time_us = static_cast<std::uint64_t>(double(i) * 1e6 / t.rate_hz);
-    pipeline->push(f, 0, out);
-  }
-  pipeline->finish(protocol::end_reason::source_ended, out);
-  for (const auto& r : out) w.file.insert(w.file.end(), r.bytes->begin(), r.bytes->end());
-  const auto& c = pipeline->counters();
+  w.file = std::move(rec->bytes);
+  const auto& c = rec->counters;
   w.knots = c.knots;
   w.records = c.records;
   w.syncs = c.syncs;

@@ -16,6 +16,7 @@
 
 #include "knotstream/core/frame.hpp"
 #include "knotstream/core/result.hpp"
+#include "knotstream/core/trajectory.hpp"
 #include "knotstream/session/session_record.hpp"
 #include "knotstream/protocol/records.hpp"
 
@@ -103,5 +104,15 @@ class session_pipeline {
   explicit session_pipeline(std::unique_ptr<impl> p);
   std::unique_ptr<impl> impl_;
 };
+
+/// A whole recording file made from a trajectory: the file header, then the records of one
+/// session of every row of `t` (frame counters from t.first_frame, device times from the rate),
+/// ended as source_ended. What `knotstream compress` writes in stream mode.
+struct recording_file {
+  std::vector<std::uint8_t> bytes;
+  session_counters counters;
+};
+[[nodiscard]] result<recording_file> compress_to_recording(const trajectory& t, const pipeline_config& config,
+                                                           const source_identity& id);
 
 }  // namespace knotstream::session
