@@ -30,24 +30,8 @@ using knotstream::test::child_process;
 const std::string k_tool = KNOTSTREAM_TOOL_PATH;
 const std::string k_daemon = KNOTSTREAMD_PATH;
 
-struct temp_dir {
-  fs::path path;
-  explicit temp_dir(const std::string& name)
-      : path(fs::temp_directory_path() / ("knotstream-tools-" + name + "-" + std::to_string(::getpid()))) {
-    fs::remove_all(path);
-    fs::create_directories(path);
-  }
-  ~temp_dir() {
-    std::error_code ec;
-    fs::remove_all(path, ec);
-  }
-  [[nodiscard]] std::string operator/(const std::string& leaf) const { return (path / leaf).string(); }
-};
-
-std::string read_text(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
+using knotstream::test::read_text;
+using knotstream::test::temp_dir;
 
 struct run_result {
   int exit_code = -1;  // -1: still running after the limit (then killed)
