@@ -87,7 +87,7 @@ int run(int argc, char** argv) {
   std::optional<std::uint32_t> baud, max_clients;
   std::optional<std::uint16_t> port, metrics_port;
   app.add_option("--source", source_kind_s, "source.kind: replay, serial or usb")->check(CLI::IsMember({"replay", "serial", "usb"}));
-  app.add_option("--replay", replay_path, "source.path: recording to replay (C3D or TRC); implies --source replay");
+  app.add_option("--replay", replay_path, "source.path: recording to replay (C3D, TRC or a knotstream recording .ksr); implies --source replay");
   app.add_option("--rate", rate_hz, "source.rate_hz: replay rate in Hz, resampled by a cubic spline (0 = the recording's own)");
   app.add_option("--paced", paced, "source.paced: replay in real time (true) or as fast as possible (false)");
   app.add_option("--loop", loop, "source.loop: start the replay over at its end");
