@@ -198,6 +198,7 @@ int run(int argc, char** argv) {
   srv.attach(*source);
   source->start(srv.sink());
   log->info("source: {}", source->describe());
+  for (const auto& w : source->warnings()) log->warn("source: {}", w);
   notify.send("READY=1\nSTATUS=" + srv.status_line());
 
   int exit_code = 0;

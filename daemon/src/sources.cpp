@@ -4,8 +4,6 @@
 #include <stdexcept>
 #include <string>
 
-#include "knotstream/drivers/device_source.hpp"
-#include "knotstream/drivers/replay_source.hpp"
 #include "knotstream/drivers/source_spec.hpp"
 
 namespace knotstream::daemon {
@@ -38,29 +36,16 @@ std::unique_ptr<drivers::frame_source> make_source(const source_config& c) {
 }
 
 std::optional<session::source_identity> identity_of(const drivers::frame_source& s) {
-  if (const auto* d = dynamic_cast<const drivers::device_source*>(&s)) {
-    const auto id = d->identity();
-    if (!id) return std::nullopt;
-    session::source_identity out;
-    out.labels = id->labels;
-    out.rate_hz = id->rate_hz;
-    out.device_model = id->model + (id->firmware.empty() ? "" : " fw " + id->firmware);
-    out.device_serial = id->serial;
-    return out;
-  }
-  if (const auto* r = dynamic_cast<const drivers::replay_source*>(&s)) {
-    session::source_identity out;
-    out.labels = r->recording().labels;
-    out.rate_hz = r->recording().rate_hz;
-    out.device_model = "replay";
-    return out;
-  }
-  return std::nullopt;
+  const auto id = s.identity();
+  if (!id) return std::nullopt;
+  session::source_identity out;
+  out.labels = id->labels;
+  out.rate_hz = id->rate_hz;
+  out.device_model = id->model + (id->firmware.empty() ? "" : " fw " + id->firmware);
+  out.device_serial = id->serial;
+  return out;
 }
 
-bool replay_finished(const drivers::frame_source& s) {
-  const auto* r = dynamic_cast<const drivers::replay_source*>(&s);
-  return r != nullptr && s.stats().frames >= r->recording().frames;
-}
+bool replay_finished(const drivers::frame_source& s) { return s.played_through(); }
 
 }  // namespace knotstream::daemon

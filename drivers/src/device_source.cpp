@@ -100,9 +100,11 @@ source_stats device_source::stats() const {
 
 std::string device_source::describe() const { return description_; }
 
-std::optional<kp::identity> device_source::identity() const {
+std::optional<source_identity> device_source::identity() const {
   std::lock_guard lock(stats_mutex_);
-  return identity_;
+  if (!identity_) return std::nullopt;
+  return source_identity{identity_->labels, double(identity_->rate_hz), identity_->model, identity_->firmware,
+                         identity_->serial};
 }
 
 void device_source::publish_stats() {

@@ -106,9 +106,12 @@ replay_source::replay_source(trajectory recording, replay_options options, std::
 }
 
 std::unique_ptr<replay_source> replay_source::from_file(const std::filesystem::path& path, replay_options options) {
-  auto rec = load_replay_recording(path);
+  std::optional<recording_cut> cut;
+  auto rec = load_replay_recording(path, &cut);
   if (!rec) throw std::runtime_error(rec.err().describe());
-  return std::make_unique<replay_source>(std::move(rec).value(), options, path.filename().string());
+  auto src = std::make_unique<replay_source>(std::move(rec).value(), options, path.filename().string());
+  src->cut_ = cut;
+  return src;
 }
 
 replay_source::~replay_source() { stop(); }
@@ -134,6 +137,17 @@ source_stats replay_source::stats() const {
 std::string replay_source::describe() const {
   return "replay " + name_ + " @ " + std::to_string(rec_.rate_hz) + " Hz" + (options_.paced ? "" : " (unpaced)") +
          (options_.loop ? " (loop)" : "");
+}
+
+std::optional<source_identity> replay_source::identity() const {
+  return source_identity{rec_.labels, rec_.rate_hz, "replay", {}, {}};
+}
+
+bool replay_source::played_through() const { return frames_.load() >= rec_.frames; }
+
+std::vector<std::string> replay_source::warnings() const {
+  if (!cut_) return {};
+  return {"replay of " + name_ + ": the knotstream recording was " + cut_->describe() + "; only those are played"};
 }
 
 void replay_source::run(frame_sink& sink) {

@@ -5,6 +5,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <cstdlib>
+#include <optional>
 #include <span>
 
 #include "knotstream/drivers/replay_file.hpp"
@@ -12,7 +13,10 @@
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::span<const std::uint8_t> bytes(data, size);
   (void)knotstream::drivers::sniff_recording(bytes);
-  auto t = knotstream::drivers::decode_knotstream_recording(bytes);
+  // The daemon's form: a file cut short keeps its complete prefix (and says where it was cut).
+  std::optional<knotstream::drivers::recording_cut> cut;
+  auto t = knotstream::drivers::decode_knotstream_recording(bytes, &cut);
+  if (t && cut && cut->frames != t->frames) std::abort();
   if (!t) {
     if (t.err().message.empty()) std::abort();
     return 0;

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <fstream>
 #include <iostream>
+#include <optional>
 #include <thread>
 
 #include "knotstream/drivers/replay_file.hpp"
@@ -83,11 +84,13 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
 
   try {
-    auto rec = knotstream::drivers::load_replay_recording(recording);
+    std::optional<knotstream::drivers::recording_cut> cut;
+    auto rec = knotstream::drivers::load_replay_recording(recording, &cut);
     if (!rec) {
       std::cerr << "knotstream-sim: " << rec.err().describe() << '\n';
       return 2;
     }
+    if (cut) std::cerr << "knotstream-sim: warning: " << recording << ": " << cut->describe() << '\n';
     if (rec->frames == 0 || rec->marker_count() == 0) {
       std::cerr << "knotstream-sim: " << recording << " has no frames or no markers\n";
       return 2;

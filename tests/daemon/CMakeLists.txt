@@ -9,8 +9,6 @@ knotstream_add_test(daemon_server_tests
   SOURCES server_test.cpp spool_test.cpp
   LIBS knotstream::daemon_shell knotstream::formats knotstream::codec knotstream::protocol
   PROPERTIES TIMEOUT 120)
-# session_check.hpp (decode a session and compare it with its source) is the session tests'.
-target_include_directories(daemon_server_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/session)
 
 # knotstreamd as a process: notify socket, signals, kill -9, --help.
 knotstream_add_test(daemon_process_tests

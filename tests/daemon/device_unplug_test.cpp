@@ -25,6 +25,7 @@
 #include "knotstream/formats/load.hpp"
 #include "knotstream/protocol/records.hpp"
 #include "knotstream/test/corpus.hpp"
+#include "knotstream/test/daemon_process.hpp"
 #include "knotstream/test/process.hpp"
 #include "knotstream/test/test_client.hpp"
 
@@ -119,16 +120,12 @@ TEST(DeviceUnplug, TheSessionContinuesTheGapIsExplicitAndEveryLostFrameIsCounted
                           {}, {(dir / "sim.out").string(), sim_err.string()});
   ASSERT_TRUE(eventually([&] { return std::filesystem::exists(link); }, 10s)) << read_text(sim_err);
 
-  test::notify_socket ns;
-  test::child_process daemon(KNOTSTREAMD_PATH,
-                             {"--device", link.string(), "--baud", "3000000", "--port", "0", "--error-bound",
-                              "1mm", "--sync-interval", "250ms", "--log-level", "info", "--log-file", log.string()},
-                             {ns.env()});
-  const auto ready = ns.wait_for("READY=1", 20s);
-  ASSERT_TRUE(ready.has_value()) << read_text(log);
-  const auto endpoint = test::listen_endpoint(*ready);
-  ASSERT_FALSE(endpoint.empty()) << *ready;
-  const auto port = static_cast<std::uint16_t>(std::stoi(endpoint.substr(10)));
+  test::daemon_process daemon(KNOTSTREAMD_PATH,
+                              {"--device", link.string(), "--baud", "3000000", "--port", "0", "--error-bound", "1mm",
+                               "--sync-interval", "250ms", "--log-level", "info"},
+                              log.string());
+  ASSERT_TRUE(daemon.ready()) << read_text(log);
+  const auto port = daemon.port;
 
   // The recorder: lossless delivery from the start of the session (the retention log holds it).
   test::test_client recorder(port);
@@ -147,8 +144,8 @@ TEST(DeviceUnplug, TheSessionContinuesTheGapIsExplicitAndEveryLostFrameIsCounted
       60s, 100ms);
   ASSERT_TRUE(all_in) << "frames_in " << stats["frames_in"] << ", dropped " << stats["frames_dropped"] << "\n"
                       << read_text(log);
-  daemon.signal(SIGTERM);  // END to the recorder
-  EXPECT_EQ(daemon.wait_exit(15s), 0) << read_text(log);
+  daemon.process().signal(SIGTERM);  // END to the recorder
+  EXPECT_EQ(daemon.process().wait_exit(15s), 0) << read_text(log);
   const auto records = reading.get();
   sim.signal(SIGTERM);  // writes its fault log and summary
   EXPECT_EQ(sim.wait_exit(10s), 0);

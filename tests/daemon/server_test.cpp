@@ -20,7 +20,7 @@
 #include "knotstream/formats/load.hpp"
 #include "knotstream/protocol/recording.hpp"
 #include "knotstream/test/corpus.hpp"
-#include "session_check.hpp"
+#include "knotstream/test/session_check.hpp"
 #include "knotstream/test/test_client.hpp"
 
 namespace knotstream::daemon {

@@ -4,9 +4,11 @@
 // within the error bound of the source file, with gaps where the source had gaps.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <variant>
 
 #include <unistd.h>
@@ -197,56 +199,260 @@ TEST(ReplayKsr, PacedResampledAndLoopedLikeAC3d) {
   }
 }
 
-TEST(ReplayKsr, CutShortOrCorruptRecordingsAreClearErrors) {
+namespace {
+
+/// Where each record of a whole recording starts, walking the length fields (docs/protocol.md
+/// §3.2: a record is its body length + 12 bytes), and the type of each.
+struct record_layout {
+  std::vector<std::size_t> starts;
+  std::vector<std::uint16_t> types;
+  /// The record that holds byte `at` (at ≥ the file header).
+  [[nodiscard]] std::size_t holding(std::size_t at) const {
+    std::size_t i = 0;
+    while (i + 1 < starts.size() && starts[i + 1] <= at) ++i;
+    return i;
+  }
+  [[nodiscard]] std::size_t find(std::uint16_t type) const {
+    for (std::size_t i = 0; i < types.size(); ++i)
+      if (types[i] == type) return i;
+    ADD_FAILURE() << "no record of type " << type;
+    return 0;
+  }
+};
+
+std::uint32_t le32_at(const std::vector<std::uint8_t>& b, std::size_t at) {
+  return std::uint32_t{b[at]} | std::uint32_t{b[at + 1]} << 8 | std::uint32_t{b[at + 2]} << 16 |
+         std::uint32_t{b[at + 3]} << 24;
+}
+
+record_layout layout_of(const std::vector<std::uint8_t>& file) {
+  record_layout l;
+  std::size_t p = knotstream::protocol::k_file_header_size;
+  while (p + 8 <= file.size()) {
+    l.starts.push_back(p);
+    l.types.push_back(static_cast<std::uint16_t>(file[p] | file[p + 1] << 8));
+    p += 12 + le32_at(file, p + 4);
+  }
+  EXPECT_EQ(p, file.size()) << "the records do not tile the file";
+  return l;
+}
+
+/// Every row of `prefix` equals the same row of `whole`: validity and positions, bit for bit.
+void expect_prefix_of(const trajectory& prefix, const trajectory& whole, const std::string& what) {
+  ASSERT_LE(prefix.frames, whole.frames) << what;
+  ASSERT_EQ(prefix.labels, whole.labels) << what;
+  ASSERT_EQ(prefix.rate_hz, whole.rate_hz) << what;
+  ASSERT_EQ(prefix.first_frame, whole.first_frame) << what;
+  for (std::size_t f = 0; f < prefix.frames; ++f)
+    for (std::size_t m = 0; m < prefix.marker_count(); ++m) {
+      ASSERT_EQ(prefix.is_valid(f, m), whole.is_valid(f, m)) << what << " frame " << f << " marker " << m;
+      if (prefix.is_valid(f, m)) {
+        ASSERT_EQ(prefix.at(f, m), whole.at(f, m)) << what << " frame " << f << " marker " << m;
+      }
+    }
+}
+
+std::vector<std::uint8_t> prefix_of(const std::vector<std::uint8_t>& bytes, std::size_t n) {
+  return {bytes.begin(), bytes.begin() + static_cast<std::ptrdiff_t>(n)};
+}
+
+constexpr std::uint16_t k_descriptor = 0x0010, k_knots = 0x0011, k_end = 0x000A;
+
+}  // namespace
+
+TEST(ReplayKsr, CutShortRecordingReplaysItsCompletePrefixAndSaysWhere) {
+  KNOTSTREAM_REQUIRE_CORPUS();
+  // 26 markers at 50 Hz with gaps, compressed as `knotstream compress` does.
+  const trajectory source = load(knotstream::test::corpus_dir() / "Eb015pi.c3d");
+  const auto bytes = compress_to_recording(source, k_bound_mm);
+  const record_layout layout = layout_of(bytes);
+  std::optional<kd::recording_cut> cut;
+  auto whole = kd::decode_knotstream_recording(bytes, &cut);
+  ASSERT_TRUE(whole.ok()) << whole.err().describe();
+  ASSERT_FALSE(cut.has_value()) << cut->describe();
+  ASSERT_EQ(whole->frames, source.frames);
+
+  // Cuts: inside a record header, inside a KNOTS body, one byte short of a record's end, on a
+  // record boundary before the END (no END), inside the END, and spread over the file.
+  const std::size_t knots = layout.find(k_knots), end = layout.find(k_end);
+  ASSERT_GT(end, knots + 20) << "the test needs a recording of many KNOTS records";
+  std::vector<std::size_t> offsets;
+  for (std::size_t i : {knots + 5, (knots + end) / 2, end - 2}) {
+    const std::size_t at = layout.starts[i], next = layout.starts[i + 1];
+    offsets.insert(offsets.end(), {at + 3, at + 8 + (next - at - 12) / 2, next - 1, next});
+  }
+  offsets.insert(offsets.end(), {layout.starts[end], layout.starts[end] + 9});
+  for (int percent : {10, 30, 50, 70, 90}) offsets.push_back(bytes.size() * percent / 100);
+  std::sort(offsets.begin(), offsets.end());
+
+  std::uint64_t previous_frames = 0;
+  for (const std::size_t n : offsets) {
+    const std::string what = "cut at byte " + std::to_string(n) + " of " + std::to_string(bytes.size());
+    const std::size_t held = layout.holding(n);
+    // The complete records end where the record holding byte n starts (or at n, on a boundary).
+    const std::size_t complete = layout.starts[held] == n ? n : layout.starts[held];
+    const auto cut_bytes = prefix_of(bytes, n);
+    auto r = kd::decode_knotstream_recording(cut_bytes, &cut);
+    ASSERT_TRUE(r.ok()) << what << ": " << r.err().describe();
+    ASSERT_TRUE(cut.has_value()) << what << ": a file cut short was taken as whole";
+    EXPECT_EQ(cut->at_byte, complete) << what;
+    EXPECT_EQ(cut->discarded_bytes, n - complete) << what;
+    EXPECT_EQ(cut->frames, r->frames) << what;
+    const std::string text = cut->describe();
+    EXPECT_NE(text.find("cut short at byte " + std::to_string(complete)), std::string::npos) << text;
+    EXPECT_NE(text.find(std::to_string(r->frames) + " frames recovered"), std::string::npos) << text;
+    EXPECT_NE(text.find(n == complete ? "no END" : "incomplete record"), std::string::npos) << text;
+    // The frames kept are the uncut replay's first frames, exactly; no frame is lost that the
+    // records before the cut made final, so a longer prefix never recovers fewer.
+    EXPECT_LT(r->frames, whole->frames) << what;
+    EXPECT_GE(r->frames, previous_frames) << what;
+    previous_frames = r->frames;
+    expect_prefix_of(*r, *whole, what);
+    // Without `cut` the caller cannot be told: the same file is an error saying so.
+    auto strict = kd::decode_knotstream_recording(cut_bytes);
+    ASSERT_FALSE(strict.ok()) << what;
+    EXPECT_EQ(strict.err().offset, complete) << strict.err().describe();
+    EXPECT_NE(strict.err().message.find("cut short at byte " + std::to_string(complete)), std::string::npos)
+        << strict.err().message;
+  }
+  EXPECT_GT(previous_frames, whole->frames / 2);
+
+  // After the END, the session is whole: a record cut short after it (here a STATS header that
+  // claims 100 bytes, 3 of them written) loses no frame, but is still reported.
+  auto after_end = bytes;
+  after_end.insert(after_end.end(), {0x0C, 0x00, 0x00, 0x00, 100, 0x00, 0x00, 0x00, 1, 2, 3});
+  auto tail = kd::decode_knotstream_recording(after_end, &cut);
+  ASSERT_TRUE(tail.ok()) << tail.err().describe();
+  ASSERT_TRUE(cut.has_value());
+  EXPECT_EQ(cut->at_byte, bytes.size());
+  EXPECT_EQ(cut->discarded_bytes, 11u);
+  EXPECT_EQ(tail->frames, whole->frames);
+  expect_prefix_of(*tail, *whole, "a record cut after the END");
+  // Nothing to replay: cut inside the file header, or before any frame was final.
+  auto in_header = kd::decode_knotstream_recording(prefix_of(bytes, 10), &cut);
+  ASSERT_FALSE(in_header.ok());
+  EXPECT_NE(in_header.err().message.find("cut short inside its 16-byte header"), std::string::npos);
+  const std::size_t descriptor_end = layout.starts[layout.find(k_descriptor) + 1];
+  auto no_frame = kd::decode_knotstream_recording(prefix_of(bytes, descriptor_end + 4), &cut);
+  ASSERT_FALSE(no_frame.ok());
+  EXPECT_NE(no_frame.err().message.find("no frame is complete before it"), std::string::npos)
+      << no_frame.err().message;
+  EXPECT_EQ(no_frame.err().offset, descriptor_end);
+}
+
+TEST(ReplayKsr, CutShortFilePlaysItsPrefixWithAWarning) {
+  KNOTSTREAM_REQUIRE_CORPUS();
+  const trajectory source = load(knotstream::test::corpus_dir() / "SprintMotion.trc");
+  const auto bytes = compress_to_recording(source, k_bound_mm);
+  const record_layout layout = layout_of(bytes);
+  temp_file whole_file("sprint_whole.ksr", bytes);
+  auto whole = kd::replay_source::from_file(whole_file.path, {.rate_hz = 0, .paced = false, .loop = false});
+  EXPECT_FALSE(whole->cut().has_value());
+  EXPECT_TRUE(whole->warnings().empty());
+  // As a crashed daemon leaves its spool: the last record half written.
+  const std::size_t last_knots = [&] {
+    std::size_t i = layout.find(k_end);
+    while (layout.types[i] != k_knots) --i;
+    return i - layout.types.size() / 3;
+  }();
+  const std::size_t n = layout.starts[last_knots] + 20;
+  temp_file cut_file("sprint_cut.ksr", prefix_of(bytes, n));
+  auto src = kd::replay_source::from_file(cut_file.path, {.rate_hz = 0, .paced = false, .loop = false});
+  ASSERT_TRUE(src->cut().has_value());
+  EXPECT_EQ(src->cut()->at_byte, layout.starts[last_knots]);
+  EXPECT_EQ(src->cut()->discarded_bytes, 20u);
+  EXPECT_EQ(src->cut()->frames, src->recording().frames);
+  const auto warnings = src->warnings();
+  ASSERT_EQ(warnings.size(), 1u);
+  EXPECT_NE(warnings[0].find("sprint_cut.ksr"), std::string::npos) << warnings[0];
+  EXPECT_NE(warnings[0].find("cut short at byte " + std::to_string(layout.starts[last_knots])), std::string::npos)
+      << warnings[0];
+  EXPECT_NE(warnings[0].find(std::to_string(src->recording().frames) + " frames recovered"), std::string::npos)
+      << warnings[0];
+  // The frames played are the whole file's first frames.
+  const auto frames = play_unpaced(*src);
+  const auto all = play_unpaced(*whole);
+  ASSERT_EQ(frames.size(), src->recording().frames);
+  ASSERT_LT(frames.size(), all.size());
+  ASSERT_GT(frames.size(), all.size() / 3);
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    ASSERT_EQ(frames[i].counter, all[i].counter);
+    ASSERT_EQ(frames[i].status, all[i].status) << "frame " << i;
+    for (std::size_t m = 0; m < frames[i].marker_count(); ++m)
+      if (frames[i].valid(m)) {
+        ASSERT_EQ(frames[i].positions_mm[m], all[i].positions_mm[m]) << "frame " << i << " marker " << m;
+      }
+  }
+  EXPECT_TRUE(src->played_through());
+  // The emulator's path (no `cut` asked for) refuses it, saying why and naming the file.
+  auto strict = kd::load_replay_recording(cut_file.path);
+  ASSERT_FALSE(strict.ok());
+  EXPECT_NE(strict.err().message.find(cut_file.path.string()), std::string::npos) << strict.err().message;
+  EXPECT_NE(strict.err().message.find("cut short"), std::string::npos) << strict.err().message;
+}
+
+TEST(ReplayKsr, BadBytesInTheMiddleAreAnErrorAtTheirRecord) {
   const trajectory source = knotstream::test::bundled_trajectory();
   const auto bytes = compress_to_recording(source, k_bound_mm);
   ASSERT_EQ(kd::sniff_recording(bytes), kd::recording_kind::knotstream);
-  ASSERT_TRUE(kd::decode_knotstream_recording(bytes).ok());
-  // Cut at every 97th byte (inside the header, inside records): an error, never a crash.
-  std::size_t cut_errors = 0;
-  for (std::size_t n = 0; n < bytes.size(); n += 97) {
-    auto r = kd::decode_knotstream_recording(std::span(bytes).first(n));
-    if (r.ok()) continue;  // a cut on a record boundary leaves a shorter, valid session
-    ++cut_errors;
-    const std::string& msg = r.err().message;
-    EXPECT_TRUE(msg.find("cut short") != std::string::npos || msg.find("without a DESCRIPTOR") != std::string::npos ||
-                msg.find("no frames") != std::string::npos || msg.find("not a knotstream recording") != std::string::npos)
-        << n << ": " << msg;
-  }
-  EXPECT_GT(cut_errors, bytes.size() / 97 / 2);
-  {
-    temp_file cut("cut.ksr", std::vector<std::uint8_t>(bytes.begin(), bytes.begin() + static_cast<std::ptrdiff_t>(bytes.size() / 2 + 3)));
-    try {
-      (void)kd::replay_source::from_file(cut.path);
-      ADD_FAILURE() << "a cut-short recording was accepted";
-    } catch (const std::runtime_error& e) {
-      const std::string msg = e.what();
-      EXPECT_NE(msg.find(cut.path.string()), std::string::npos) << msg;
-      EXPECT_NE(msg.find("cut short"), std::string::npos) << msg;
-    }
-  }
-  // A flipped bit in a record: the CRC catches it and the error gives the offset.
+  const record_layout layout = layout_of(bytes);
+  const std::size_t last = layout.starts.size() - 1;
+  std::optional<kd::recording_cut> cut;
+  // A flipped bit anywhere in a record but the last: the CRC (or, for a length that now runs
+  // past the end of the file, the complete records after it) shows bad bytes, not a cut; the
+  // error's offset is where that record starts. Never a replay of the part before it.
   std::size_t corrupt_errors = 0;
-  for (std::size_t at = knotstream::protocol::k_file_header_size; at < bytes.size(); at += 131) {
+  for (std::size_t at = knotstream::protocol::k_file_header_size; at < layout.starts[last]; at += 37) {
     auto bad = bytes;
     bad[at] ^= 0x10;
-    auto r = kd::decode_knotstream_recording(bad);
-    ASSERT_FALSE(r.ok()) << "flip at " << at;
+    auto r = kd::decode_knotstream_recording(bad, &cut);
+    ASSERT_FALSE(r.ok()) << "flip at " << at << " replayed as " << (cut ? cut->describe() : "whole");
     ++corrupt_errors;
-    EXPECT_NE(r.err().offset, knotstream::error::k_no_offset);
-    EXPECT_LE(r.err().offset, at) << r.err().describe();  // the bad record starts at or before the flip
-    // A flip in a length field makes the record run past the end of the file: cut short.
-    const std::string& msg = r.err().message;
-    EXPECT_TRUE(msg.find("corrupt knotstream recording") != std::string::npos || msg.find("cut short") != std::string::npos)
-        << msg;
+    EXPECT_EQ(r.err().offset, layout.starts[layout.holding(at)]) << "flip at " << at << ": " << r.err().describe();
+    EXPECT_NE(r.err().message.find("corrupt knotstream recording"), std::string::npos) << r.err().message;
   }
-  EXPECT_GT(corrupt_errors, 3u);
+  EXPECT_GT(corrupt_errors, 100u);
+  // A length field damaged to claim 8 MiB more, in the middle: it runs past the end of the file
+  // like a record cut short, but complete records follow it.
+  const std::size_t mid = layout.starts[layout.starts.size() / 2];
+  auto long_length = bytes;
+  long_length[mid + 6] ^= 0x80;
+  auto r = kd::decode_knotstream_recording(long_length, &cut);
+  ASSERT_FALSE(r.ok()) << (cut ? cut->describe() : "whole");
+  EXPECT_EQ(r.err().offset, mid);
+  EXPECT_NE(r.err().message.find("a damaged length, not a cut"), std::string::npos) << r.err().message;
+  EXPECT_NE(r.err().message.find("a complete record starts at byte " + std::to_string(layout.starts[layout.starts.size() / 2 + 1])),
+            std::string::npos)
+      << r.err().message;
+  // Junk over a run of bytes in the middle.
+  auto junk = bytes;
+  for (std::size_t i = 0; i < 40; ++i) junk[mid + 3 + i] = static_cast<std::uint8_t>(0xA5 ^ i);
+  auto j = kd::decode_knotstream_recording(junk, &cut);
+  ASSERT_FALSE(j.ok());
+  EXPECT_EQ(j.err().offset, mid) << j.err().describe();
+  // The same damage to the last record's length cannot be told from a cut: nothing follows it.
+  auto last_length = bytes;
+  last_length[layout.starts[last] + 6] ^= 0x80;
+  auto l = kd::decode_knotstream_recording(last_length, &cut);
+  ASSERT_TRUE(l.ok()) << l.err().describe();
+  ASSERT_TRUE(cut.has_value());
+  EXPECT_EQ(cut->at_byte, layout.starts[last]);
   // A damaged header is named as such.
   auto bad_header = bytes;
   bad_header[9] ^= 0xFF;
-  auto h = kd::decode_knotstream_recording(bad_header);
+  auto h = kd::decode_knotstream_recording(bad_header, &cut);
   ASSERT_FALSE(h.ok());
   EXPECT_NE(h.err().message.find("header"), std::string::npos) << h.err().message;
+  // A corrupt file given to from_file: an error naming the file and the byte.
+  temp_file corrupt("corrupt.ksr", long_length);
+  try {
+    (void)kd::replay_source::from_file(corrupt.path);
+    ADD_FAILURE() << "a corrupt recording was replayed";
+  } catch (const std::runtime_error& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find(corrupt.path.string()), std::string::npos) << msg;
+    EXPECT_NE(msg.find("(at byte " + std::to_string(mid) + ")"), std::string::npos) << msg;
+  }
 }
 
 TEST(ReplayKsr, FilesAreRecognisedByContent) {

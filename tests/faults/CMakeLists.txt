@@ -11,8 +11,6 @@ knotstream_add_test(fault_tests
           disk_full_test.cpp client_flood_test.cpp
   LIBS knotstream::daemon_shell knotstream::protocol knotstream::codec knotstream::formats knotstream::packets
   PROPERTIES TIMEOUT 150 LABELS faults RUN_SERIAL TRUE)
-# session_check.hpp (decode a session, compare with the source) lives with the session tests.
-target_include_directories(fault_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/session)
 target_compile_definitions(fault_tests PRIVATE
   KNOTSTREAMD_PATH="$<TARGET_FILE:knotstreamd>"
   KNOTSTREAM_TOOL_PATH="$<TARGET_FILE:knotstream>"

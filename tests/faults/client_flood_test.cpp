@@ -62,7 +62,7 @@ TEST(ClientFlood, HundredsOfConnectionsComingAndGoingLeaveTheRecordingComplete) 
   // Walking, 29 markers at 240 Hz: a 4.0 s session at its own rate, to flood.
   const auto path = corpus_file("marche281.c3d");
   const auto& source = load_source(path);
-  daemon_process d({"--replay", path.string(), "--paced", "true", "--loop", "false", "--port", "0",
+  daemon_process d(KNOTSTREAMD_PATH, {"--replay", path.string(), "--paced", "true", "--loop", "false", "--port", "0",
                     "--error-bound", "1mm", "--max-clients", "64", "--log-level", "warn"},
                    dir / "daemon.log");
   ASSERT_TRUE(d.ready()) << read_text(dir / "daemon.log");

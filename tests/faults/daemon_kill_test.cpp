@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include "fault_support.hpp"
+#include "knotstream/drivers/replay_file.hpp"
 
 namespace knotstream::faults {
 namespace {
@@ -41,7 +42,7 @@ TEST(DaemonKill, SigkillAndRestartOnTheSameSpoolLosesOnlyWhatIsReported) {
   const std::string rec_path = dir / "rec.knrec";
 
   auto first =
-      std::make_unique<daemon_process>(daemon_args(port, spool.string()), dir / "daemon1.log");
+      std::make_unique<daemon_process>(KNOTSTREAMD_PATH, daemon_args(port, spool.string()), dir / "daemon1.log");
   ASSERT_TRUE(first->ready()) << read_text(dir / "daemon1.log");
   auto rec = start_recorder(first->endpoint, rec_path);
   std::this_thread::sleep_for(2s);
@@ -53,7 +54,7 @@ TEST(DaemonKill, SigkillAndRestartOnTheSameSpoolLosesOnlyWhatIsReported) {
               dead.size());
   ASSERT_GE(dead.size(), 2u);
 
-  daemon_process second(daemon_args(port, spool.string()), dir / "daemon2.log");
+  daemon_process second(KNOTSTREAMD_PATH, daemon_args(port, spool.string()), dir / "daemon2.log");
   ASSERT_TRUE(second.ready()) << read_text(dir / "daemon2.log");
   // The recorder reconnects by itself; let it record the new session a while, then end it.
   std::this_thread::sleep_for(2s);
@@ -126,6 +127,44 @@ TEST(DaemonKill, SigkillAndRestartOnTheSameSpoolLosesOnlyWhatIsReported) {
   expect_nothing_lost_silently(a_new, "the restarted session");
   EXPECT_TRUE(a_new.end.has_value()) << "no END for the restarted session";
   EXPECT_TRUE(a_old.dropped.empty() && a_new.dropped.empty()) << "a replay drops no frame";
+
+  // 4. The dead session's spool files replay (`knotstreamd --replay`, knotstream-sim): none has
+  // the session's END, so each is reported cut short at its end (whole records: nothing
+  // discarded), and what it recovers lies within the bound of the source (looped: session frame
+  // f is frame f mod n of the recording). Never taken as whole, never corrupt.
+  const trajectory& src = bundled();
+  std::size_t replayed = 0, compared = 0;
+  for (const auto& [name, bytes] : dead) {
+    std::optional<drivers::recording_cut> cut;
+    auto t = drivers::decode_knotstream_recording(bytes, &cut);
+    if (!t) {
+      // A file killed right after it was opened: no frame was final in it yet.
+      EXPECT_NE(t.err().message.find("cut short at byte " + std::to_string(bytes.size()) +
+                                     ": the session has no END record"),
+                std::string::npos)
+          << name << ": " << t.err().describe();
+      continue;
+    }
+    ++replayed;
+    ASSERT_TRUE(cut.has_value()) << name << " replayed as a whole session";
+    EXPECT_EQ(cut->at_byte, bytes.size()) << name;
+    EXPECT_EQ(cut->discarded_bytes, 0u) << name;
+    EXPECT_EQ(cut->frames, t->frames) << name;
+    ASSERT_EQ(t->labels, src.labels) << name;
+    const auto first = static_cast<std::size_t>(t->first_frame);
+    for (std::size_t f = 0; f < t->frames; ++f)
+      for (std::size_t m = 0; m < t->marker_count(); ++m) {
+        if (!t->is_valid(f, m)) continue;
+        const std::size_t s = (first + f) % src.frames;
+        ASSERT_TRUE(src.is_valid(s, m)) << name << " frame " << first + f << " marker " << m;
+        ASSERT_LE(distance(t->at(f, m), src.at(s, m)), 1.0 + 1e-9) << name << " frame " << first + f;
+        ++compared;
+      }
+  }
+  std::printf("dead session's spool: %zu of %zu files replay, cut short at their end; %zu samples within 1 mm\n",
+              replayed, dead.size(), compared);
+  EXPECT_GE(replayed, dead.size() - 1);
+  EXPECT_GT(compared, 1000u);
 }
 
 }  // namespace

@@ -47,7 +47,7 @@ TEST(DiskFull, CaptureContinuesAndTheSpoolReportsExactlyWhatItLost) {
   // Vicon Nexus gait, 311 points at 100 Hz (its own rate), looped: about 25 KB/s of spool.
   const auto path = corpus_file("RCH.08.c3d");
   const auto& source = load_source(path);
-  daemon_process d({"--replay",         path.string(),
+  daemon_process d(KNOTSTREAMD_PATH, {"--replay",         path.string(),
                     "--paced",          "true",
                     "--loop",           "true",
                     "--port",           "0",

@@ -92,7 +92,7 @@ struct emulated_session {
       cfg << "[source]\nkind = \"serial\"\ndevice = \"" << (dir / "tty") << "\"\nbaud = 3000000\n"
           << "device_rate_hz = " << k_rate_hz << "\n";
     }
-    daemon_process d({"-c", dir / "knotstreamd.toml", "--port", "0", "--error-bound", "1mm",
+    daemon_process d(KNOTSTREAMD_PATH, {"-c", dir / "knotstreamd.toml", "--port", "0", "--error-bound", "1mm",
                       "--log-level", "info"},
                      dir / "daemon.log");
     ASSERT_TRUE(d.ready()) << read_text(dir / "daemon.log");

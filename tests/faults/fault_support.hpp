@@ -23,9 +23,10 @@
 #include "knotstream/formats/load.hpp"
 #include "knotstream/protocol/recording.hpp"
 #include "knotstream/test/corpus.hpp"
+#include "knotstream/test/daemon_process.hpp"
 #include "knotstream/test/process.hpp"
 #include "knotstream/test/test_client.hpp"
-#include "session_check.hpp"
+#include "knotstream/test/session_check.hpp"
 
 namespace knotstream::faults {
 
@@ -73,62 +74,9 @@ inline std::filesystem::path corpus_file(const std::string& name) {
   return test::corpus_dir() / name;
 }
 
-/// knotstreamd in a child process, READY=1 awaited on a fake notify socket, which a thread then
-/// keeps draining (a full notify socket would block the daemon's loop: systemd always reads it).
-/// The log goes to `log_file` when given.
-class daemon_process {
- public:
-  daemon_process(std::vector<std::string> args, const std::string& log_file = {},
-                 std::vector<std::string> env = {})
-      : ns_(std::make_unique<notify_socket>()) {
-    if (!log_file.empty()) args.insert(args.end(), {"--log-file", log_file});
-    env.push_back(ns_->env());
-    env.push_back("WATCHDOG_USEC=200000");  // STATUS= every 100 ms
-    proc_ = std::make_unique<child_process>(KNOTSTREAMD_PATH, std::move(args), std::move(env));
-    if (auto ready = ns_->wait_for("READY=1", 15s)) {
-      endpoint = test::listen_endpoint(*ready);
-      if (!endpoint.empty()) port = static_cast<std::uint16_t>(std::stoi(endpoint.substr(10)));
-      note(*ready);
-    }
-    drain_ = std::thread([this] {
-      while (!stop_) {
-        if (auto m = ns_->receive()) note(*m);
-      }
-    });
-  }
-  daemon_process(const daemon_process&) = delete;
-  daemon_process& operator=(const daemon_process&) = delete;
-  ~daemon_process() {
-    proc_.reset();  // SIGKILL if still running
-    stop_ = true;
-    drain_.join();
-  }
-  /// False when READY=1 with a listening address never came.
-  [[nodiscard]] bool ready() const { return port != 0; }
-  child_process& process() { return *proc_; }
-  /// Every STATUS= line received so far.
-  std::vector<std::string> statuses() const {
-    std::lock_guard lock(mutex_);
-    return statuses_;
-  }
-
-  std::string endpoint;
-  std::uint16_t port = 0;
-
- private:
-  void note(const std::string& m) {
-    const auto at = m.find("STATUS=");
-    if (at == std::string::npos) return;
-    std::lock_guard lock(mutex_);
-    statuses_.push_back(m.substr(at + 7, m.find('\n', at) - (at + 7)));
-  }
-  std::unique_ptr<notify_socket> ns_;
-  std::unique_ptr<child_process> proc_;
-  mutable std::mutex mutex_;
-  std::vector<std::string> statuses_;
-  std::atomic<bool> stop_{false};
-  std::thread drain_;
-};
+/// knotstreamd in a child process (the shared launcher, tests/support): construct with
+/// KNOTSTREAMD_PATH.
+using test::daemon_process;
 
 /// `knotstream record ENDPOINT -o FILE` (optionally --append) in a child process; its summary
 /// goes to FILE.out.

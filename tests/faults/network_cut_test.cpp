@@ -135,7 +135,7 @@ TEST(NetworkCut, ConnectionsClosedAtRandomTimesTheRecorderResumesToTheSameRecord
   // BTS gait, 22 markers at 100 Hz with many long gaps: a 6.8 s session at its own rate.
   const auto path = corpus_file("BTS.c3d");
   const auto& source = load_source(path);
-  daemon_process d({"--replay", path.string(), "--paced", "true", "--loop", "false", "--port", "0",
+  daemon_process d(KNOTSTREAMD_PATH, {"--replay", path.string(), "--paced", "true", "--loop", "false", "--port", "0",
                     "--error-bound", "1mm", "--retention", "60s", "--log-level", "warn"},
                    dir / "daemon.log");
   ASSERT_TRUE(d.ready()) << read_text(dir / "daemon.log");

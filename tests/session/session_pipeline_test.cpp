@@ -5,7 +5,7 @@
 #include "knotstream/formats/load.hpp"
 #include "knotstream/protocol/stream_decoder.hpp"
 #include "knotstream/test/corpus.hpp"
-#include "session_check.hpp"
+#include "knotstream/test/session_check.hpp"
 
 namespace knotstream::session {
 namespace {

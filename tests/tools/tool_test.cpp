@@ -6,6 +6,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <cctype>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -18,6 +19,7 @@
 #include <vector>
 
 #include "knotstream/test/corpus.hpp"
+#include "knotstream/test/daemon_process.hpp"
 #include "knotstream/test/process.hpp"
 
 namespace {
@@ -264,18 +266,12 @@ TEST(Info, ADamagedRecordingIsDescribedUpToTheDamageAndExitsFour) {
   }
 }
 
-// knotstreamd replaying a recording, on 127.0.0.1 and a free port; killed at the end of the test.
-struct live_daemon {
-  knotstream::test::notify_socket ns;
-  std::unique_ptr<child_process> process;
-  std::string endpoint;
-  live_daemon(const temp_dir& dir, std::vector<std::string> args) {
-    args.insert(args.end(), {"--port", "0", "--log-level", "warn", "--log-file", dir / "knotstreamd.log"});
-    process = std::make_unique<child_process>(k_daemon, std::move(args), std::vector<std::string>{ns.env()});
-    // A loaded machine may take a while to start it; READY=1 carries the bound address.
-    if (auto ready = ns.wait_for("READY=1", 20s)) endpoint = knotstream::test::listen_endpoint(*ready);
-  }
-};
+// knotstreamd replaying a recording, on 127.0.0.1 and a free port, warnings and errors logged to
+// dir/knotstreamd.log; killed at the end of the test.
+knotstream::test::daemon_process live_daemon(const temp_dir& dir, std::vector<std::string> args) {
+  args.insert(args.end(), {"--port", "0", "--log-level", "warn"});
+  return knotstream::test::daemon_process(k_daemon, std::move(args), dir / "knotstreamd.log");
+}
 
 fs::path corpus_file(const char* name) { return knotstream::test::corpus_dir() / name; }
 
@@ -287,7 +283,7 @@ TEST(Live, RecordAndStatsAgreeWithTheSourceAndWithInfo) {
   const auto source = corpus_file("Walking_Hybrid_2.c3d");
   auto src = parse_json(run_tool(dir, {"info", source.string(), "--json"}));
   const auto frames = src["frames"].get<std::uint64_t>();
-  live_daemon d(dir, {"--replay", source.string(), "--paced", "true", "--error-bound", "3mm"});
+  auto d = live_daemon(dir, {"--replay", source.string(), "--paced", "true", "--error-bound", "3mm"});
   ASSERT_FALSE(d.endpoint.empty()) << read_text(dir / "knotstreamd.log");
 
   const std::string rec = dir / "session.ksr";
@@ -336,6 +332,49 @@ TEST(Live, RecordAndStatsAgreeWithTheSourceAndWithInfo) {
   EXPECT_EQ(number_after(text.out, "frames_in"), frames) << text.out;
 }
 
+TEST(Live, ACutShortRecordingReplaysItsCompletePrefixWithAWarning) {
+  KNOTSTREAM_REQUIRE_CORPUS();
+  knotstream::test::watchdog w(120s, "Live.ACutShortRecordingReplays...");
+  temp_dir dir("live-cut");
+  // 541 frames at 240 Hz, compressed, then cut in the middle of a record as a daemon killed
+  // while writing its spool leaves it.
+  const auto source = corpus_file("Walking_Hybrid_2.c3d");
+  const auto frames = parse_json(run_tool(dir, {"info", source.string(), "--json"}))["frames"].get<std::uint64_t>();
+  const std::string whole = dir / "whole.ksr", cut = dir / "cut.ksr";
+  ASSERT_EQ(run_tool(dir, {"compress", source.string(), "-o", whole, "--err", "3mm", "-q"}).exit_code, 0);
+  copy_prefix(whole, cut, fs::file_size(whole) * 3 / 5);
+  const auto cut_info = parse_json(run_tool(dir, {"info", cut, "--json"}));
+  ASSERT_EQ(cut_info["details"]["ending"], "truncated");
+  const auto complete = cut_info["details"]["complete_bytes"].get<std::uint64_t>();
+
+  auto d = live_daemon(dir, {"--replay", cut, "--paced", "true"});
+  ASSERT_FALSE(d.endpoint.empty()) << read_text(dir / "knotstreamd.log");
+  const std::string rec = dir / "session.ksr";
+  const auto r = run_tool(dir, {"record", d.endpoint, "-o", rec, "-q"}, 60s);
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+
+  // The warning says where the file was cut (where `info` says its complete part ends) and how
+  // many frames it kept ...
+  const std::string log = read_text(dir / "knotstreamd.log");
+  const auto warning = log.find("cut short at byte " + std::to_string(complete) + ": ");
+  ASSERT_NE(warning, std::string::npos) << log;
+  const auto line = log.rfind('\n', warning) == std::string::npos ? 0 : log.rfind('\n', warning);
+  EXPECT_NE(log.substr(line, warning - line).find("warn"), std::string::npos) << "not a warning: " << log;
+  const auto kept_at = log.find(" frames recovered", warning);
+  ASSERT_NE(kept_at, std::string::npos) << log;
+  auto digits = kept_at;
+  while (digits > 0 && std::isdigit(static_cast<unsigned char>(log[digits - 1]))) --digits;
+  ASSERT_LT(digits, kept_at) << log;
+  const auto kept = std::stoull(log.substr(digits, kept_at - digits));
+  EXPECT_GT(kept, frames / 3);
+  EXPECT_LT(kept, frames);
+  // ... and the session the daemon served is those frames, ended cleanly.
+  const auto info = parse_json(run_tool(dir, {"info", rec, "--json"}));
+  EXPECT_EQ(info["frames"].get<std::uint64_t>(), kept);
+  EXPECT_EQ(info["details"]["ending"], "clean");
+  EXPECT_EQ(info["details"]["end_frames_in"].get<std::uint64_t>(), kept);
+}
+
 TEST(Live, TailShowsEveryMarkerAndStopsOnItsBound) {
   KNOTSTREAM_REQUIRE_CORPUS();
   knotstream::test::watchdog w(120s, "Live.TailShowsEveryMarker...");
@@ -343,7 +382,7 @@ TEST(Live, TailShowsEveryMarkerAndStopsOnItsBound) {
   // 340 frames at 200 Hz, 55 markers; looped, so a viewer can join at any time.
   const auto source = corpus_file("Qualisys.c3d");
   const auto labels = labels_of(parse_json(run_tool(dir, {"info", source.string(), "--json"})));
-  live_daemon d(dir, {"--replay", source.string(), "--paced", "true", "--loop", "true", "--sync-interval", "200ms"});
+  auto d = live_daemon(dir, {"--replay", source.string(), "--paced", "true", "--loop", "true", "--sync-interval", "200ms"});
   ASSERT_FALSE(d.endpoint.empty()) << read_text(dir / "knotstreamd.log");
 
   // 12 updates, 2 a second: it ends by itself after about 6 s, exit 0.

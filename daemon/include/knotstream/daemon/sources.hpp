@@ -18,13 +18,15 @@ namespace knotstream::daemon {
 /// std::invalid_argument for a rate the source refuses.
 [[nodiscard]] std::unique_ptr<drivers::frame_source> make_source(const source_config& c);
 
-/// What a connected source is: markers, rate and device (from the device's identify reply, or
-/// the replayed recording). nullopt before a device has identified itself, or for a source type
-/// this function does not know. Thread-safe (called on the source's thread).
+/// What a connected source is (drivers::frame_source::identity()), as the session names it:
+/// markers, rate and device ("<model> fw <firmware>", from the device's identify reply, or
+/// "replay"). nullopt before a device has identified itself. Thread-safe (called on the source's
+/// thread).
 [[nodiscard]] std::optional<session::source_identity> identity_of(const drivers::frame_source& s);
 
-/// True when `s` is a replay that has played its whole recording at least once: for a replay
-/// that does not loop, its "disconnected" is then the end of the source, not a stop. Thread-safe.
+/// True when `s` is a replay that has played its whole recording at least once
+/// (drivers::frame_source::played_through()): for a replay that does not loop, its
+/// "disconnected" is then the end of the source, not a stop. Thread-safe.
 [[nodiscard]] bool replay_finished(const drivers::frame_source& s);
 
 }  // namespace knotstream::daemon

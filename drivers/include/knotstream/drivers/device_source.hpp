@@ -46,9 +46,13 @@ class device_source final : public frame_source {
   void stop() override;
   [[nodiscard]] source_stats stats() const override;
   [[nodiscard]] std::string describe() const override;
+  /// The identity of the device last connected (its identify reply), if any. Thread-safe.
+  [[nodiscard]] std::optional<source_identity> identity() const override;
+  /// Always false: a device has no last frame.
+  [[nodiscard]] bool played_through() const override { return false; }
+  /// None: what goes wrong with a device arrives as events.
+  [[nodiscard]] std::vector<std::string> warnings() const override { return {}; }
 
-  /// The identity of the device last connected, if any. Thread-safe.
-  [[nodiscard]] std::optional<packets::identity> identity() const;
   /// True when the link delivers device-arrival notices (USB hotplug) and reconnects wait for
   /// them; false when it polls open() with backoff. Valid after start().
   [[nodiscard]] bool hotplug() const { return hotplug_.load(); }

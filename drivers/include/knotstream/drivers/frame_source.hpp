@@ -4,7 +4,9 @@
 /// a replay, delivered to a frame_sink on the source's own thread.
 
 #include <cstdint>
+#include <optional>
 #include <string>
+#include <vector>
 
 #include "knotstream/core/frame.hpp"
 #include "knotstream/packets/stream_decoder.hpp"
@@ -51,6 +53,15 @@ struct source_stats {
   std::uint64_t arrivals = 0;       ///< device-arrival notices (USB hotplug) that woke a reconnect
 };
 
+/// What a source is: its markers, rate and device, for the session's DESCRIPTOR.
+struct source_identity {
+  std::vector<std::string> labels;  ///< one per marker, in frame order
+  double rate_hz = 0;               ///< frames per second the source delivers
+  std::string model;                ///< the device's model ("DVMC-8820"), or "replay"
+  std::string firmware;             ///< the device's firmware version; empty for a replay
+  std::string serial;               ///< the device's serial number; empty for a replay
+};
+
 /// A producer of frames with its own thread.
 class frame_source {
  public:
@@ -64,6 +75,16 @@ class frame_source {
   [[nodiscard]] virtual source_stats stats() const = 0;
   /// What the source reads ("serial /dev/ttyUSB0 @ 921600", "replay walk.c3d @ 240 Hz", ...).
   [[nodiscard]] virtual std::string describe() const = 0;
+  /// What the source is: nullopt until it knows (a device before its identify reply).
+  /// Thread-safe.
+  [[nodiscard]] virtual std::optional<source_identity> identity() const = 0;
+  /// True once the source has delivered every frame it holds at least once (a replay past its
+  /// recording's last frame); a device never has. Thread-safe.
+  [[nodiscard]] virtual bool played_through() const = 0;
+  /// What the user must be warned of before relying on the source (a replayed recording cut
+  /// short: where, and how many frames it kept), one sentence each; empty when nothing.
+  /// Thread-safe.
+  [[nodiscard]] virtual std::vector<std::string> warnings() const = 0;
 };
 
 }  // namespace knotstream::drivers

@@ -9,11 +9,14 @@
 #include <filesystem>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "knotstream/core/trajectory.hpp"
 #include "knotstream/drivers/frame_source.hpp"
+#include "knotstream/drivers/replay_file.hpp"
 
 namespace knotstream::drivers {
 
@@ -34,7 +37,8 @@ class replay_source final : public frame_source {
   replay_source(trajectory recording, replay_options options = {}, std::string name = "recording");
   /// Load a C3D, TRC or knotstream recording (.ksr), recognised by its content
   /// (load_replay_recording); throws std::runtime_error with the reader's message when it fails
-  /// (a corrupt or cut-short recording included).
+  /// (a corrupt recording included). A knotstream recording cut short plays the frames recovered
+  /// before the cut, and says so: cut() and warnings().
   static std::unique_ptr<replay_source> from_file(const std::filesystem::path& path, replay_options options = {});
   ~replay_source() override;
 
@@ -42,8 +46,16 @@ class replay_source final : public frame_source {
   void stop() override;
   [[nodiscard]] source_stats stats() const override;
   [[nodiscard]] std::string describe() const override;
+  /// Model "replay", the recording's labels and the rate it plays at.
+  [[nodiscard]] std::optional<source_identity> identity() const override;
+  /// True once every frame of the recording was delivered (looping or not).
+  [[nodiscard]] bool played_through() const override;
+  /// One when the recording was cut short (cut()): the file, where, and the frames kept.
+  [[nodiscard]] std::vector<std::string> warnings() const override;
   /// The frames played (after resampling).
   [[nodiscard]] const trajectory& recording() const { return rec_; }
+  /// Where the recording from_file loaded was cut short, if it was.
+  [[nodiscard]] const std::optional<recording_cut>& cut() const { return cut_; }
 
  private:
   void run(frame_sink& sink);
@@ -51,6 +63,7 @@ class replay_source final : public frame_source {
   trajectory rec_;
   replay_options options_;
   std::string name_;
+  std::optional<recording_cut> cut_;
   std::thread thread_;
   std::atomic<bool> stop_{false};
   std::atomic<std::uint64_t> frames_{0};

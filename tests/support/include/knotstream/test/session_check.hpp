@@ -1,5 +1,8 @@
 #pragma once
-// Decoding a session's records back to samples and checking them against the source recording.
+/// \file
+/// Decoding a session's records back to samples and checking them against the source recording:
+/// for the tests of the session pipeline, the daemon's server and the fault suite. Header-only;
+/// a test that includes it links knotstream::codec and knotstream::protocol.
 #include <gtest/gtest.h>
 
 #include <optional>
