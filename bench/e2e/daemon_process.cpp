@@ -104,6 +104,11 @@ std::uint16_t daemon_process::wait_ready(std::chrono::milliseconds limit) {
     const std::string key = "listening on 127.0.0.1:";
     const auto at = m.find(key);
     if (at == std::string::npos) throw std::runtime_error("knotstreamd's READY has no port: " + m);
+    // Nothing more is read from it: close it rather than let its queue fill (the daemon's STATUS
+    // messages then fail at once instead of piling up unread).
+    ::close(notify_fd_);
+    notify_fd_ = -1;
+    ::unlink(notify_path_.c_str());
     return static_cast<std::uint16_t>(std::stoul(m.substr(at + key.size())));
   }
   throw std::runtime_error("knotstreamd was not ready in time");

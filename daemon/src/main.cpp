@@ -243,7 +243,9 @@ int run(int argc, char** argv) {
     const auto status = srv.status_line();
     if (status != last_status) msg += "STATUS=" + status;
     last_status = status;
-    if (!msg.empty()) notify.send(msg);
+    if (!msg.empty() && !notify.send(msg) && notify.dropped() == 1) {
+      log->warn("the service manager does not read its notification socket ($NOTIFY_SOCKET): messages are dropped");
+    }
     pet.expires_after(interval);
     pet.async_wait(on_pet);
   };

@@ -4,6 +4,7 @@
 #include <sys/un.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <cstdlib>
 #include <cstring>
 
@@ -35,8 +36,11 @@ bool notifier::send(const std::string& state) {
   socklen_t len = static_cast<socklen_t>(offsetof(sockaddr_un, sun_path) + path_.size());
   if (path_[0] == '@') addr.sun_path[0] = '\0';  // abstract namespace
   else len += 1;                                  // include the terminating zero
-  const ssize_t n = ::sendto(fd_, state.data(), state.size(), MSG_NOSIGNAL,
+  // MSG_DONTWAIT: a datagram to a receiver that does not read blocks once its queue is full
+  // (net.unix.max_dgram_qlen, 10 by default); this runs on the capture loop, which must not wait.
+  const ssize_t n = ::sendto(fd_, state.data(), state.size(), MSG_NOSIGNAL | MSG_DONTWAIT,
                              reinterpret_cast<const sockaddr*>(&addr), len);
+  if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK)) ++dropped_;
   return n == static_cast<ssize_t>(state.size());
 }
 

@@ -72,6 +72,33 @@ TEST(Process, NotifySocketSeesReadyAfterTheListenerIsBoundThenWatchdogPings) {
   EXPECT_EQ(d.wait_exit(5s), 0);
 }
 
+// A notification socket nobody reads fills up (net.unix.max_dgram_qlen datagrams, 10 by
+// default): with 5 ms watchdog pings that takes 55 ms. A blocking send would then stop the loop
+// and with it the capture and every client; the daemon drops the message instead.
+TEST(Process, AnUnreadNotifySocketNeverStallsTheLoop) {
+  const knotstream::test::watchdog guard(20s, "AnUnreadNotifySocketNeverStallsTheLoop (the loop stalled)");
+  notify_socket ns;
+  daemon_process d(replay_args(), {"NOTIFY_SOCKET=" + ns.path(), "WATCHDOG_USEC=10000"});
+  std::optional<std::string> ready;
+  for (int i = 0; i < 25 && !ready; ++i) {
+    if (auto m = ns.receive(); m && m->find("READY=1") != std::string::npos) ready = *m;
+  }
+  ASSERT_TRUE(ready.has_value());
+  const auto endpoint = listen_endpoint(*ready);
+  ASSERT_FALSE(endpoint.empty()) << *ready;
+  std::this_thread::sleep_for(500ms);  // about 100 pings unread
+  knotstream::test::test_client c(static_cast<std::uint16_t>(std::stoi(endpoint.substr(10))));
+  c.set_timeout(5s);
+  ASSERT_NO_THROW(c.handshake());
+  c.send(knotstream::protocol::subscribe{});
+  std::size_t knots = 0;
+  for (const auto& r : c.read_session(16)) knots += std::holds_alternative<knotstream::protocol::knots>(r.body) ? 1 : 0;
+  EXPECT_GE(knots, 5u) << "the loop stalled";
+  c.close();
+  ::kill(d.pid(), SIGTERM);
+  EXPECT_EQ(d.wait_exit(5s), 0);
+}
+
 TEST(Process, KillNineLeavesASpoolThatReadsBackUpToItsLastFlush) {
   const auto dir = std::filesystem::temp_directory_path() / ("knotstreamd-kill9-" + std::to_string(::getpid()));
   std::filesystem::remove_all(dir);

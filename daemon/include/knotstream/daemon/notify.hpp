@@ -3,6 +3,7 @@
 /// systemd notification (sd_notify(3)) without libsystemd: one datagram to $NOTIFY_SOCKET.
 
 #include <chrono>
+#include <cstdint>
 #include <optional>
 #include <string>
 
@@ -19,14 +20,18 @@ class notifier {
   ~notifier();
 
   /// Send "READY=1", "STATUS=...", "WATCHDOG=1", "STOPPING=1" (lines joined by '\n').
-  /// Returns false when there is no socket or the send failed (never throws).
+  /// Returns false when there is no socket or the send failed (never throws). Never blocks: a
+  /// receiver whose queue is full (it stopped reading) loses the message, counted in dropped().
   bool send(const std::string& state);
+  /// Messages lost because the receiver's queue was full.
+  [[nodiscard]] std::uint64_t dropped() const noexcept { return dropped_; }
   [[nodiscard]] bool enabled() const noexcept { return fd_ >= 0; }
   /// The watchdog interval asked for by the unit (WatchdogSec=), if any and meant for us.
   [[nodiscard]] std::optional<std::chrono::microseconds> watchdog_interval() const noexcept { return watchdog_; }
 
  private:
   int fd_ = -1;
+  std::uint64_t dropped_ = 0;
   std::string path_;
   std::optional<std::chrono::microseconds> watchdog_;
 };
