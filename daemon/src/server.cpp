@@ -690,6 +690,13 @@ struct connection : std::enable_shared_from_this<connection> {
                                                ", which this session never sent");
         return;
       }
+      if (srv.session_ended && r->last_seq + 1 == srv.retention.next_seq()) {
+        // It has the END already: nothing will ever follow. Say so rather than leave it waiting.
+        fail(error_code::bad_subscription, "RESUME after seq " + std::to_string(r->last_seq) +
+                                               ": that was the END, the session is over",
+             false);
+        return;
+      }
       cursor = delivery_cursor::resume(dc, r->last_seq, srv.retention);
       srv.log->info("{}: resume after seq {} as {}", who(), r->last_seq, cls == delivery::record ? "record" : "live");
     } else {

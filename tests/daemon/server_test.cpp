@@ -141,6 +141,25 @@ TEST(Server, LateRecorderGetsTheWholeSessionFromRetention) {
   test::expect_matches(s, d.source_trajectory, d.cfg.codec.error_bound_mm);
 }
 
+TEST(Server, ResumeAfterTheEndIsToldTheSessionIsOver) {
+  daemon_fixture d(test_config());
+  for (int i = 0; i < 500 && !d.on_loop([&] { return d.srv->totals().session_ended; }); ++i) std::this_thread::sleep_for(10ms);
+  test::test_client a(d.port);
+  const auto w = a.handshake();
+  a.send(protocol::subscribe{protocol::delivery::record, {}});
+  const auto all = a.read_session();
+  ASSERT_FALSE(all.empty());
+  ASSERT_TRUE(std::holds_alternative<protocol::end>(all.back().body));
+  a.close();
+  test::test_client again(d.port);
+  again.handshake();
+  again.send(protocol::resume{w.session, *protocol::session_seq(all.back().body), protocol::delivery::record, {}});
+  EXPECT_TRUE(again.read_session().empty());
+  ASSERT_TRUE(again.last_error.has_value()) << "no answer to a RESUME after END";
+  EXPECT_EQ(again.last_error->code, static_cast<std::uint16_t>(protocol::error_code::bad_subscription));
+  EXPECT_NE(again.last_error->message.find("session is over"), std::string::npos) << again.last_error->message;
+}
+
 TEST(Server, InterruptedRecorderResumesToAnIdenticalRecording) {
   auto cfg = test_config();
   cfg.source.replay_paced = true;
