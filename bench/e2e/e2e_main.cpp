@@ -46,6 +46,7 @@ struct options {
   double stall_after_s = 2;
   double error_bound_mm = 5;
   int max_latency_ms = 100;
+  int batch_interval_ms = 0;  // 0: the daemon's default
   int stall_timeout_s = 0;  // 0: the daemon's default
   int retention_s = 0;      // 0: the daemon's default
   std::string
@@ -184,6 +185,8 @@ int run(const options& o_in) {
       "--max-clients", std::to_string(std::max<std::size_t>(64, o.clients + 4)),
       "--log-file",    (out / "knotstreamd.log").string(),
       "--log-level",   "info"};
+  if (o.batch_interval_ms > 0)
+    dargs.insert(dargs.end(), {"--batch-interval", std::to_string(o.batch_interval_ms) + "ms"});
   if (o.stall_timeout_s > 0)
     dargs.insert(dargs.end(), {"--stall-timeout", std::to_string(o.stall_timeout_s) + "s"});
   if (!o.client_queue.empty()) dargs.insert(dargs.end(), {"--client-queue", o.client_queue});
@@ -503,6 +506,7 @@ int run(const options& o_in) {
                    {"warmup_s", o.warmup_s},
                    {"error_bound_mm", o.error_bound_mm},
                    {"max_latency_ms", o.max_latency_ms},
+                   {"batch_interval_ms", o.batch_interval_ms},
                    {"stall_after_s", o.stall_after_s},
                    {"client_threads", threads},
                    {"decode_threads", workers.size()},
@@ -685,6 +689,7 @@ int main(int argc, char** argv) {
                  "seconds into the window at which stalled clients stop reading");
   app.add_option("--error-bound", o.error_bound_mm, "codec error bound, mm");
   app.add_option("--max-latency", o.max_latency_ms, "codec max latency, ms");
+  app.add_option("--batch-interval", o.batch_interval_ms, "daemon codec.batch_interval, ms (0: its default)");
   app.add_option("--stall-timeout", o.stall_timeout_s,
                  "daemon delivery.stall_timeout, s (0: its default)");
   app.add_option(

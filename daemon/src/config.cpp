@@ -167,6 +167,13 @@ const std::map<std::string, handler, std::less<>>& handlers() {
          return {};
        }},
       {"codec.max_latency", duration_key<std::chrono::milliseconds>([](config& c) -> auto& { return c.codec.max_latency; }, 1ms, 60s)},
+      {"codec.batch_interval", [](const toml::node& n, config& c) -> result<void> {
+         if (const auto* v = n.as_string(); v != nullptr && v->get() == "auto") {
+           c.codec.batch_interval = 0ms;
+           return {};
+         }
+         return duration_key<std::chrono::milliseconds>([](config& k) -> auto& { return k.codec.batch_interval; }, 1ms, 60s)(n, c);
+       }},
       {"codec.sync_interval", duration_key<std::chrono::milliseconds>([](config& c) -> auto& { return c.codec.sync_interval; }, 10ms, 3600s)},
       {"listen.address", string_key([](config& c) -> auto& { return c.listen.address; })},
       {"listen.port", uint_key([](config& c) -> auto& { return c.listen.port; }, 0, 65535)},

@@ -79,7 +79,7 @@ int run(int argc, char** argv) {
   app.add_flag("--exit-when-done", exit_when_done, "Exit (after END to the clients) when a replay source ends");
 
   // Flags override keys of the file; each is only applied when given.
-  std::optional<std::string> source_kind_s, replay_path, serial_device, usb_id, error_bound, max_latency, sync_interval,
+  std::optional<std::string> source_kind_s, replay_path, serial_device, usb_id, error_bound, max_latency, sync_interval, batch_interval,
       listen_address, metrics_address, retention, stall_timeout, spool_dir, flush_interval, rotate_bytes, rotate_interval,
       token_file, log_level, log_file, client_queue, usb_serial;
   std::optional<double> rate_hz, device_rate_hz;
@@ -98,6 +98,7 @@ int run(int argc, char** argv) {
   app.add_option("--device-rate", device_rate_hz, "source.device_rate_hz: frame rate to set on the device, 60-1000 Hz (0 = keep)");
   app.add_option("--error-bound", error_bound, "codec.error_bound: ErrLim, e.g. 5mm or 0.5cm");
   app.add_option("--max-latency", max_latency, "codec.max_latency: e.g. 100ms");
+  app.add_option("--batch-interval", batch_interval, "codec.batch_interval: a KNOTS batch this often, e.g. 10ms, or auto (default)");
   app.add_option("--sync-interval", sync_interval, "codec.sync_interval: SYNC points this often, e.g. 1s");
   app.add_option("--listen", listen_address, "listen.address: IP address to listen on (default 127.0.0.1: loopback only)");
   app.add_option("--port", port, "listen.port: TCP port (0 = any free port)");
@@ -153,6 +154,7 @@ int run(int argc, char** argv) {
   if (error_bound) kv("codec", "error_bound", q(*error_bound));
   if (max_latency) kv("codec", "max_latency", q(*max_latency));
   if (sync_interval) kv("codec", "sync_interval", q(*sync_interval));
+  if (batch_interval) kv("codec", "batch_interval", q(*batch_interval));
   if (listen_address) kv("listen", "address", q(*listen_address));
   if (port) kv("listen", "port", std::to_string(*port));
   if (metrics_port) kv("listen", "metrics_port", std::to_string(*metrics_port));

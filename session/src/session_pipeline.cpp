@@ -173,6 +173,13 @@ result<session_pipeline> session_pipeline::create(const pipeline_config& config,
   ec.rate_hz = id.rate_hz;
   ec.channel_count = static_cast<std::uint32_t>(id.labels.size());
   ec.max_latency = config.max_latency;
+  if (config.batch_interval.count() > 0) {
+    const double frames = std::round(double(config.batch_interval.count()) * id.rate_hz / 1e6);
+    ec.batch_frames = static_cast<std::uint32_t>(std::clamp(frames, 1.0, 65535.0));
+  } else if (config.batch_max_samples > 0) {
+    // The encoder clamps to its latency in frames: this only ever shortens the batch.
+    ec.batch_frames = static_cast<std::uint32_t>(std::max<std::size_t>(1, config.batch_max_samples / id.labels.size()));
+  }
   auto enc = codec::stream_encoder::create(ec);
   if (!enc) return make_error("codec: " + enc.err().message);
   source_identity clipped = id;

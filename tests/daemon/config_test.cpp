@@ -21,6 +21,7 @@ TEST(Config, DefaultsAreLoopbackReplayWithHundredMillisecondLatency) {
   EXPECT_EQ(c->listen.address, "127.0.0.1");
   EXPECT_EQ(c->source.kind, source_kind::replay);
   EXPECT_EQ(c->codec.max_latency, std::chrono::milliseconds(100));
+  EXPECT_EQ(c->codec.batch_interval, std::chrono::milliseconds(0));  // auto
   EXPECT_DOUBLE_EQ(c->codec.error_bound_mm, 5.0);
   // A replay source with no recording is not a runnable configuration.
   auto v = validate(*c);
@@ -50,6 +51,7 @@ usb_id = "04b4:00F1"
 [codec]
 error_bound = "0.5cm"
 max_latency = "20ms"
+batch_interval = "5ms"
 [delivery]
 client_queue_bytes = "512KiB"
 )", "t.toml");
@@ -58,6 +60,10 @@ client_queue_bytes = "512KiB"
   EXPECT_EQ(c->source.usb_pid, 0x00f1);
   EXPECT_DOUBLE_EQ(c->codec.error_bound_mm, 5.0);
   EXPECT_EQ(c->codec.max_latency, std::chrono::milliseconds(20));
+  EXPECT_EQ(c->codec.batch_interval, std::chrono::milliseconds(5));
+  auto a = parse_config("[codec]\nbatch_interval = \"auto\"", "t.toml");
+  ASSERT_TRUE(a.ok()) << a.err().describe();
+  EXPECT_EQ(a->codec.batch_interval, std::chrono::milliseconds(0));
   EXPECT_EQ(c->delivery.client_queue_bytes, 512u * 1024u);
 }
 
@@ -80,6 +86,8 @@ INSTANTIATE_TEST_SUITE_P(
     testing::Values(bad_case{"[codec]\nerror_bound = \"-1mm\"", "codec.error_bound"},
                     bad_case{"[codec]\nerror_bound = 5", "codec.error_bound"},
                     bad_case{"[codec]\nmax_latency = \"100\"", "codec.max_latency"},
+                    bad_case{"[codec]\nbatch_interval = \"often\"", "codec.batch_interval"},
+                    bad_case{"[codec]\nbatch_interval = \"0ms\"", "codec.batch_interval"},
                     bad_case{"[listen]\nport = 70000", "listen.port"},
                     bad_case{"[listen]\nprot = 7455", "listen.prot: unknown setting"},
                     bad_case{"[source]\nkind = \"firewire\"", "source.kind"},

@@ -30,10 +30,18 @@ struct source_config {
   double device_rate_hz = 0;           ///< serial/usb: rate to set at start (0 = leave as is)
 };
 
+/// codec.batch_interval = "auto": at most this many samples per batch (about 0.2 ms of encoding).
+inline constexpr std::uint32_t k_auto_batch_samples = 2048;
+
 struct codec_config {
   double error_bound_mm = 5.0;                       ///< ErrLim, Euclidean, millimetres
   std::chrono::milliseconds max_latency{100};        ///< every sample covered by knots within this
   std::chrono::milliseconds sync_interval{1000};     ///< SYNC points this often
+  /// A KNOTS batch this often (max_latency when longer); 0 = auto: max_latency, shortened so that
+  /// a batch holds at most k_auto_batch_samples samples (frames × markers). A batch's encoding work
+  /// is done on the frame that closes it: shorter batches spread it over the frames (and shorten
+  /// the hold) at the cost of more, smaller KNOTS records.
+  std::chrono::milliseconds batch_interval{0};
 };
 
 struct listen_config {

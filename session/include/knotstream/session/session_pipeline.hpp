@@ -34,6 +34,11 @@ struct source_identity {
 struct pipeline_config {
   double error_bound_mm = 5.0;
   std::chrono::microseconds max_latency{100'000};
+  /// A KNOTS batch this often; 0 = max_latency (fewest records). Clamped to [1 frame, max_latency].
+  std::chrono::microseconds batch_interval{0};
+  /// With batch_interval 0: shorten batches to at most this many samples (frames × markers), at
+  /// least one frame; 0 = no limit. Bounds the encoding work done on the frame closing a batch.
+  std::uint32_t batch_max_samples = 0;
   std::chrono::milliseconds sync_interval{1000};  ///< a SYNC every this much capture time
   std::chrono::milliseconds time_interval{1000};  ///< a TIME record every this much capture time
   protocol::session_id session{};
