@@ -1,4 +1,5 @@
 // Whole-recording helpers over the streaming codec.
+#include <algorithm>
 #include <cmath>
 
 #include "knotstream/codec/compress.hpp"
@@ -65,19 +66,44 @@ result<trajectory> decompress_stream(const encoded_stream& s, std::size_t frames
     for (std::uint32_t c = 0; c < d.channel_count; ++c) t.labels.push_back("M" + std::to_string(c));
   }
   t.resize(frames);
+  // Hermite segments: the basis of each (length, offset) pair is computed once, with
+  // hermite_basis_at (hermite_eval's own arithmetic, so the same bits), and reused by every
+  // segment of that length. Rows are built on first use, for lengths up to k_rows.
+  constexpr std::int64_t k_rows = 4096;
+  std::vector<std::vector<hermite_basis>> rows;
+  auto row_of = [&](std::int64_t dt) -> const hermite_basis* {
+    if (dt > k_rows) return nullptr;
+    if (rows.size() <= std::size_t(dt)) rows.resize(std::size_t(dt) + 1);
+    auto& r = rows[std::size_t(dt)];
+    if (r.empty())
+      for (std::int64_t o = 0; o < dt; ++o) r.push_back(hermite_basis_at(double(o), double(dt)));
+    return r.data();
+  };
+  const std::size_t stride = d.channel_count;  // t.index(f, c) = f * stride + c
+  const auto nframes = std::int64_t(frames);
   for (std::size_t c = 0; c < d.channel_count; ++c) {
+    vec3* const pos = t.positions_mm.data() + c;
+    std::uint8_t* const val = t.valid.data() + c;
     for (const auto& run : dec->runs(c)) {
       // Segment by segment, exactly as evaluate_run does it (without its search).
       const auto& k = run.knots;
       const auto& M = run.moments_mm_per_frame2;
       for (std::size_t i = 0; i + 1 < k.size(); ++i) {
-        for (std::int64_t f = k[i].frame; f < k[i + 1].frame; ++f) {
-          if (f < 0 || std::size_t(f) >= frames) continue;
-          t.positions_mm[t.index(std::size_t(f), c)] =
-              M.empty() ? hermite_eval(k[i], k[i + 1], double(f - k[i].frame))
-                        : natural_eval(k[i].frame, k[i + 1].frame, k[i].position_mm, k[i + 1].position_mm, M[i],
-                                       M[i + 1], double(f));
-          t.valid[t.index(std::size_t(f), c)] = 1;
+        const hermite_knot& a = k[i];
+        const hermite_knot& b = k[i + 1];
+        const std::int64_t f0 = std::max<std::int64_t>(a.frame, 0), f1 = std::min(b.frame, nframes);
+        const hermite_basis* row = M.empty() ? row_of(b.frame - a.frame) : nullptr;
+        for (std::int64_t f = f0; f < f1; ++f) {
+          vec3 v;
+          if (row) {
+            const hermite_basis& h = row[f - a.frame];
+            v = hermite_combine(a, b, h.h00, h.h10, h.h01, h.h11);
+          } else {
+            v = M.empty() ? hermite_eval(a, b, double(f - a.frame))
+                          : natural_eval(a.frame, b.frame, a.position_mm, b.position_mm, M[i], M[i + 1], double(f));
+          }
+          pos[std::size_t(f) * stride] = v;
+          val[std::size_t(f) * stride] = 1;
         }
       }
       const std::int64_t f = k.back().frame;

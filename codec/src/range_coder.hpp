@@ -31,7 +31,7 @@ class rc_encoder {
   static constexpr bool encoding = true;
   explicit rc_encoder(std::vector<std::uint8_t>& out) : out_(out) {}
 
-  void bit(bit_model& m, unsigned& b) {
+  [[gnu::always_inline]] void bit(bit_model& m, unsigned& b) {
     const std::uint32_t bound = (range_ >> k_prob_bits) * m.p;
     if (b == 0) {
       range_ = bound;
@@ -41,12 +41,12 @@ class rc_encoder {
       range_ -= bound;
       m.p = std::uint16_t(m.p - (m.p >> k_adapt_shift));
     }
-    normalize();
+    if (range_ < k_top) [[unlikely]] normalize();
   }
-  void direct(unsigned& b) {
+  [[gnu::always_inline]] void direct(unsigned& b) {
     range_ >>= 1;
     if (b) low_ += range_;
-    normalize();
+    if (range_ < k_top) [[unlikely]] normalize();
   }
   /// Terminate; after this the encoder must not be used.
   void finish() {
@@ -68,7 +68,7 @@ class rc_encoder {
   void set_start(std::size_t start) { start_ = start; }
 
  private:
-  void normalize() {
+  [[gnu::noinline]] void normalize() {
     while (range_ < k_top) {
       range_ <<= 8;
       shift_low();
@@ -101,10 +101,12 @@ class rc_encoder {
 class rc_decoder {
  public:
   static constexpr bool encoding = false;
-  explicit rc_decoder(std::span<const std::uint8_t> in) : in_(in) {
+  explicit rc_decoder(std::span<const std::uint8_t> in) : data_(in.data()), size_(in.size()) {
     for (int i = 0; i < 4; ++i) code_ = (code_ << 8) | next();
   }
-  void bit(bit_model& m, unsigned& b) {
+  // Everything inlines (no call takes the coder's address), so a local copy of the coder (see
+  // code_channel) keeps its state in registers.
+  [[gnu::always_inline]] void bit(bit_model& m, unsigned& b) {
     const std::uint32_t bound = (range_ >> k_prob_bits) * m.p;
     if (code_ < bound) {
       range_ = bound;
@@ -118,7 +120,7 @@ class rc_decoder {
     }
     normalize();
   }
-  void direct(unsigned& b) {
+  [[gnu::always_inline]] void direct(unsigned& b) {
     range_ >>= 1;
     if (code_ >= range_) {
       code_ -= range_;
@@ -130,18 +132,19 @@ class rc_decoder {
   }
 
  private:
-  void normalize() {
-    while (range_ < k_top) {
+  [[gnu::always_inline]] void normalize() {
+    while (range_ < k_top) [[unlikely]] {
       range_ <<= 8;
       code_ = (code_ << 8) | next();
     }
   }
-  std::uint32_t next() {
-    const std::uint32_t b = pos_ < in_.size() ? in_[pos_] : 0u;
+  [[gnu::always_inline]] std::uint32_t next() {
+    const std::uint32_t b = pos_ < size_ ? data_[pos_] : 0u;  // zeros past the end
     ++pos_;
     return b;
   }
-  std::span<const std::uint8_t> in_;
+  const std::uint8_t* data_;
+  std::size_t size_;
   std::size_t pos_ = 0;
   std::uint32_t code_ = 0;
   std::uint32_t range_ = 0xFFFFFFFFu;
@@ -157,7 +160,7 @@ struct uint_model {
 };
 
 template <class RC>
-bool code_uint(RC& rc, uint_model& m, std::uint64_t& v) {
+[[gnu::always_inline]] inline bool code_uint(RC& rc, uint_model& m, std::uint64_t& v) {
   unsigned cls = 0;
   if constexpr (RC::encoding) {
     const std::uint64_t w = v + 1;
@@ -206,7 +209,7 @@ struct int_model {
 };
 
 template <class RC>
-void code_int(RC& rc, int_model& m, unsigned zero_ctx, std::int64_t& v) {
+[[gnu::always_inline]] inline void code_int(RC& rc, int_model& m, unsigned zero_ctx, std::int64_t& v) {
   unsigned nz = RC::encoding ? unsigned(v != 0) : 0u;
   rc.bit(m.zero[zero_ctx & 3u], nz);
   if (!nz) {

@@ -35,15 +35,8 @@ struct channel {
 
 double comp(const vec3& v, int a) { return a == 0 ? v.x : (a == 1 ? v.y : v.z); }
 
-struct basis {
-  double h00, h10, h01, h11;
-};
-basis basis_at(std::int64_t k, std::int64_t d) {
-  const double dt = double(d);
-  const double s = double(k) / dt;
-  const double s2 = s * s, s3 = s2 * s;
-  return {2.0 * s3 - 3.0 * s2 + 1.0, (s3 - 2.0 * s2 + s) * dt, 3.0 * s2 - 2.0 * s3, (s3 - s2) * dt};
-}
+using basis = hermite_basis;
+basis basis_at(std::int64_t k, std::int64_t d) { return hermite_basis_at(double(k), double(d)); }
 
 // Solve the n×n system (n <= 4) with three right-hand sides by Gaussian elimination with partial
 // pivoting. False when singular. A template so that each size is unrolled (same operations, in
@@ -86,6 +79,16 @@ struct stream_encoder::impl {
   // cubic per sample.
   std::int64_t basis_cap = 0;
   std::vector<basis> basis_tab;
+  // Σ over k = 1..d of h01², h01·h10, h01·h11 (the end-position least squares of fit_extend).
+  struct lsq_sums {
+    double s01 = 0, s10 = 0, s11 = 0;
+    void add(const basis& h) {
+      s01 += h.h01 * h.h01;
+      s10 += h.h01 * h.h10;
+      s11 += h.h01 * h.h11;
+    }
+  };
+  std::vector<lsq_sums> lsq_tab;  // [d], d <= basis_cap
   const basis& basis_of(std::int64_t k, std::int64_t d) const { return basis_tab[std::size_t(d * (d + 1) / 2 + k)]; }
   basis basis_get(std::int64_t k, std::int64_t d) const { return d <= basis_cap ? basis_of(k, d) : basis_at(k, d); }
   std::int64_t divisor = 1, latency = 0, batch_len = 1, tangent_reach = 4;
@@ -126,81 +129,151 @@ struct stream_encoder::impl {
     // of the largest sum: the same decisions and the same worst error, without a sqrt per sample.
     double w = 0;
     const std::int64_t dt = b.frame - a.frame;
-    for (std::size_t i = 0; i < count; ++i) {
-      const std::int64_t k = s[i].frame - a.frame;
-      vec3 r;
-      if (dt <= basis_cap) {  // hermite_eval's arithmetic, its basis from the table
-        const basis& h = basis_of(k, dt);
-        r = hermite_combine(a, b, h.h00, h.h10, h.h01, h.h11);
-      } else {
-        r = hermite_eval(a, b, double(k));
-      }
-      const vec3 d = r - s[i].p;
+    auto check = [&](const vec3& r, const vec3& p) {
+      const vec3 d = r - p;
       const double e2 = d.x * d.x + d.y * d.y + d.z * d.z;
-      if (!(e2 <= bound_sq)) return false;
       w = std::max(w, e2);
+      return e2 <= bound_sq;
+    };
+    if (dt <= basis_cap) {  // hermite_eval's arithmetic, its basis from the table
+      const basis* row = &basis_of(0, dt);
+      for (std::size_t i = 0; i < count; ++i) {
+        const basis& h = row[s[i].frame - a.frame];
+        if (!check(hermite_combine(a, b, h.h00, h.h10, h.h01, h.h11), s[i].p)) return false;
+      }
+    } else {
+      for (std::size_t i = 0; i < count; ++i)
+        if (!check(hermite_eval(a, b, double(s[i].frame - a.frame)), s[i].p)) return false;
     }
     worst = std::sqrt(w);
     return true;
   }
 
   // Tangent at frame j from a local quadratic least-squares fit over the run's samples within
-  // tangent_reach frames of j (covered history and the window s[0..m)).
-  vec3 tangent_at(const channel& c, const pending_sample* s, std::size_t m, std::int64_t j) const {
-    double s0 = 0, s1 = 0, s2 = 0, s3 = 0, s4 = 0;
-    double t0[3] = {0, 0, 0}, t1[3] = {0, 0, 0}, t2[3] = {0, 0, 0};
-    auto add = [&](const pending_sample& q) {
-      const double u = double(q.frame - j);
-      if (std::fabs(u) > double(tangent_reach)) return;
-      const double u2 = u * u;
-      s0 += 1; s1 += u; s2 += u2; s3 += u2 * u; s4 += u2 * u2;
-      for (int ax = 0; ax < 3; ++ax) {
-        const double y = comp(q.p, ax);
-        t0[ax] += y; t1[ax] += u * y; t2[ax] += u2 * y;
+  // tangent_reach frames of j (covered history and the window), from the prefix sums `ts` that
+  // build_sums made of them. The moments of the frame offsets are integers (exact in double); the
+  // data sums are differences of prefix sums, so every candidate frame costs O(1), not O(reach).
+  struct tangent_sums {
+    std::int64_t base = 0;  // frame of index 0
+    std::int64_t n = 0;     // samples (consecutive frames base .. base + n - 1)
+    vec3 ref;               // sums are of y - ref (the first sample): smaller magnitudes
+    std::vector<std::array<double, 9>> acc;  // acc[i]: over indices < i, per axis Σy', Σx·y', Σx²·y'
+  };
+  tangent_sums ts;
+  // The fit's tangent is linear in the data sums (Σy, Σu·y, Σu²·y, u = frame − j): its weights
+  // (the middle row of the inverse moment matrix) depend only on how many samples lie before (ml)
+  // and after (mh) j, so they are solved once per encoder (tangent_reach <= 16). Zero when fewer
+  // than two samples (no slope), a line fit for two, the quadratic fit from three on.
+  std::array<std::array<std::array<double, 3>, 17>, 17> tangent_w{};
+  void make_tangent_weights() {
+    for (std::int64_t ml = 0; ml <= tangent_reach; ++ml)
+      for (std::int64_t mh = 0; mh <= tangent_reach; ++mh) {
+        auto& w = tangent_w[std::size_t(ml)][std::size_t(mh)];
+        w = {0, 0, 0};
+        double m[5] = {0, 0, 0, 0, 0};  // Σu^k, exact integers
+        for (std::int64_t u = -ml; u <= mh; ++u) {
+          double t = 1;
+          for (double& x : m) {
+            x += t;
+            t *= double(u);
+          }
+        }
+        if (m[0] < 2) continue;
+        if (m[0] < 3) {
+          const double det = m[0] * m[2] - m[1] * m[1];
+          if (std::fabs(det) > 1e-12) w = {-m[1] / det, m[0] / det, 0.0};
+          continue;
+        }
+        double a[4][4] = {{m[0], m[1], m[2], 0}, {m[1], m[2], m[3], 0}, {m[2], m[3], m[4], 0}, {0, 0, 0, 1}};
+        double b[4][3] = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}, {0, 0, 0}};
+        if (solve<3>(a, b)) w = {b[1][0], b[1][1], b[1][2]};  // row 1 of the inverse (symmetric)
       }
-    };
-    // hist and s hold consecutive frames: visit only those within reach of j.
-    for (auto it = c.hist.rbegin(); it != c.hist.rend() && it->frame >= j - tangent_reach; ++it) add(*it);
-    if (m > 0) {
-      const std::int64_t first = std::max<std::int64_t>(0, j - tangent_reach - s[0].frame);
-      const std::int64_t last = std::min<std::int64_t>(std::int64_t(m) - 1, j + tangent_reach - s[0].frame);
-      for (std::int64_t i = first; i <= last; ++i) add(s[std::size_t(i)]);
+  }
+
+  // The prefix sums over hist (when it ends right before s[0]) followed by s[0..m).
+  void build_sums(const channel& c, const pending_sample* s, std::size_t m) {
+    const bool with_hist = !c.hist.empty() && m > 0 && c.hist.back().frame + 1 == s[0].frame;
+    const std::size_t hn = with_hist ? c.hist.size() : 0;
+    const std::size_t n = hn + m;
+    ts.n = std::int64_t(n);
+    ts.acc.resize(n + 1);
+    ts.acc[0].fill(0.0);
+    if (n == 0) return;
+    const pending_sample& first = hn ? c.hist[0] : s[0];
+    ts.base = first.frame;
+    ts.ref = first.p;
+    for (std::size_t i = 0; i < n; ++i) {
+      const vec3 y = (i < hn ? c.hist[i].p : s[i - hn].p) - ts.ref;
+      const double x = double(i), x2 = x * x;
+      const auto& p = ts.acc[i];
+      auto& q = ts.acc[i + 1];
+      for (int ax = 0; ax < 3; ++ax) {
+        const double v = comp(y, ax);
+        q[std::size_t(ax)] = p[std::size_t(ax)] + v;
+        q[std::size_t(3 + ax)] = p[std::size_t(3 + ax)] + x * v;
+        q[std::size_t(6 + ax)] = p[std::size_t(6 + ax)] + x2 * v;
+      }
     }
-    if (s0 < 2) return {0, 0, 0};
-    double r[3];
-    if (s0 < 3) {
-      const double det = s0 * s2 - s1 * s1;
-      if (!(std::fabs(det) > 1e-12)) return {0, 0, 0};
-      for (int ax = 0; ax < 3; ++ax) r[ax] = (s0 * t1[ax] - s1 * t0[ax]) / det;
-      return {r[0], r[1], r[2]};
+  }
+
+  vec3 tangent_at(std::int64_t j) const {
+    const std::int64_t J = j - ts.base;
+    if (J < 0 || J >= ts.n) return {0, 0, 0};
+    const std::int64_t lo = std::max<std::int64_t>(0, J - tangent_reach);
+    const std::int64_t hi = std::min<std::int64_t>(ts.n - 1, J + tangent_reach);
+    const std::size_t ml = std::size_t(J - lo), mh = std::size_t(hi - J);
+    if (hi - lo + 1 < 2) return {0, 0, 0};
+    const auto& A = ts.acc[std::size_t(hi + 1)];
+    const auto& B = ts.acc[std::size_t(lo)];
+    const double Jd = double(J);
+    double t0[3], t1[3], t2[3];
+    for (std::size_t ax = 0; ax < 3; ++ax) {
+      const double u0 = A[ax] - B[ax], u1 = A[3 + ax] - B[3 + ax], u2 = A[6 + ax] - B[6 + ax];
+      t0[ax] = u0;
+      t1[ax] = u1 - Jd * u0;
+      t2[ax] = u2 - 2.0 * Jd * u1 + Jd * Jd * u0;
     }
-    double a[4][4] = {{s0, s1, s2, 0}, {s1, s2, s3, 0}, {s2, s3, s4, 0}, {0, 0, 0, 1}};
-    double b[4][3] = {{t0[0], t0[1], t0[2]}, {t1[0], t1[1], t1[2]}, {t2[0], t2[1], t2[2]}, {0, 0, 0}};
-    if (!solve<3>(a, b)) return {0, 0, 0};
-    return {b[1][0], b[1][1], b[1][2]};
+    const auto& w = tangent_w[ml][mh];
+    return {w[0] * t0[0] + w[1] * t1[0] + w[2] * t2[0], w[0] * t0[1] + w[1] * t1[1] + w[2] * t2[1],
+            w[0] * t0[2] + w[1] * t1[2] + w[2] * t2[2]};
   }
 
   // ---- case A: extend a run from its last knot over samples s[0..dd) (frames last+1..) --------
   // The end knot's tangent is estimated honestly (local quadratic fit around it), its position is
   // the least-squares position given that tangent. On success `err` is the segment's worst error.
-  bool fit_extend(const channel& c, const pending_sample* s, std::int64_t dd, std::int64_t avail, grid3& P,
+  bool fit_extend(const channel& c, const pending_sample* s, std::int64_t dd, grid3& P,
                   grid3& V, double& err) const {
     const hermite_knot& a = c.last;
     const std::size_t n = std::size_t(dd);
-    const vec3 tv = tangent_at(c, s, std::size_t(avail), a.frame + dd);
+    const vec3 tv = tangent_at(a.frame + dd);
     grid3 cv{qtan(tv.x), qtan(tv.y), qtan(tv.z)};
     const hermite_knot vk = knot(0, {0, 0, 0}, cv);
-    double saa1 = 0, sar1[3] = {0, 0, 0};
-    for (std::int64_t k = 1; k <= dd; ++k) {
-      const basis h = basis_get(k, dd);
-      saa1 += h.h01 * h.h01;
-      for (int ax = 0; ax < 3; ++ax) {
-        const double r = comp(s[k - 1].p, ax) - h.h00 * comp(a.position_mm, ax) -
-                         h.h10 * comp(a.tangent_mm_per_frame, ax) - h.h11 * comp(vk.tangent_mm_per_frame, ax);
-        sar1[ax] += h.h01 * r;
+    // Least squares of the end position P given the end tangent: minimise Σ_k (y_k − x_k)² over
+    // the segment's samples, x_k = h00·Pa + h10·Va + h01·P + h11·Vb. With h00 + h01 = 1 this is
+    // P = Pa + (Σ h01·(y − Pa) − Va·Σ h01·h10 − Vb·Σ h01·h11) / Σ h01²: the basis sums depend only on
+    // dd (tabulated), so each sample costs one product per axis.
+    const vec3 pa = a.position_mm, va = a.tangent_mm_per_frame, vb = vk.tangent_mm_per_frame;
+    double sy[3] = {0, 0, 0};
+    lsq_sums S;
+    auto term = [&](const basis& h, const vec3& y) {
+      sy[0] += h.h01 * (y.x - pa.x);
+      sy[1] += h.h01 * (y.y - pa.y);
+      sy[2] += h.h01 * (y.z - pa.z);
+    };
+    if (dd <= basis_cap) {
+      const basis* row = &basis_of(0, dd);
+      for (std::int64_t k = 1; k <= dd; ++k) term(row[k], s[k - 1].p);
+      S = lsq_tab[std::size_t(dd)];
+    } else {
+      for (std::int64_t k = 1; k <= dd; ++k) {
+        const basis h = basis_at(k, dd);
+        term(h, s[k - 1].p);
+        S.add(h);
       }
     }
-    grid3 cp{qpos(sar1[0] / saa1), qpos(sar1[1] / saa1), qpos(sar1[2] / saa1)};
+    grid3 cp{qpos(pa.x + (sy[0] - S.s10 * va.x - S.s11 * vb.x) / S.s01),
+             qpos(pa.y + (sy[1] - S.s10 * va.y - S.s11 * vb.y) / S.s01),
+             qpos(pa.z + (sy[2] - S.s10 * va.z - S.s11 * vb.z) / S.s01)};
     if (verify(a, knot(a.frame + dd, cp, cv), s, n, err)) {
       P = cp;
       V = cv;
@@ -221,13 +294,13 @@ struct stream_encoder::impl {
   // ---- case B: a new run, knots at s[0] and s[dd] -------------------------------------------
   // Two or more frames: honest tangents at both ends. One frame: a small-ridge least-squares fit
   // of both knots, else both ends interpolated (always feasible). `err` as in fit_extend.
-  bool fit_start(const channel& c, const pending_sample* s, std::int64_t dd, std::size_t avail, grid3& P0,
+  bool fit_start(const pending_sample* s, std::int64_t dd, grid3& P0,
                  grid3& V0, grid3& P1, grid3& V1, double& err) const {
     const std::size_t n = std::size_t(dd) + 1;
     const vec3 y0 = s[0].p, y1 = s[dd].p;
     if (dd >= 2) {
       // Honest tangents at both ends, positions by least squares given them (2×2 per axis).
-      const vec3 t0 = tangent_at(c, s, avail, s[0].frame), t1 = tangent_at(c, s, avail, s[0].frame + dd);
+      const vec3 t0 = tangent_at(s[0].frame), t1 = tangent_at(s[0].frame + dd);
       grid3 v0{qtan(t0.x), qtan(t0.y), qtan(t0.z)}, v1{qtan(t1.x), qtan(t1.y), qtan(t1.z)};
       const hermite_knot k0 = knot(0, {0, 0, 0}, v0), k1 = knot(0, {0, 0, 0}, v1);
       double s00 = 0, s01 = 0, s11 = 0, r0[3] = {0, 0, 0}, r1[3] = {0, 0, 0};
@@ -343,7 +416,7 @@ struct stream_encoder::impl {
                        double& berr) const {
     grid3 P{}, V{};
     double err = 0;
-    if (fit_extend(c, s, avail, avail, P, V, err)) {
+    if (fit_extend(c, s, avail, P, V, err)) {
       bp = P;
       bv = V;
       berr = err;
@@ -352,7 +425,7 @@ struct stream_encoder::impl {
     std::int64_t lo = 0, hi = avail;
     while (hi - lo > 1) {
       const std::int64_t mid = lo + (hi - lo) / 2;
-      if (fit_extend(c, s, mid, avail, P, V, err)) {
+      if (fit_extend(c, s, mid, P, V, err)) {
         lo = mid;
         bp = P;
         bv = V;
@@ -362,7 +435,7 @@ struct stream_encoder::impl {
       }
     }
     if (lo == 0) {
-      const bool ok = fit_extend(c, s, 1, avail, bp, bv, berr);
+      const bool ok = fit_extend(c, s, 1, bp, bv, berr);
       (void)ok;  // one frame always fits (grid step < 2·bound/√3)
       lo = 1;
     }
@@ -372,6 +445,7 @@ struct stream_encoder::impl {
   // Extend the run over s[0..m) until its last knot reaches `target`; returns samples consumed.
   std::size_t extend(channel& c, const pending_sample* s, std::size_t m, std::int64_t target) {
     std::size_t used = 0;
+    if (c.st.last_frame < target && m > 0) build_sums(c, s, m);  // hist + s: the run's samples
     while (c.st.last_frame < target && used < m) {
       const std::int64_t avail = std::int64_t(m - used);
       grid3 bp{}, bv{};
@@ -401,7 +475,8 @@ struct stream_encoder::impl {
     std::int64_t best = 0;
     double err = 0;
     const std::int64_t avail = std::int64_t(m) - 1;
-    if (fit_start(c, s, avail, m, p0, v0, p1, v1, err)) {
+    build_sums(c, s, m);
+    if (fit_start(s, avail, p0, v0, p1, v1, err)) {
       best = avail;
     } else {
       std::int64_t lo = 0, hi = avail;
@@ -409,7 +484,7 @@ struct stream_encoder::impl {
       double e = 0;
       while (hi - lo > 1) {
         const std::int64_t mid = lo + (hi - lo) / 2;
-        if (fit_start(c, s, mid, m, a0, b0, a1, b1, e)) {
+        if (fit_start(s, mid, a0, b0, a1, b1, e)) {
           lo = mid;
           err = e;
           p0 = a0; v0 = b0; p1 = a1; v1 = b1;
@@ -418,7 +493,7 @@ struct stream_encoder::impl {
         }
       }
       if (lo == 0) {
-        const bool ok = fit_start(c, s, 1, m, p0, v0, p1, v1, err);
+        const bool ok = fit_start(s, 1, p0, v0, p1, v1, err);
         (void)ok;
         lo = 1;
       }
@@ -536,10 +611,14 @@ result<stream_encoder> stream_encoder::create(const encoder_config& cfg) {
   p->basis_tab.reserve(std::size_t((p->basis_cap + 1) * (p->basis_cap + 2) / 2));
   for (std::int64_t dd = 0; dd <= p->basis_cap; ++dd)
     for (std::int64_t k = 0; k <= dd; ++k) p->basis_tab.push_back(dd == 0 ? basis{1, 0, 0, 0} : basis_at(k, dd));
+  p->lsq_tab.assign(std::size_t(p->basis_cap + 1), {});
+  for (std::int64_t dd = 1; dd <= p->basis_cap; ++dd)
+    for (std::int64_t k = 1; k <= dd; ++k) p->lsq_tab[std::size_t(dd)].add(p->basis_of(k, dd));
   p->qp = d.position_step_mm;
   p->qv = d.tangent_step();
   p->divisor = d.tangent_divisor;
   p->tangent_reach = std::clamp<std::int64_t>(std::llround(k_tangent_reach_per_latency * double(p->latency)), 2, 16);
+  p->make_tangent_weights();
   p->ch.resize(cfg.channel_count);
   return stream_encoder(std::move(p));
 }

@@ -94,12 +94,11 @@ inline std::uint8_t activity(const std::array<std::int64_t, 3>& r) {
   return std::uint8_t(bits < k_activity_classes - 1 ? bits : k_activity_classes - 1);
 }
 
-/// Code one channel's events of a batch. Decoding appends to `evs` (at most max_events) and
-/// returns false on malformed input. `st` is advanced in both directions.
+// The grammar of one channel's events of a batch (code_channel below).
 template <class RC>
-bool code_channel(RC& rc, models& m, channel_state& st, std::int64_t batch_first,
-                  std::int64_t batch_last, std::int64_t divisor, std::vector<event>& evs,
-                  std::size_t max_events) {
+bool code_channel_body(RC& rc, models& m, channel_state& st, std::int64_t batch_first,
+                       std::int64_t batch_last, std::int64_t divisor, std::vector<event>& evs,
+                       std::size_t max_events) {
   std::size_t i = 0;
   for (;; ++i) {
     unsigned has = RC::encoding ? unsigned(i < evs.size()) : 0u;
@@ -201,6 +200,23 @@ bool code_channel(RC& rc, models& m, channel_state& st, std::int64_t batch_first
     st.v = e.v;
     st.act_p = activity(rp);
     st.act_v = activity(rv);
+  }
+}
+
+/// Code one channel's events of a batch. Decoding appends to `evs` (at most max_events) and
+/// returns false on malformed input. `st` is advanced in both directions. The decoder works on a
+/// local copy of the range decoder (its state stays in registers) and writes it back.
+template <class RC>
+bool code_channel(RC& rc, models& m, channel_state& st, std::int64_t batch_first,
+                  std::int64_t batch_last, std::int64_t divisor, std::vector<event>& evs,
+                  std::size_t max_events) {
+  if constexpr (RC::encoding) {
+    return code_channel_body(rc, m, st, batch_first, batch_last, divisor, evs, max_events);
+  } else {
+    RC local = rc;
+    const bool ok = code_channel_body(local, m, st, batch_first, batch_last, divisor, evs, max_events);
+    rc = local;
+    return ok;
   }
 }
 

@@ -31,18 +31,25 @@ inline vec3 hermite_combine(const hermite_knot& a, const hermite_knot& b, double
           axis(a.position_mm.z, a.tangent_mm_per_frame.z, b.position_mm.z, b.tangent_mm_per_frame.z)};
 }
 
-/// Position on the segment a→b at s = offset / (b.frame - a.frame), 0 <= s <= 1.
-/// Pure, deterministic; `offset` is frame time minus a.frame (exact for integer frames).
-inline vec3 hermite_eval(const hermite_knot& a, const hermite_knot& b, double offset) {
-  const double dt = double(b.frame - a.frame);
+/// The four basis values of a segment of `dt` frames at `offset` frames from its start
+/// (s = offset / dt), the tangent ones scaled by dt. hermite_eval's arithmetic: a table of these
+/// (the decoder's and the encoder's, per integer offset) gives the same bits as hermite_eval.
+struct hermite_basis {
+  double h00, h10, h01, h11;  ///< weights of P₀, V₀, P₁, V₁
+};
+/// hermite_basis at `offset` on a segment of `dt` frames.
+inline hermite_basis hermite_basis_at(double offset, double dt) {
   const double s = offset / dt;
   const double s2 = s * s;
   const double s3 = s2 * s;
-  const double h00 = 2.0 * s3 - 3.0 * s2 + 1.0;
-  const double h10 = (s3 - 2.0 * s2 + s) * dt;
-  const double h01 = 3.0 * s2 - 2.0 * s3;
-  const double h11 = (s3 - s2) * dt;
-  return hermite_combine(a, b, h00, h10, h01, h11);
+  return {2.0 * s3 - 3.0 * s2 + 1.0, (s3 - 2.0 * s2 + s) * dt, 3.0 * s2 - 2.0 * s3, (s3 - s2) * dt};
+}
+
+/// Position on the segment a→b at s = offset / (b.frame - a.frame), 0 <= s <= 1.
+/// Pure, deterministic; `offset` is frame time minus a.frame (exact for integer frames).
+inline vec3 hermite_eval(const hermite_knot& a, const hermite_knot& b, double offset) {
+  const hermite_basis h = hermite_basis_at(offset, double(b.frame - a.frame));
+  return hermite_combine(a, b, h.h00, h.h10, h.h01, h.h11);
 }
 
 }  // namespace knotstream::codec
