@@ -101,6 +101,7 @@ struct stream_encoder::impl {
   std::int64_t decoder_expected = 0;
   std::int64_t batch_now = 0;       // frame at which the current batch is emitted
   std::uint32_t batch_knots = 0;
+  std::uint64_t batch_count = 0;    // batches emitted (the channels' turns, see emit_batch)
   std::vector<gap_event> batch_gaps;
   encoder_stats stats;
 
@@ -507,8 +508,10 @@ struct stream_encoder::impl {
   }
 
   // Commit what the latency bound requires of one channel at boundary `now`; `must` is the last
-  // frame that has to be covered in this batch (everything when final).
-  void process(channel& c, std::size_t index, std::int64_t now, std::int64_t must, bool final) {
+  // frame that has to be covered in this batch (everything when final); a run whose first sample
+  // is at or before `start_by` is started.
+  void process(channel& c, std::size_t index, std::int64_t now, std::int64_t must, std::int64_t start_by,
+               bool final) {
     auto& pend = c.pending;
     std::size_t i = 0;
     for (;;) {
@@ -529,7 +532,7 @@ struct stream_encoder::impl {
       std::size_t j = i + 1;
       while (j < pend.size() && pend[j].frame == pend[i].frame + std::int64_t(j - i)) ++j;
       const bool open = !final && j == pend.size() && pend[j - 1].frame == now;
-      if (open && pend[i].frame > must) break;
+      if (open && pend[i].frame > start_by) break;
       i += start_run(c, index, pend.data() + i, j - i);
     }
     pend.erase(pend.begin(), pend.begin() + std::ptrdiff_t(i));
@@ -540,7 +543,18 @@ struct stream_encoder::impl {
     const std::int64_t must = final ? now : now + batch_len - latency - 1;
     batch_knots = 0;
     batch_gaps.clear();
-    for (std::size_t k = 0; k < ch.size(); ++k) process(ch[k], k, now, must, final);
+    // Batches shorter than the latency: a channel only has to commit every `latency` frames, and
+    // channels whose segments fill the window would all do so on the same batch (they started
+    // together), making that batch's work the whole window's. So each channel also has a turn,
+    // one batch in `phases`, staggered by channel: it then starts a pending run and commits up to
+    // half a window back (keeping the rest as look-ahead). The work is spread over the batches.
+    const std::int64_t phases = std::max<std::int64_t>(1, latency / batch_len);
+    for (std::size_t k = 0; k < ch.size(); ++k) {
+      const bool turn = phases > 1 && (batch_count + k) % std::uint64_t(phases) == 0;
+      if (turn) process(ch[k], k, now, std::max(must, now - latency / 2), now, final);
+      else process(ch[k], k, now, must, must, final);
+    }
+    ++batch_count;
     if (final) {
       for (std::size_t k = 0; k < ch.size(); ++k)
         if (!ch[k].st.in_run && ch[k].gap_start <= now)
