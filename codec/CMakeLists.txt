@@ -5,6 +5,7 @@ add_library(knotstream_codec
   src/descriptor.cpp
   src/natural_encoder.cpp
   src/offline.cpp
+  src/run_sampler.cpp
   src/stream_decoder.cpp
   src/stream_encoder.cpp
 )

@@ -2,6 +2,7 @@
 
 #include <optional>
 
+#include "knotstream/codec/run_sampler.hpp"
 #include "knotstream/codec/stream_decoder.hpp"
 
 namespace knotstream::client {
@@ -23,20 +24,27 @@ struct sample_decoder::impl {
 
   void emit_through(std::int64_t last, std::vector<decoded_frame>& out) {
     if (!decoder || !next) return;
+    if (*next > last) return;
     const std::size_t channels = labels.size();
+    const std::size_t first = out.size();
+    const std::int64_t from = *next;
     for (; *next <= last; ++*next) {
       decoded_frame f;
       f.frame = static_cast<std::uint64_t>(*next);
       f.positions_mm.resize(channels);
       f.valid.resize(channels, 0);
-      for (std::size_t c = 0; c < channels; ++c) {
-        if (auto p = decoder->sample(c, *next - origin)) {
-          f.positions_mm[c] = *p;
-          f.valid[c] = 1;
-        }
-      }
       out.push_back(std::move(f));
       ++stats.frames;
+    }
+    // Channel by channel, each walking its runs once (decoder->sample per sample, searched).
+    for (std::size_t c = 0; c < channels; ++c) {
+      codec::run_sampler s(decoder->runs(c));
+      for (std::size_t i = first; i < out.size(); ++i) {
+        if (auto p = s.at(from + std::int64_t(i - first) - origin)) {
+          out[i].positions_mm[c] = *p;
+          out[i].valid[c] = 1;
+        }
+      }
     }
     // Bounded memory: runs that ended before the next frame are no longer needed.
     decoder->discard_before(*next - origin);

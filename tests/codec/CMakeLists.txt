@@ -2,6 +2,6 @@ knotstream_add_test(codec_tests
   SOURCES descriptor_test.cpp natural_codec_test.cpp offline_test.cpp stream_test.cpp
   LIBS knotstream::codec Eigen3::Eigen)
 if(TARGET knotstream_formats)
-  knotstream_add_test(codec_corpus_tests SOURCES corpus_test.cpp batch_test.cpp LIBS knotstream::codec knotstream::formats Eigen3::Eigen
+  knotstream_add_test(codec_corpus_tests SOURCES corpus_test.cpp batch_test.cpp run_sampler_test.cpp LIBS knotstream::codec knotstream::formats Eigen3::Eigen
                       PROPERTIES TIMEOUT 1200)
 endif()
