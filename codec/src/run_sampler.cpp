@@ -1,5 +1,7 @@
 #include "knotstream/codec/run_sampler.hpp"
 
+#include <algorithm>
+
 #include "knotstream/codec/hermite.hpp"
 
 namespace knotstream::codec {
@@ -18,6 +20,11 @@ std::optional<vec3> run_sampler::at(std::int64_t t) {
   const double x = double(t);
   if (k.size() == 1) return k[0].position_mm;
   if (!r.moments_mm_per_frame2.empty()) return evaluate_run(r, x);  // natural kinds: rare, searched
+  if (knot_ == 0) {  // first use of this run: search, then walk
+    knot_ = std::size_t(std::upper_bound(k.begin(), k.end(), t,
+                                         [](std::int64_t x, const hermite_knot& n) { return x < n.frame; }) -
+                        k.begin());
+  }
   while (knot_ < k.size() && k[knot_].frame <= t) ++knot_;
   if (knot_ == k.size()) return k.back().position_mm;
   const hermite_knot& a = k[knot_ - 1];

@@ -264,6 +264,15 @@ void stream_decoder::discard_before(std::int64_t frame) {
     std::size_t n = 0;
     while (n < rs.size() && rs[n].closed && rs[n].knots.back().frame < frame) ++n;
     rs.erase(rs.begin(), rs.begin() + std::ptrdiff_t(n));
+    // A marker seen for the whole session has one run that only grows: keep its knots from the
+    // last one at or before `frame` (the segment holding `frame` starts there). Hermite runs
+    // only: a natural run's moments belong to all its knots.
+    for (auto& r : rs) {
+      if (!r.moments_mm_per_frame2.empty() || r.knots.size() < 3) continue;
+      const auto after = std::upper_bound(r.knots.begin(), r.knots.end(), frame,
+                                          [](std::int64_t x, const hermite_knot& k) { return x < k.frame; });
+      if (after - r.knots.begin() >= 2) r.knots.erase(r.knots.begin(), after - 1);
+    }
   }
 }
 

@@ -58,3 +58,60 @@ TEST(RunSampler, WalkingTheRunsGivesTheDecodersSamplesBitForBit) {
     }
   }
 }
+
+// A live client decodes for hours: what discard_before keeps must not grow with the session,
+// even for markers never occluded (one run that only grows), and must not change any sample it
+// is still asked for.
+TEST(RunSampler, DiscardBeforeKeepsALiveDecoderBoundedAndItsSamplesUnchanged) {
+  KNOTSTREAM_REQUIRE_CORPUS();
+  auto one = formats::load_recording(test::corpus_dir() / "Dance1.c3d");  // no gaps
+  ASSERT_TRUE(one.ok()) << one.err().describe();
+  trajectory t = *one;  // the recording ten times over, frames running on
+  const std::size_t n = one->frames * one->marker_count();
+  for (int i = 1; i < 10; ++i) {
+    t.positions_mm.insert(t.positions_mm.end(), one->positions_mm.begin(), one->positions_mm.begin() + std::ptrdiff_t(n));
+    t.valid.insert(t.valid.end(), one->valid.begin(), one->valid.begin() + std::ptrdiff_t(n));
+  }
+  t.frames = one->frames * 10;
+  compress_options o;
+  o.config.error_bound_mm = 2.0;
+  auto s = compress_trajectory(t, o);
+  ASSERT_TRUE(s.ok()) << s.err().describe();
+  auto keep_all = stream_decoder::create(s->descriptor);
+  auto live = stream_decoder::create(s->descriptor);
+  ASSERT_TRUE(keep_all.ok() && live.ok());
+  const std::int64_t latency = live->descriptor().max_latency_frames;
+  std::vector<std::size_t> most(11, 0);  // knots held, at most, in each pass
+  std::int64_t next = 0;
+  for (const auto& r : s->records) {
+    if (r.type != stream_record::kind::batch) continue;
+    ASSERT_TRUE(keep_all->decode_batch(r.bytes).ok());
+    ASSERT_TRUE(live->decode_batch(r.bytes).ok());
+    // What a live client does: take the frames that are final, then forget what lies before.
+    const std::int64_t final_through = live->decoded_through() - latency;
+    for (std::size_t c = 0; c < t.marker_count(); ++c) {
+      run_sampler walk(live->runs(c));
+      for (std::int64_t f = next; f <= final_through; ++f) {
+        const auto want = keep_all->sample(c, f);
+        const auto got = walk.at(f);
+        ASSERT_EQ(want.has_value(), got.has_value()) << "channel " << c << " frame " << f;
+        if (want) {
+          ASSERT_TRUE(same_bits(*want, *got)) << "channel " << c << " frame " << f;
+        }
+      }
+    }
+    next = std::max(next, final_through + 1);
+    live->discard_before(next);
+    std::size_t knots = 0;
+    for (std::size_t c = 0; c < t.marker_count(); ++c) {
+      for (const auto& run : live->runs(c)) knots += run.knots.size();
+    }
+    auto& m = most[std::min<std::size_t>(10, std::size_t(next) / one->frames)];
+    m = std::max(m, knots);
+  }
+  EXPECT_GT(next, std::int64_t(t.frames) - latency - 1);
+  // Bounded by the window, not by the session: the last pass holds no more than the second
+  // (without the trim every knot of the session stays: ten times as many by the end).
+  EXPECT_LE(most[9], most[1] + t.marker_count() / 4) << most[1] << " " << most[9];
+  EXPECT_LT(most[9], 8 * t.marker_count());
+}

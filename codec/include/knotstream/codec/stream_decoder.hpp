@@ -67,7 +67,9 @@ class stream_decoder {
   [[nodiscard]] std::int64_t covered_through(std::size_t channel) const;
   /// The runs of a channel decoded so far, oldest first.
   [[nodiscard]] std::span<const decoded_run> runs(std::size_t channel) const;
-  /// Forget knots of runs that ended before `frame` (bounded memory for a live client).
+  /// Forget what frames before `frame` need: runs that ended before it, and the knots of a longer
+  /// run before the segment holding `frame` (bounded memory for a live client; sample() and
+  /// evaluate() at `frame` and later are unchanged).
   void discard_before(std::int64_t frame);
 
  private:
