@@ -618,6 +618,12 @@ int run(const options& o_in) {
   std::printf("  source lateness ms p50 %.3f max %.3f (%zu TIME stamps)\n",
               summarize(lateness_us).p50 / 1e3, summarize(lateness_us).max / 1e3,
               lateness_us.size());
+  std::printf(
+      "  daemon's STATS (whole session): processing (arrival -> logged) us p50 %.0f p99 %.0f max %.0f; "
+      "delivery (logged -> written) us p50 %.0f p99 %.0f max %.0f\n",
+      stats.value("processing_us_p50", 0.0), stats.value("processing_us_p99", 0.0),
+      stats.value("processing_us_max", 0.0), stats.value("delivery_us_p50", 0.0),
+      stats.value("delivery_us_p99", 0.0), stats.value("delivery_us_max", 0.0));
   std::printf("  daemon CPU %.1f%% of a core, RSS %llu -> %llu KiB (slope %.1f KiB/s)\n", cpu_pct,
               static_cast<unsigned long long>(p0 ? p0->rss_kib : 0),
               static_cast<unsigned long long>(p1 ? p1->rss_kib : 0), slope(rss_pts));

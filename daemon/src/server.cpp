@@ -25,6 +25,7 @@
 #include "knotstream/daemon/auth.hpp"
 #include "knotstream/daemon/delivery.hpp"
 #include "knotstream/daemon/glob.hpp"
+#include "knotstream/daemon/latency_histogram.hpp"
 #include "knotstream/daemon/retention_log.hpp"
 #include "knotstream/daemon/sources.hpp"
 #include "knotstream/daemon/spool.hpp"
@@ -104,6 +105,11 @@ struct server::impl : std::enable_shared_from_this<server::impl> {
   std::map<std::uint64_t, std::shared_ptr<connection>> clients;
   std::uint64_t next_client_id = 1;
   std::vector<logged_record> scratch;
+  // The daemon's own share of a frame's latency, for STATS and metrics: from the frame's arrival
+  // (the source's host stamp) to its records in the log, for frames that made records; and from
+  // a record's logging to the end of its write to a client's socket (retention, not spool).
+  latency_histogram processing;
+  latency_histogram delivery;
   server_totals counters;
   std::uint64_t bytes_out_total = 0;
   bool stopping = false;
@@ -277,7 +283,9 @@ struct server::impl : std::enable_shared_from_this<server::impl> {
     if (pipeline->counters().frames_dropped != before) {
       log->warn("device frames lost: {} so far", pipeline->counters().frames_dropped);
     }
+    const bool made_records = !scratch.empty();
     publish();
+    if (made_records && f.host_time_ns > 0) processing.add_ns(mono_ns() - f.host_time_ns);
   }
 
   void source_dropped(std::uint64_t b, std::uint64_t e, protocol::drop_reason reason) {
@@ -404,6 +412,7 @@ struct connection : std::enable_shared_from_this<connection> {
   std::uint64_t heartbeat_counter = 0;
   std::uint64_t bytes_out = 0;
   std::uint64_t spool_records = 0;
+  clock_type::time_point oldest_in_write{};  // logged_at of the first retained record being written
   protocol::stream_decoder decoder{protocol::decoder_options{true, k_client_max_body, false}};
 
   connection(server::impl& s, tcp::socket so, std::uint64_t i)
@@ -477,6 +486,7 @@ struct connection : std::enable_shared_from_this<connection> {
       auto a = cursor->next(srv.retention, n, limit);
       if (auto* r = std::get_if<send_record>(&a)) {
         if (r->record == nullptr) break;
+        if (oldest_in_write == clock_type::time_point{}) oldest_in_write = r->record->logged_at;
         hold.push_back(r->record->bytes);
         n += r->record->size();
         cursor->done(*r);
@@ -533,6 +543,7 @@ struct connection : std::enable_shared_from_this<connection> {
     while (c.st != state::closed) {
       hold.clear();
       bufs.clear();
+      c.oldest_in_write = {};
       std::uint64_t n = 0;
       while (!c.control.empty()) {
         n += c.control.front()->size();
@@ -555,6 +566,9 @@ struct connection : std::enable_shared_from_this<connection> {
       c.writing = false;
       c.inflight = 0;
       c.last_write = clock_type::now();
+      if (!ec && c.oldest_in_write != clock_type::time_point{}) {
+        c.srv.delivery.add_ns(std::chrono::duration_cast<std::chrono::nanoseconds>(c.last_write - c.oldest_in_write).count());
+      }
       c.bytes_out += written;
       c.srv.bytes_out_total += written;
       if (ec) {
@@ -872,6 +886,11 @@ protocol::stats server::impl::build_stats(const connection* c) const {
   add("clients", double(clients.size()));
   add("session.records", double(retention.next_seq()));
   add("spool.healthy", spool_ ? (spool_->status().healthy ? 1.0 : 0.0) : 1.0);
+  for (const auto& [name, h] : {std::pair{"processing", &processing}, std::pair{"delivery", &delivery}}) {
+    add(std::string(name) + "_us_p50", h->quantile_us(0.5));
+    add(std::string(name) + "_us_p99", h->quantile_us(0.99));
+    add(std::string(name) + "_us_max", h->max_us());
+  }
   if (c != nullptr) {
     add("client.queue_depth", double(c->queue_bytes()));
     add("client.lag_ms", c->lag_ms());
@@ -892,6 +911,13 @@ std::string server::impl::metrics() const {
     o << "# HELP " << name << ' ' << help << "\n# TYPE " << name << ' ' << type << '\n' << name << ' ' << v << '\n';
   };
   metric("knotstream_frames_in_total", "counter", "Frames received from the source.", double(pc.frames_in));
+  for (const auto& [name, help, h] :
+       {std::tuple{"knotstream_processing_seconds", "Frame arrival to its records in the log (frames that made records).", &processing},
+        std::tuple{"knotstream_delivery_seconds", "Record logged to written to a client socket.", &delivery}}) {
+    o << "# HELP " << name << ' ' << help << "\n# TYPE " << name << " summary\n";
+    for (const double q : {0.5, 0.99}) o << name << "{quantile=\"" << q << "\"} " << h->quantile_us(q) / 1e6 << '\n';
+    o << name << "_count " << h->count() << '\n';
+  }
   metric("knotstream_frames_dropped_total", "counter", "Session frames lost (DROP records).", double(pc.frames_dropped));
   metric("knotstream_host_overflow_frames_total", "counter", "Frames dropped because the daemon fell behind.", double(counters.host_overflow_frames));
   metric("knotstream_crc_errors_total", "counter", "Device packets with a good header and a bad CRC-32 (driver).",

@@ -1,5 +1,5 @@
 knotstream_add_test(daemon_tests
-  SOURCES config_test.cpp delivery_test.cpp glob_test.cpp
+  SOURCES config_test.cpp delivery_test.cpp glob_test.cpp latency_histogram_test.cpp
   LIBS knotstream::daemon knotstream::protocol)
 target_compile_definitions(daemon_tests PRIVATE
   KNOTSTREAM_EXAMPLE_CONFIG="${PROJECT_SOURCE_DIR}/systemd/knotstreamd.toml")

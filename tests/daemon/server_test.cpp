@@ -423,6 +423,11 @@ TEST(Server, StatsPingAndHeartbeat) {
       EXPECT_EQ(m["crc_errors"], 0.0);
       EXPECT_EQ(m["device.frames_dropped"], 0.0);
       EXPECT_EQ(m["device.connects"], 1.0);
+      // The daemon's own timings: frames that made records were timed, in order p50 <= p99 <= max.
+      EXPECT_GT(m["processing_us_p50"], 0.0);
+      EXPECT_LE(m["processing_us_p50"], m["processing_us_p99"]);
+      EXPECT_LE(m["processing_us_p99"], m["processing_us_max"]);
+      EXPECT_EQ(m.count("delivery_us_p99"), 1u);
     }
     if (auto* p = std::get_if<protocol::pong>(&r->body)) {
       pong = p->id == 42 && p->origin_ns == 1234;
