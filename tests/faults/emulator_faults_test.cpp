@@ -194,6 +194,12 @@ TEST(EmulatorFaults, StatsCountTheCrcErrorsInjected) {
   std::printf("injected %zu bit flips; STATS crc_errors %.0f\n", faults.bitflipped.size(),
               s.stats["crc_errors"]);
   EXPECT_EQ(s.stats["crc_errors"], double(faults.bitflipped.size()));
+  // The garbage the emulator wrote between packets is in device.bytes_skipped (with the bytes of
+  // packets whose header a bit flip broke, and of packets cut by an unplug).
+  std::printf("injected %llu garbage bytes; STATS device.bytes_skipped %.0f\n",
+              static_cast<unsigned long long>(faults.garbage_bytes), s.stats["device.bytes_skipped"]);
+  EXPECT_GT(faults.garbage_bytes, 0u);
+  EXPECT_GE(s.stats["device.bytes_skipped"], double(faults.garbage_bytes));
 }
 
 }  // namespace
