@@ -10,29 +10,14 @@
 #include "knotstream/codec/compress.hpp"
 #include "knotstream/codec/offline.hpp"
 #include "knotstream/codec/stream_decoder.hpp"
-#include "knotstream/formats/load.hpp"
+#include "bench_corpus.hpp"
 
 namespace {
 
 using namespace knotstream;
 
 const std::vector<trajectory>& corpus() {
-  static const std::vector<trajectory> all = [] {
-    std::vector<trajectory> out;
-    const char* env = std::getenv("KNOTSTREAM_CORPUS_DIR");
-    const std::filesystem::path dir = env ? env : KNOTSTREAM_DEFAULT_CORPUS_DIR;
-    std::vector<std::filesystem::path> files;
-    if (std::filesystem::exists(dir))
-      for (const auto& e : std::filesystem::directory_iterator(dir)) {
-        const auto n = e.path().filename().string();
-        if (e.path().extension() != ".c3d" || (n.rfind("Eb015", 0) == 0 && n != "Eb015pr.c3d")) continue;
-        files.push_back(e.path());
-      }
-    std::sort(files.begin(), files.end());
-    for (const auto& f : files)
-      if (auto t = formats::load_recording(f)) out.push_back(std::move(*t));
-    return out;
-  }();
+  static const std::vector<trajectory> all = bench::load_codec_corpus();
   return all;
 }
 
