@@ -21,6 +21,8 @@ struct sample_decoder::impl {
 
   [[nodiscard]] std::int64_t decoded_through() const { return decoder->decoded_through() + origin; }
   sample_decoder_stats stats;
+  // Basis rows for segments up to 512 frames (at most 4 MiB), shared by every channel's walk.
+  codec::hermite_basis_rows basis{512};
 
   void emit_through(std::int64_t last, std::vector<decoded_frame>& out) {
     if (!decoder || !next) return;
@@ -38,7 +40,7 @@ struct sample_decoder::impl {
     }
     // Channel by channel, each walking its runs once (decoder->sample per sample, searched).
     for (std::size_t c = 0; c < channels; ++c) {
-      codec::run_sampler s(decoder->runs(c));
+      codec::run_sampler s(decoder->runs(c), &basis);
       for (std::size_t i = first; i < out.size(); ++i) {
         if (auto p = s.at(from + std::int64_t(i - first) - origin)) {
           out[i].positions_mm[c] = *p;

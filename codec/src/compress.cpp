@@ -66,19 +66,9 @@ result<trajectory> decompress_stream(const encoded_stream& s, std::size_t frames
     for (std::uint32_t c = 0; c < d.channel_count; ++c) t.labels.push_back("M" + std::to_string(c));
   }
   t.resize(frames);
-  // Hermite segments: the basis of each (length, offset) pair is computed once, with
-  // hermite_basis_at (hermite_eval's own arithmetic, so the same bits), and reused by every
-  // segment of that length. Rows are built on first use, for lengths up to k_rows.
-  constexpr std::int64_t k_rows = 4096;
-  std::vector<std::vector<hermite_basis>> rows;
-  auto row_of = [&](std::int64_t dt) -> const hermite_basis* {
-    if (dt > k_rows) return nullptr;
-    if (rows.size() <= std::size_t(dt)) rows.resize(std::size_t(dt) + 1);
-    auto& r = rows[std::size_t(dt)];
-    if (r.empty())
-      for (std::int64_t o = 0; o < dt; ++o) r.push_back(hermite_basis_at(double(o), double(dt)));
-    return r.data();
-  };
+  // Hermite segments: the basis of each (length, offset) pair is computed once and reused by
+  // every segment of that length (hermite_basis_rows: hermite_eval's own arithmetic, same bits).
+  hermite_basis_rows rows(4096);
   const std::size_t stride = d.channel_count;  // t.index(f, c) = f * stride + c
   const auto nframes = std::int64_t(frames);
   for (std::size_t c = 0; c < d.channel_count; ++c) {
@@ -92,7 +82,7 @@ result<trajectory> decompress_stream(const encoded_stream& s, std::size_t frames
         const hermite_knot& a = k[i];
         const hermite_knot& b = k[i + 1];
         const std::int64_t f0 = std::max<std::int64_t>(a.frame, 0), f1 = std::min(b.frame, nframes);
-        const hermite_basis* row = M.empty() ? row_of(b.frame - a.frame) : nullptr;
+        const hermite_basis* row = M.empty() ? rows.row(b.frame - a.frame) : nullptr;
         for (std::int64_t f = f0; f < f1; ++f) {
           vec3 v;
           if (row) {

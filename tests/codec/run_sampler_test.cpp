@@ -37,17 +37,22 @@ TEST(RunSampler, WalkingTheRunsGivesTheDecodersSamplesBitForBit) {
         }
       }
       std::size_t valid = 0, runs = 0;
+      hermite_basis_rows rows(64);  // segments longer than 64 frames: computed, not looked up
       for (std::size_t c = 0; c < t->marker_count(); ++c) {
         runs += d->runs(c).size();
         run_sampler walk(d->runs(c));
+        run_sampler tabled(d->runs(c), &rows);  // the basis looked up: still the same bits
         // From before the first frame to after the last: nothing outside the runs either.
         for (std::int64_t f = -3; f < std::int64_t(t->frames) + 3; ++f) {
           const auto want = d->sample(c, f);
           const auto got = walk.at(f);
+          const auto tab = tabled.at(f);
           ASSERT_EQ(want.has_value(), got.has_value()) << "channel " << c << " frame " << f;
+          ASSERT_EQ(want.has_value(), tab.has_value()) << "channel " << c << " frame " << f;
           if (!want) continue;
           ++valid;
           ASSERT_TRUE(same_bits(*want, *got)) << "channel " << c << " frame " << f;
+          ASSERT_TRUE(same_bits(*want, *tab)) << "channel " << c << " frame " << f;
         }
       }
       EXPECT_GT(valid, t->frames);

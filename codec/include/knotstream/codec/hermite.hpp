@@ -6,6 +6,7 @@
 /// with -ffp-contract=off, and this code uses only +, -, *, / and no library calls).
 
 #include <cstdint>
+#include <vector>
 
 #include "knotstream/core/vec3.hpp"
 
@@ -44,6 +45,31 @@ inline hermite_basis hermite_basis_at(double offset, double dt) {
   const double s3 = s2 * s;
   return {2.0 * s3 - 3.0 * s2 + 1.0, (s3 - 2.0 * s2 + s) * dt, 3.0 * s2 - 2.0 * s3, (s3 - s2) * dt};
 }
+
+/// hermite_basis_at at every integer offset of segments up to `max_length` frames, one row per
+/// length, built on first use: a decoder evaluating many segments of the same lengths looks the
+/// basis up instead of dividing and multiplying it out per sample (the same bits by construction).
+/// A row of length d takes 32·d bytes; `max_length` bounds the whole table.
+class hermite_basis_rows {
+ public:
+  explicit hermite_basis_rows(std::int64_t max_length) : max_(max_length) {}
+  /// The basis at offsets 0 … dt − 1 of a dt-frame segment, or nullptr when dt is not in
+  /// [1, max_length]. Valid as long as the table: a row, once built, never moves.
+  [[nodiscard]] const hermite_basis* row(std::int64_t dt) {
+    if (dt < 1 || dt > max_) return nullptr;
+    if (rows_.size() <= std::size_t(dt)) rows_.resize(std::size_t(dt) + 1);
+    auto& r = rows_[std::size_t(dt)];
+    if (r.empty()) {
+      r.reserve(std::size_t(dt));
+      for (std::int64_t o = 0; o < dt; ++o) r.push_back(hermite_basis_at(double(o), double(dt)));
+    }
+    return r.data();
+  }
+
+ private:
+  std::int64_t max_;
+  std::vector<std::vector<hermite_basis>> rows_;
+};
 
 /// Position on the segment a→b at s = offset / (b.frame - a.frame), 0 <= s <= 1.
 /// Pure, deterministic; `offset` is frame time minus a.frame (exact for integer frames).
