@@ -21,8 +21,9 @@ struct sample_decoder::impl {
 
   [[nodiscard]] std::int64_t decoded_through() const { return decoder->decoded_through() + origin; }
   sample_decoder_stats stats;
-  // Basis rows for segments up to 512 frames (at most 4 MiB), shared by every channel's walk.
-  codec::hermite_basis_rows basis{512};
+  // Basis rows shared by every channel's walk, for segments up to 128 frames (at most 258 KiB;
+  // longer ones are computed).
+  codec::hermite_basis_rows basis{128};
 
   void emit_through(std::int64_t last, std::vector<decoded_frame>& out) {
     if (!decoder || !next) return;
