@@ -45,6 +45,7 @@ constexpr auto use_tuple = asio::as_tuple(asio::use_awaitable);
 constexpr std::uint32_t k_client_max_body = 65536;          // docs/protocol.md §3.3
 constexpr std::uint64_t k_control_queue_limit = 1u << 20;   // PONG/STATS a client has not read
 constexpr auto k_heartbeat_interval = std::chrono::seconds(1);
+constexpr std::uint64_t k_write_now_max_bytes = 64u << 10;  // a client further behind: the writer
 constexpr auto k_sweep_interval = std::chrono::milliseconds(200);
 constexpr auto k_closing_grace = std::chrono::seconds(2);
 constexpr std::int64_t k_max_frames_in_flight = 8192;       // device frames waiting for the loop
@@ -232,7 +233,9 @@ struct server::impl : std::enable_shared_from_this<server::impl> {
   }
 
   // ---- session ----------------------------------------------------------------------------
-  void publish() {
+  /// Log the records made (`arrival_ns`: the host time of the frame that made them, for the
+  /// processing histogram; 0: none) and hand them to every client waiting for records.
+  void publish(std::int64_t arrival_ns = 0) {
     // Most frames produce no record (a batch closes every max_latency): waking every writer then
     // would cost a coroutine resumption per client per frame for nothing (32 000/s at 1 kHz × 32).
     if (scratch.empty()) return;
@@ -243,6 +246,7 @@ struct server::impl : std::enable_shared_from_this<server::impl> {
     }
     counters.records += scratch.size();
     scratch.clear();
+    if (arrival_ns > 0) processing.add_ns(mono_ns() - arrival_ns);
     wake_all();
   }
 
@@ -283,9 +287,7 @@ struct server::impl : std::enable_shared_from_this<server::impl> {
     if (pipeline->counters().frames_dropped != before) {
       log->warn("device frames lost: {} so far", pipeline->counters().frames_dropped);
     }
-    const bool made_records = !scratch.empty();
-    publish();
-    if (made_records && f.host_time_ns > 0) processing.add_ns(mono_ns() - f.host_time_ns);
+    publish(f.host_time_ns);
   }
 
   void source_dropped(std::uint64_t b, std::uint64_t e, protocol::drop_reason reason) {
@@ -413,6 +415,11 @@ struct connection : std::enable_shared_from_this<connection> {
   std::uint64_t bytes_out = 0;
   std::uint64_t spool_records = 0;
   clock_type::time_point oldest_in_write{};  // logged_at of the first retained record being written
+  // What write_now could not write at once (the rest of records already begun on the wire): the
+  // writer sends it before anything else. carry_offset: bytes of carry[0] already written.
+  std::vector<shared_bytes> carry;
+  std::size_t carry_offset = 0;
+  std::vector<shared_bytes> now_hold;  // write_now's scratch
   protocol::stream_decoder decoder{protocol::decoder_options{true, k_client_max_body, false}};
 
   connection(server::impl& s, tcp::socket so, std::uint64_t i)
@@ -536,6 +543,45 @@ struct connection : std::enable_shared_from_this<connection> {
     }
   }
 
+  /// The fast path of a new record for a client that is waiting for one (subscribed, nothing
+  /// being written or queued): its records straight onto the socket, without waking the writer.
+  /// True when that wrote everything there was; false when the writer must take over (the
+  /// socket's buffer is full, or the client is behind or has something else to send), with what
+  /// was not written in `carry`. Never blocks (the socket is non-blocking) and never closes: a
+  /// failed write is left for the writer to meet and report.
+  bool write_now() {
+    if (st != state::subscribed || writing || !cursor || !control.empty() || !carry.empty()) return false;
+    if (cursor->lag_bytes(srv.retention) > k_write_now_max_bytes) return false;
+    now_hold.clear();
+    oldest_in_write = {};
+    std::uint64_t n = 0;
+    fill(now_hold, n);
+    if (now_hold.empty()) return true;
+    std::array<asio::const_buffer, 16> bufs;
+    const std::size_t nb = std::min(now_hold.size(), bufs.size());
+    for (std::size_t i = 0; i < nb; ++i) bufs[i] = asio::buffer(*now_hold[i]);
+    boost::system::error_code ec;
+    const std::size_t written = sock.write_some(std::span(bufs.data(), nb), ec);
+    const std::size_t w = ec ? 0 : written;
+    bytes_out += w;
+    srv.bytes_out_total += w;
+    if (w == n) {
+      last_write = clock_type::now();
+      if (oldest_in_write != clock_type::time_point{}) {
+        srv.delivery.add_ns(std::chrono::duration_cast<std::chrono::nanoseconds>(last_write - oldest_in_write).count());
+      }
+      return true;
+    }
+    // The rest goes to the writer, from the first buffer not wholly written.
+    std::size_t i = 0, left = w;
+    while (left >= now_hold[i]->size()) left -= now_hold[i++]->size();
+    carry.assign(std::make_move_iterator(now_hold.begin() + std::ptrdiff_t(i)),
+                 std::make_move_iterator(now_hold.end()));
+    carry_offset = left;
+    inflight = n - w;
+    return false;
+  }
+
   static asio::awaitable<void> writer(std::shared_ptr<connection> self) {
     auto& c = *self;
     std::vector<shared_bytes> hold;
@@ -543,22 +589,31 @@ struct connection : std::enable_shared_from_this<connection> {
     while (c.st != state::closed) {
       hold.clear();
       bufs.clear();
-      c.oldest_in_write = {};
       std::uint64_t n = 0;
-      while (!c.control.empty()) {
-        n += c.control.front()->size();
-        hold.push_back(std::move(c.control.front()));
-        c.control.pop_front();
+      std::size_t skip = 0;
+      if (!c.carry.empty()) {  // write_now's unwritten rest first: it continues a record
+        hold.swap(c.carry);
+        skip = c.carry_offset;
+        c.carry_offset = 0;
+        for (const auto& h : hold) n += h->size();
+        n -= skip;
+      } else {
+        c.oldest_in_write = {};
+        while (!c.control.empty()) {
+          n += c.control.front()->size();
+          hold.push_back(std::move(c.control.front()));
+          c.control.pop_front();
+        }
+        c.control_bytes = 0;
+        if (c.st == state::subscribed && c.cursor) c.fill(hold, n);
       }
-      c.control_bytes = 0;
-      if (c.st == state::subscribed && c.cursor) c.fill(hold, n);
       if (hold.empty()) {
         if (c.st == state::closing) break;
         c.wake.expires_at(clock_type::time_point::max());
         (void)co_await c.wake.async_wait(use_tuple);
         continue;
       }
-      for (const auto& h : hold) bufs.emplace_back(asio::buffer(*h));
+      for (const auto& h : hold) bufs.emplace_back(asio::buffer(*h) + (bufs.empty() ? skip : 0));
       c.writing = true;
       c.write_started = clock_type::now();
       c.inflight = n;
@@ -738,7 +793,7 @@ struct connection : std::enable_shared_from_this<connection> {
 
 void server::impl::wake_all() {
   for (auto& [id, c] : clients) {
-    if (c->st == connection::state::subscribed && !c->writing) c->wake.cancel();
+    if (c->st == connection::state::subscribed && !c->writing && !c->write_now()) c->wake.cancel();
   }
 }
 
@@ -758,6 +813,7 @@ asio::awaitable<void> server::impl::accept_loop(std::shared_ptr<impl> self) {
       const auto sndbuf = static_cast<int>(std::clamp<std::uint64_t>(self->cfg.delivery.client_queue_bytes, 16u << 10, 4u << 20));
       sock.set_option(asio::socket_base::send_buffer_size(sndbuf), e);
       sock.set_option(tcp::no_delay(true), e);
+      sock.non_blocking(true, e);  // connection::write_now writes without blocking
     }
     auto c = std::make_shared<connection>(*self, std::move(sock), self->next_client_id++);
     boost::system::error_code e2;
@@ -827,7 +883,7 @@ void server::impl::maybe_finish_shutdown() {
   bool drained = true;
   for (auto& [id, c] : clients) {
     if (c->st == connection::state::subscribed &&
-        (c->writing || !c->control.empty() || (c->cursor && c->cursor->next_seq() < retention.next_seq()))) {
+        (c->writing || !c->control.empty() || !c->carry.empty() || (c->cursor && c->cursor->next_seq() < retention.next_seq()))) {
       drained = false;
     }
   }

@@ -129,6 +129,44 @@ TEST(Server, TwoRecordersEachDecodeTheWholeSessionWithinTheBound) {
   EXPECT_EQ(session_bytes(ra), session_bytes(rb));
 }
 
+// The loop writes a waiting client's records straight onto its socket and leaves what the socket
+// did not take to the client's writer. A recorder reading slowly through a tiny receive buffer
+// (so that writes stop part-way through records, again and again) gets exactly the bytes of a
+// fast one: no record cut, lost or interleaved with another.
+TEST(Server, SlowRecorderBehindATinyBufferGetsTheSameBytesAsAFastOne) {
+  auto cfg = test_config();
+  cfg.delivery.client_queue_bytes = 16 << 10;  // the smallest send buffer the daemon sets
+  cfg.delivery.stall_timeout = 10s;
+  cfg.codec.error_bound_mm = 0.1;  // a session many times the buffers
+  cfg.codec.sync_interval = 50ms;
+  daemon_fixture d(cfg, {}, false);
+  test::test_client fast(d.port), slow(d.port);
+  fast.handshake();
+  slow.handshake();
+  ::setsockopt(slow.socket().native_handle(), SOL_SOCKET, SO_RCVBUF, std::array<int, 1>{4096}.data(), sizeof(int));
+  fast.send(protocol::subscribe{protocol::delivery::record, {}});
+  slow.send(protocol::subscribe{protocol::delivery::record, {}});
+  std::this_thread::sleep_for(50ms);  // both subscribed before the first frame
+  d.start();
+  auto rf = fast.read_session();
+  std::vector<protocol::record> rs;
+  const auto t0 = std::chrono::steady_clock::now();
+  while (std::chrono::steady_clock::now() - t0 < 20s) {
+    auto part = slow.read_session(4);
+    if (part.empty()) break;
+    rs.insert(rs.end(), part.begin(), part.end());
+    if (std::holds_alternative<protocol::end>(rs.back().body)) break;
+    std::this_thread::sleep_for(2ms);
+  }
+  ASSERT_FALSE(rs.empty());
+  ASSERT_TRUE(std::holds_alternative<protocol::end>(rs.back().body)) << d.logs();
+  const auto s = test::decode_session(rs);
+  ASSERT_TRUE(s.ended) << s.error;
+  EXPECT_EQ(s.end->frames_in, d.source_trajectory.frames);
+  EXPECT_EQ(session_bytes(rf), session_bytes(rs));
+  EXPECT_GT(session_bytes(rs).size(), std::size_t(48) << 10);  // more than the two buffers hold
+}
+
 TEST(Server, LateRecorderGetsTheWholeSessionFromRetention) {
   daemon_fixture d(test_config());
   // Wait for the replay to end, then join: everything is still retained (60 s).
