@@ -9,6 +9,16 @@ namespace knotstream::client {
 
 namespace proto = knotstream::protocol;
 
+namespace {
+/// The basis of segments up to 128 frames (258 KiB, longer ones are computed), built once and
+/// shared, read-only, by every decoder of the process: per decoder, 32 clients' tables would
+/// crowd each other out of the cache.
+const codec::hermite_basis_rows& shared_basis() {
+  static const codec::hermite_basis_rows rows(128, true);
+  return rows;
+}
+}  // namespace
+
 struct sample_decoder::impl {
   std::optional<codec::stream_decoder> decoder;
   std::vector<std::string> labels;
@@ -21,9 +31,6 @@ struct sample_decoder::impl {
 
   [[nodiscard]] std::int64_t decoded_through() const { return decoder->decoded_through() + origin; }
   sample_decoder_stats stats;
-  // Basis rows shared by every channel's walk, for segments up to 128 frames (at most 258 KiB;
-  // longer ones are computed).
-  codec::hermite_basis_rows basis{128};
 
   void emit_through(std::int64_t last, std::vector<decoded_frame>& out) {
     if (!decoder || !next) return;
@@ -41,7 +48,7 @@ struct sample_decoder::impl {
     }
     // Channel by channel, each walking its runs once (decoder->sample per sample, searched).
     for (std::size_t c = 0; c < channels; ++c) {
-      codec::run_sampler s(decoder->runs(c), &basis);
+      codec::run_sampler s(decoder->runs(c), &shared_basis());
       for (std::size_t i = first; i < out.size(); ++i) {
         if (auto p = s.at(from + std::int64_t(i - first) - origin)) {
           out[i].positions_mm[c] = *p;

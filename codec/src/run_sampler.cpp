@@ -27,7 +27,7 @@ std::optional<vec3> run_sampler::locate(std::int64_t t) {
   if (knot_ == k.size()) return k.back().position_mm;
   a_ = &k[knot_ - 1];
   b_ = &k[knot_];
-  row_ = basis_ != nullptr ? basis_->row(b_->frame - a_->frame) : nullptr;
+  row_ = basis_ != nullptr ? basis_->built_row(b_->frame - a_->frame) : nullptr;
   return at(t);
 }
 

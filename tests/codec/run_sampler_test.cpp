@@ -37,7 +37,7 @@ TEST(RunSampler, WalkingTheRunsGivesTheDecodersSamplesBitForBit) {
         }
       }
       std::size_t valid = 0, runs = 0;
-      hermite_basis_rows rows(64);  // segments longer than 64 frames: computed, not looked up
+      const hermite_basis_rows rows(64, true);  // longer segments: computed, not looked up
       for (std::size_t c = 0; c < t->marker_count(); ++c) {
         runs += d->runs(c).size();
         run_sampler walk(d->runs(c));

@@ -47,14 +47,19 @@ inline hermite_basis hermite_basis_at(double offset, double dt) {
 }
 
 /// hermite_basis_at at every integer offset of segments up to `max_length` frames, one row per
-/// length, built on first use: a decoder evaluating many segments of the same lengths looks the
-/// basis up instead of dividing and multiplying it out per sample (the same bits by construction).
-/// A row of length d takes 32·d bytes; `max_length` bounds the whole table.
+/// length: a decoder evaluating many segments of the same lengths looks the basis up instead of
+/// dividing and multiplying it out per sample (the same bits by construction). A row of length d
+/// takes 32·d bytes; `max_length` bounds the whole table. Built on first use (row), or all at
+/// construction (`build_all`), after which the table is only read (built_row) and may be shared
+/// between threads.
 class hermite_basis_rows {
  public:
-  explicit hermite_basis_rows(std::int64_t max_length) : max_(max_length) {}
-  /// The basis at offsets 0 … dt − 1 of a dt-frame segment, or nullptr when dt is not in
-  /// [1, max_length]. Valid as long as the table: a row, once built, never moves.
+  explicit hermite_basis_rows(std::int64_t max_length, bool build_all = false) : max_(max_length) {
+    if (build_all)
+      for (std::int64_t d = 1; d <= max_; ++d) (void)row(d);
+  }
+  /// The basis at offsets 0 … dt − 1 of a dt-frame segment, built if need be, or nullptr when dt
+  /// is not in [1, max_length]. Valid as long as the table: a row, once built, never moves.
   [[nodiscard]] const hermite_basis* row(std::int64_t dt) {
     if (dt < 1 || dt > max_) return nullptr;
     if (rows_.size() <= std::size_t(dt)) rows_.resize(std::size_t(dt) + 1);
@@ -64,6 +69,11 @@ class hermite_basis_rows {
       for (std::int64_t o = 0; o < dt; ++o) r.push_back(hermite_basis_at(double(o), double(dt)));
     }
     return r.data();
+  }
+  /// The row if it is built, else nullptr.
+  [[nodiscard]] const hermite_basis* built_row(std::int64_t dt) const {
+    if (dt < 1 || std::size_t(dt) >= rows_.size() || rows_[std::size_t(dt)].empty()) return nullptr;
+    return rows_[std::size_t(dt)].data();
   }
 
  private:

@@ -16,10 +16,10 @@
 namespace knotstream::codec {
 
 /// Not thread-safe; holds a view of the runs (valid while the decoder is not changed) and, if
-/// given, of a basis table shared by the samplers of one thread (the same samples, faster).
+/// given, of a basis table, only read (its built rows: the same samples, faster).
 class run_sampler {
  public:
-  explicit run_sampler(std::span<const decoded_run> runs, hermite_basis_rows* basis = nullptr)
+  explicit run_sampler(std::span<const decoded_run> runs, const hermite_basis_rows* basis = nullptr)
       : runs_(runs), basis_(basis) {}
   /// The sample at integer frame `t` (nullopt where no run covers it). Successive calls must not
   /// decrease t.
@@ -40,7 +40,7 @@ class run_sampler {
   std::optional<vec3> locate(std::int64_t t);
 
   std::span<const decoded_run> runs_;
-  hermite_basis_rows* basis_;
+  const hermite_basis_rows* basis_;
   std::size_t run_ = 0;   // the last run starting at or before the previous t
   std::size_t knot_ = 0;  // within it: the first knot after the previous t
   // The Hermite segment a_→b_ holding the previous t, and its basis row (nullptr: computed).
