@@ -4,7 +4,9 @@
 # labelled with the machine, the commit and the load, and prints one Markdown table row per run.
 #   bench/e2e/run_e2e.sh [-b BUILD_DIR] [-o OUT_DIR] [-d SECONDS] [SCENARIO...] [-- E2E_BENCH_ARGS...]
 # Defaults: build/release, BUILD_DIR/e2e-out, 20 s (stalled: 45 s, so that the stall is detected),
-# scenarios gait stress stalled.
+# scenarios gait stress stalled. First, 10 s of loopback_floor: this machine's own scheduling and
+# loopback latency in the stress scenario's shape, with no knotstream code (the floor under the
+# "to receipt" figures), into OUT_DIR/floor-STAMP.txt.
 set -euo pipefail
 repo=$(cd "$(dirname "$0")/../.." && pwd)
 build=$repo/build/release
@@ -18,7 +20,7 @@ while (($#)); do
     -o) out=$2; shift 2 ;;
     -d) duration=$2; shift 2 ;;
     --) shift; extra=("$@"); break ;;
-    -h|--help) sed -n '2,7p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,9p' "$0"; exit 0 ;;
     *) scenarios+=("$1"); shift ;;
   esac
 done
@@ -34,6 +36,14 @@ dirty=$(git -C "$repo" status --porcelain 2>/dev/null | grep -qv '^??' && echo "
 stamp=$(date -u +%Y%m%dT%H%M%SZ)
 echo "machine: $model, nproc $cpus; commit $commit$dirty; $(uptime)"
 echo
+floor=$build/bench/e2e/loopback_floor
+if [[ -x $floor ]]; then
+  mkdir -p "$out"
+  "$floor" --duration 10 >"$out/floor-$stamp.txt" 2>&1 || true
+  echo "platform floor (loopback_floor: 32 connections, 180 B to each every 10th 1 ms tick, no knotstream code):"
+  sed -n 's/^  /  /p' "$out/floor-$stamp.txt"
+  echo
+fi
 echo "| scenario | rate × markers × clients | hold p50 / p99 ms | proc+transport to decoded p50 / p99 / p99.9 / max ms | … to receipt p50 / p99 ms | daemon CPU % of a core | bench CPU % | daemon RSS MiB begin→end | wire B/s per client (ratio to float32) | frames dropped | records skipped | violations | load avg (1 min) |"
 echo "|---|---|---|---|---|---|---|---|---|---|---|---|---|"
 status=0
