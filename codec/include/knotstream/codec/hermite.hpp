@@ -61,22 +61,26 @@ class hermite_basis_rows {
   /// The basis at offsets 0 … dt − 1 of a dt-frame segment, built if need be, or nullptr when dt
   /// is not in [1, max_length]. Valid as long as the table: a row, once built, never moves.
   [[nodiscard]] const hermite_basis* row(std::int64_t dt) {
-    if (dt < 1 || dt > max_) return nullptr;
-    if (rows_.size() <= std::size_t(dt)) rows_.resize(std::size_t(dt) + 1);
-    auto& r = rows_[std::size_t(dt)];
-    if (r.empty()) {
-      r.reserve(std::size_t(dt));
-      for (std::int64_t o = 0; o < dt; ++o) r.push_back(hermite_basis_at(double(o), double(dt)));
-    }
-    return r.data();
+    if (const hermite_basis* r = built_row(dt)) return r;
+    return build(dt);
   }
   /// The row if it is built, else nullptr.
   [[nodiscard]] const hermite_basis* built_row(std::int64_t dt) const {
-    if (dt < 1 || std::size_t(dt) >= rows_.size() || rows_[std::size_t(dt)].empty()) return nullptr;
+    // Row 0 is never built, so dt < 1 (as an unsigned, huge) fails the size test or this one.
+    if (std::size_t(dt) >= rows_.size() || rows_[std::size_t(dt)].empty()) return nullptr;
     return rows_[std::size_t(dt)].data();
   }
 
  private:
+  [[gnu::noinline]] const hermite_basis* build(std::int64_t dt) {
+    if (dt < 1 || dt > max_) return nullptr;
+    if (rows_.size() <= std::size_t(dt)) rows_.resize(std::size_t(dt) + 1);
+    auto& r = rows_[std::size_t(dt)];
+    r.reserve(std::size_t(dt));
+    for (std::int64_t o = 0; o < dt; ++o) r.push_back(hermite_basis_at(double(o), double(dt)));
+    return r.data();
+  }
+
   std::int64_t max_;
   std::vector<std::vector<hermite_basis>> rows_;
 };
