@@ -31,7 +31,7 @@ target_link_libraries(e2e_tiles PUBLIC knotstream::core)
 add_executable(live_decode_count live_decode_count.cpp)
 knotstream_target_defaults(live_decode_count)
 target_link_libraries(live_decode_count PRIVATE
-  e2e_tiles knotstream::client_samples knotstream::session knotstream::formats)
+  e2e_tiles knotstream::client_samples knotstream::daemon knotstream::formats)
 target_compile_definitions(live_decode_count PRIVATE
   KNOTSTREAM_DEFAULT_CORPUS_DIR="${KNOTSTREAM_CORPUS_DIR}")
 

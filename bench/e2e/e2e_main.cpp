@@ -57,8 +57,7 @@ struct options {
   double window_s = 2.0;
   std::string knotstreamd = KNOTSTREAMD_DEFAULT_PATH;
   std::string corpus;
-  std::vector<std::string> sources = {"marche281.c3d", "Walking_Hybrid_2.c3d", "Sample_Jump2.c3d",
-                                      "SprintMotion.trc", "Vicon.c3d"};
+  std::vector<std::string> sources = default_tile_sources();
   std::string out;
   std::vector<std::string> labels;  // key=value, copied into the result (commit, machine notes)
   bool check = false;

@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "knotstream/client/sample_decoder.hpp"
+#include "knotstream/daemon/config.hpp"
 #include "knotstream/formats/load.hpp"
 #include "knotstream/protocol/stream_decoder.hpp"
 #include "knotstream/session/session_pipeline.hpp"
@@ -40,8 +41,7 @@ std::vector<protocol::record> stress_records(double seconds) {
   const char* env = std::getenv("KNOTSTREAM_CORPUS_DIR");
   const fs::path corpus = env ? fs::path(env) : fs::path(KNOTSTREAM_DEFAULT_CORPUS_DIR);
   std::vector<bench::tile_source> sources;
-  for (const char* name : {"marche281.c3d", "Walking_Hybrid_2.c3d", "Sample_Jump2.c3d",
-                           "SprintMotion.trc", "Vicon.c3d"}) {  // e2e_bench's default sources
+  for (const auto& name : bench::default_tile_sources()) {
     auto t = formats::load_recording(corpus / name);
     if (!t) throw std::runtime_error(t.err().describe());
     sources.push_back({fs::path(name).stem().string(), std::move(*t)});
@@ -53,9 +53,9 @@ std::vector<protocol::record> stress_records(double seconds) {
   const trajectory& t = tiled.recording;
   if (t.frames == 0) throw std::runtime_error("a source is shorter than the window");
 
-  session::pipeline_config pc;  // knotstreamd's defaults at 5 mm (batch_interval auto)
-  pc.error_bound_mm = 5.0;
-  pc.batch_max_samples = 2048;
+  daemon::codec_config cc;  // knotstreamd's defaults at 5 mm (batch_interval auto)
+  cc.error_bound_mm = 5.0;
+  const session::pipeline_config pc = daemon::pipeline_config_for(cc);
   session::source_identity id{t.labels, t.rate_hz, "replay", ""};
   auto p = session::session_pipeline::create(pc, id);
   if (!p) throw std::runtime_error(p.err().describe());

@@ -34,6 +34,14 @@ struct tile_channel {
   std::size_t copy = 0;    ///< 0: the original position; c: shifted by c × 1.5 m along y
 };
 
+/// The corpus files e2e_bench builds its recordings from, in channel order (docs/performance.md,
+/// "Marker data").
+inline const std::vector<std::string>& default_tile_sources() {
+  static const std::vector<std::string> names = {"marche281.c3d", "Walking_Hybrid_2.c3d",
+                                                 "Sample_Jump2.c3d", "SprintMotion.trc", "Vicon.c3d"};
+  return names;
+}
+
 /// Options of make_tiled_recording.
 struct tile_options {
   std::size_t markers = 50;

@@ -285,4 +285,14 @@ result<void> validate(const config& c) {
   return {};
 }
 
+session::pipeline_config pipeline_config_for(const codec_config& c) {
+  session::pipeline_config pc;
+  pc.error_bound_mm = c.error_bound_mm;
+  pc.max_latency = std::chrono::duration_cast<std::chrono::microseconds>(c.max_latency);
+  pc.sync_interval = c.sync_interval;
+  pc.batch_interval = std::chrono::duration_cast<std::chrono::microseconds>(c.batch_interval);
+  if (pc.batch_interval.count() == 0) pc.batch_max_samples = k_auto_batch_samples;
+  return pc;
+}
+
 }  // namespace knotstream::daemon

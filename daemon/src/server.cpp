@@ -255,12 +255,7 @@ struct server::impl : std::enable_shared_from_this<server::impl> {
     log->info("{}", source_state);
     if (stopping || session_ended) return;
     if (!pipeline) {
-      session::pipeline_config pc;
-      pc.error_bound_mm = cfg.codec.error_bound_mm;
-      pc.max_latency = std::chrono::duration_cast<std::chrono::microseconds>(cfg.codec.max_latency);
-      pc.sync_interval = cfg.codec.sync_interval;
-      pc.batch_interval = std::chrono::duration_cast<std::chrono::microseconds>(cfg.codec.batch_interval);
-      if (pc.batch_interval.count() == 0) pc.batch_max_samples = k_auto_batch_samples;
+      session::pipeline_config pc = pipeline_config_for(cfg.codec);
       pc.session = session;
       auto p = session::session_pipeline::create(pc, id);
       if (!p) {

@@ -65,6 +65,15 @@ client_queue_bytes = "512KiB"
   ASSERT_TRUE(a.ok()) << a.err().describe();
   EXPECT_EQ(a->codec.batch_interval, std::chrono::milliseconds(0));
   EXPECT_EQ(c->delivery.client_queue_bytes, 512u * 1024u);
+  // What the session pipeline is given: the interval as set; auto bounds the batch's samples.
+  const auto pc = pipeline_config_for(c->codec);
+  EXPECT_DOUBLE_EQ(pc.error_bound_mm, 5.0);
+  EXPECT_EQ(pc.max_latency, std::chrono::microseconds(20'000));
+  EXPECT_EQ(pc.batch_interval, std::chrono::microseconds(5'000));
+  EXPECT_EQ(pc.batch_max_samples, 0u);
+  const auto pa = pipeline_config_for(a->codec);
+  EXPECT_EQ(pa.batch_interval, std::chrono::microseconds(0));
+  EXPECT_EQ(pa.batch_max_samples, k_auto_batch_samples);
 }
 
 struct bad_case {

@@ -10,6 +10,7 @@
 #include <string_view>
 
 #include "knotstream/core/result.hpp"
+#include "knotstream/session/session_pipeline.hpp"
 
 namespace knotstream::daemon {
 
@@ -98,6 +99,10 @@ result<config> parse_config(std::string_view toml_text, std::string_view origin,
 
 /// Check cross-field rules (a replay source needs a path, ...). Errors name the key.
 result<void> validate(const config& c);
+
+/// The session pipeline's parameters for a codec configuration (batch_interval auto: at most
+/// k_auto_batch_samples per batch). The session id and first seq are the caller's.
+session::pipeline_config pipeline_config_for(const codec_config& c);
 
 /// Parse "1d50:6188" into vendor and product ids.
 result<std::pair<std::uint16_t, std::uint16_t>> parse_vid_pid(std::string_view text);
