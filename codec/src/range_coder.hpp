@@ -121,13 +121,11 @@ class rc_decoder {
     normalize();
   }
   [[gnu::always_inline]] void direct(unsigned& b) {
+    // A plain bit is a coin toss for the branch predictor: decide it without a branch.
     range_ >>= 1;
-    if (code_ >= range_) {
-      code_ -= range_;
-      b = 1;
-    } else {
-      b = 0;
-    }
+    const auto below = unsigned(std::uint64_t(std::int64_t(code_) - std::int64_t(range_)) >> 63);
+    b = below ^ 1u;
+    code_ -= range_ & (below - 1u);
     normalize();
   }
 
