@@ -4,9 +4,11 @@
 
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 
 #include "knotstream/codec/compress.hpp"
 #include "knotstream/codec/offline.hpp"
+#include "knotstream/codec/stream_decoder.hpp"
 #include "knotstream/formats/load.hpp"
 #include "knotstream/test/corpus.hpp"
 #include "reference_greedy.hpp"
@@ -145,4 +147,40 @@ TEST(CodecCorpus, OfflineKnotChoiceOnASmallRealTrajectoryMatchesTheReferences) {
   }
   // The same stretch at other bounds: the fast greedy equals the naive one.
   for (const double bound : {0.2, 0.5, 2.0, 5.0}) EXPECT_EQ(resample_run(s, bound), test::dense_reference_greedy(s, bound)) << bound;
+}
+
+// decompress_stream (segment walk, SSE2 x/y) and stream_decoder::sample (search per sample) are
+// the same reconstruction, bit for bit, on every real recording.
+TEST(CodecCorpus, DecompressStreamIsTheDecodersSampleBitForBit) {
+  KNOTSTREAM_REQUIRE_CORPUS();
+  for (const auto& path : distinct_recordings()) {
+    SCOPED_TRACE(path.filename());
+    auto t = formats::load_recording(path);
+    ASSERT_TRUE(t.ok()) << t.err().describe();
+    compress_options o;
+    o.config.error_bound_mm = 1.0;
+    auto s = compress_trajectory(*t, o);
+    ASSERT_TRUE(s.ok()) << s.err().describe();
+    auto d = decompress_stream(*s, t->frames, t->labels);
+    ASSERT_TRUE(d.ok()) << d.err().describe();
+    auto dec = stream_decoder::create(s->descriptor);
+    ASSERT_TRUE(dec.ok());
+    for (const auto& r : s->records) {
+      if (r.type != stream_record::kind::batch) continue;
+      ASSERT_TRUE(dec->decode_batch(r.bytes).ok());
+    }
+    std::size_t present = 0, differ = 0, validity = 0;
+    for (std::size_t f = 0; f < t->frames; ++f)
+      for (std::size_t m = 0; m < t->marker_count(); ++m) {
+        const auto want = dec->sample(m, std::int64_t(f));
+        const std::size_t i = d->index(f, m);
+        if ((d->valid[i] != 0) != want.has_value()) ++validity;
+        if (!want || !d->valid[i]) continue;
+        ++present;
+        if (std::memcmp(&d->positions_mm[i], &*want, sizeof(vec3)) != 0) ++differ;
+      }
+    EXPECT_GT(present, 0u);
+    EXPECT_EQ(validity, 0u);
+    EXPECT_EQ(differ, 0u);
+  }
 }
