@@ -2,10 +2,6 @@
 #include <algorithm>
 #include <cmath>
 
-#if defined(__SSE2__)
-#include <emmintrin.h>
-#endif
-
 #include "knotstream/codec/compress.hpp"
 #include "knotstream/codec/natural_spline.hpp"
 #include "knotstream/codec/stream_decoder.hpp"
@@ -51,44 +47,6 @@ std::size_t encoded_bytes(const encoded_stream& s) {
   return n;
 }
 
-namespace {
-
-/// Frames f0 … f1 − 1 of the Hermite segment a→b from its basis row, written at pos[f · stride]:
-/// hermite_combine's arithmetic, bit for bit (x and y in one SSE2 register, each lane the same
-/// products and sums in the same order; no fused multiply-add).
-void fill_segment(const hermite_knot& a, const hermite_knot& b, const hermite_basis* row, std::int64_t f0,
-                  std::int64_t f1, vec3* pos, std::uint8_t* val, std::size_t stride) {
-#if defined(__SSE2__)
-  const __m128d p0 = _mm_set_pd(a.position_mm.y, a.position_mm.x);
-  const __m128d m0 = _mm_set_pd(a.tangent_mm_per_frame.y, a.tangent_mm_per_frame.x);
-  const __m128d p1 = _mm_set_pd(b.position_mm.y, b.position_mm.x);
-  const __m128d m1 = _mm_set_pd(b.tangent_mm_per_frame.y, b.tangent_mm_per_frame.x);
-  const double p0z = a.position_mm.z, m0z = a.tangent_mm_per_frame.z;
-  const double p1z = b.position_mm.z, m1z = b.tangent_mm_per_frame.z;
-  const hermite_basis* h = row + (f0 - a.frame);
-  vec3* out = pos + std::size_t(f0) * stride;
-  std::uint8_t* ok = val + std::size_t(f0) * stride;
-  for (std::int64_t f = f0; f < f1; ++f, ++h, out += stride, ok += stride) {
-    const __m128d xy = _mm_add_pd(_mm_add_pd(_mm_add_pd(_mm_mul_pd(_mm_set1_pd(h->h00), p0),
-                                                        _mm_mul_pd(_mm_set1_pd(h->h10), m0)),
-                                             _mm_mul_pd(_mm_set1_pd(h->h01), p1)),
-                                  _mm_mul_pd(_mm_set1_pd(h->h11), m1));
-    _mm_storel_pd(&out->x, xy);
-    _mm_storeh_pd(&out->y, xy);
-    out->z = h->h00 * p0z + h->h10 * m0z + h->h01 * p1z + h->h11 * m1z;
-    *ok = 1;
-  }
-#else
-  for (std::int64_t f = f0; f < f1; ++f) {
-    const hermite_basis& h = row[f - a.frame];
-    pos[std::size_t(f) * stride] = hermite_combine(a, b, h.h00, h.h10, h.h01, h.h11);
-    val[std::size_t(f) * stride] = 1;
-  }
-#endif
-}
-
-}  // namespace
-
 result<trajectory> decompress_stream(const encoded_stream& s, std::size_t frames,
                                      const std::vector<std::string>& labels) {
   auto dec = stream_decoder::create(s.descriptor);
@@ -126,7 +84,7 @@ result<trajectory> decompress_stream(const encoded_stream& s, std::size_t frames
         const std::int64_t f0 = std::max<std::int64_t>(a.frame, 0), f1 = std::min(b.frame, nframes);
         const hermite_basis* row = M.empty() ? rows.row(b.frame - a.frame) : nullptr;
         if (row) {
-          fill_segment(a, b, row, f0, f1, pos, val, stride);
+          hermite_fill_segment(a, b, row, f0, f1, pos, val, stride);
           continue;
         }
         for (std::int64_t f = f0; f < f1; ++f) {

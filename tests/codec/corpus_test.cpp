@@ -4,14 +4,13 @@
 
 #include <cstdio>
 #include <cstdlib>
-#include <cstring>
 
 #include "knotstream/codec/compress.hpp"
 #include "knotstream/codec/offline.hpp"
-#include "knotstream/codec/stream_decoder.hpp"
 #include "knotstream/formats/load.hpp"
 #include "knotstream/test/corpus.hpp"
 #include "reference_greedy.hpp"
+#include "sample_agreement.hpp"
 
 using namespace knotstream;
 using namespace knotstream::codec;
@@ -161,26 +160,9 @@ TEST(CodecCorpus, DecompressStreamIsTheDecodersSampleBitForBit) {
     o.config.error_bound_mm = 1.0;
     auto s = compress_trajectory(*t, o);
     ASSERT_TRUE(s.ok()) << s.err().describe();
-    auto d = decompress_stream(*s, t->frames, t->labels);
-    ASSERT_TRUE(d.ok()) << d.err().describe();
-    auto dec = stream_decoder::create(s->descriptor);
-    ASSERT_TRUE(dec.ok());
-    for (const auto& r : s->records) {
-      if (r.type != stream_record::kind::batch) continue;
-      ASSERT_TRUE(dec->decode_batch(r.bytes).ok());
-    }
-    std::size_t present = 0, differ = 0, validity = 0;
-    for (std::size_t f = 0; f < t->frames; ++f)
-      for (std::size_t m = 0; m < t->marker_count(); ++m) {
-        const auto want = dec->sample(m, std::int64_t(f));
-        const std::size_t i = d->index(f, m);
-        if ((d->valid[i] != 0) != want.has_value()) ++validity;
-        if (!want || !d->valid[i]) continue;
-        ++present;
-        if (std::memcmp(&d->positions_mm[i], &*want, sizeof(vec3)) != 0) ++differ;
-      }
-    EXPECT_GT(present, 0u);
-    EXPECT_EQ(validity, 0u);
-    EXPECT_EQ(differ, 0u);
+    const auto r = test::compare_decompress_with_sample(*s, t->frames);
+    EXPECT_GT(r.present, 0u);
+    EXPECT_EQ(r.validity, 0u);
+    EXPECT_EQ(r.differ, 0u);
   }
 }

@@ -1,12 +1,12 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <cstring>
 #include <limits>
 #include <random>
 
 #include "knotstream/codec/compress.hpp"
 #include "knotstream/codec/stream_decoder.hpp"
+#include "sample_agreement.hpp"
 
 using namespace knotstream;
 using namespace knotstream::codec;
@@ -284,26 +284,10 @@ TEST(Stream, DecompressStreamIsTheDecodersSampleBitForBit) {
     for (double bound : {0.05, 2.0, 40.0}) {
       SCOPED_TRACE(testing::Message() << "seed " << seed << " bound " << bound);
       const auto s = encode(t, bound, 100'000);
-      auto d = decompress_stream(s, t.frames, t.labels);
-      ASSERT_TRUE(d.ok());
-      auto dec = stream_decoder::create(s.descriptor);
-      ASSERT_TRUE(dec.ok());
-      for (const auto& r : s.records) {
-        if (r.type != stream_record::kind::batch) continue;
-        ASSERT_TRUE(dec->decode_batch(r.bytes).ok());
-      }
-      std::size_t present = 0, differ = 0;
-      for (std::size_t f = 0; f < t.frames; ++f)
-        for (std::size_t m = 0; m < t.marker_count(); ++m) {
-          const auto want = dec->sample(m, std::int64_t(f));
-          const std::size_t i = d->index(f, m);
-          ASSERT_EQ(d->valid[i] != 0, want.has_value()) << "frame " << f << " marker " << m;
-          if (!want) continue;
-          ++present;
-          if (std::memcmp(&d->positions_mm[i], &*want, sizeof(vec3)) != 0) ++differ;
-        }
-      EXPECT_GT(present, t.frames * t.marker_count() / 2);
-      EXPECT_EQ(differ, 0u);
+      const auto r = test::compare_decompress_with_sample(s, t.frames);
+      EXPECT_GT(r.present, t.frames * t.marker_count() / 2);
+      EXPECT_EQ(r.validity, 0u);
+      EXPECT_EQ(r.differ, 0u);
     }
   }
 }

@@ -5,8 +5,13 @@
 /// bound, so both round identically (IEEE-754 double, no fused multiply-add: the project builds
 /// with -ffp-contract=off, and this code uses only +, -, *, / and no library calls).
 
+#include <cstddef>
 #include <cstdint>
 #include <vector>
+
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 #include "knotstream/core/vec3.hpp"
 
@@ -20,13 +25,17 @@ struct hermite_knot {
   vec3 tangent_mm_per_frame;  ///< dequantised tangent (derivative along frame time), mm/frame
 };
 
+/// One axis of the segment: h00·P₀ + h10·V₀ + h01·P₁ + h11·V₁, summed in this order.
+inline double hermite_axis(double h00, double h10, double h01, double h11, double p0, double m0, double p1,
+                           double m1) {
+  return h00 * p0 + h10 * m0 + h01 * p1 + h11 * m1;
+}
+
 /// The segment a→b from its four basis values (h00, h10, h01, h11 at some s, the tangent ones
-/// already scaled by the segment length): per axis h00·P₀ + h10·V₀ + h01·P₁ + h11·V₁, in this order.
+/// already scaled by the segment length): hermite_axis per axis.
 inline vec3 hermite_combine(const hermite_knot& a, const hermite_knot& b, double h00, double h10, double h01,
                             double h11) {
-  auto axis = [&](double p0, double m0, double p1, double m1) {
-    return h00 * p0 + h10 * m0 + h01 * p1 + h11 * m1;
-  };
+  auto axis = [&](double p0, double m0, double p1, double m1) { return hermite_axis(h00, h10, h01, h11, p0, m0, p1, m1); };
   return {axis(a.position_mm.x, a.tangent_mm_per_frame.x, b.position_mm.x, b.tangent_mm_per_frame.x),
           axis(a.position_mm.y, a.tangent_mm_per_frame.y, b.position_mm.y, b.tangent_mm_per_frame.y),
           axis(a.position_mm.z, a.tangent_mm_per_frame.z, b.position_mm.z, b.tangent_mm_per_frame.z)};
@@ -84,6 +93,40 @@ class hermite_basis_rows {
   std::int64_t max_;
   std::vector<std::vector<hermite_basis>> rows_;
 };
+
+/// Frames f0 … f1 − 1 of the segment a→b (a.frame <= f0, f1 <= b.frame) from its basis row,
+/// written at pos[f · stride] with valid[f · stride] = 1: hermite_combine's bits. With SSE2, x and y
+/// share a register, each lane doing hermite_axis's products and sums in its order (no FMA), and
+/// the knots stay in registers over the segment.
+inline void hermite_fill_segment(const hermite_knot& a, const hermite_knot& b, const hermite_basis* row,
+                                 std::int64_t f0, std::int64_t f1, vec3* pos, std::uint8_t* valid,
+                                 std::size_t stride) {
+  const hermite_basis* h = row + (f0 - a.frame);
+  vec3* out = pos + std::size_t(f0) * stride;
+  std::uint8_t* ok = valid + std::size_t(f0) * stride;
+#if defined(__SSE2__)
+  const __m128d p0 = _mm_set_pd(a.position_mm.y, a.position_mm.x);
+  const __m128d m0 = _mm_set_pd(a.tangent_mm_per_frame.y, a.tangent_mm_per_frame.x);
+  const __m128d p1 = _mm_set_pd(b.position_mm.y, b.position_mm.x);
+  const __m128d m1 = _mm_set_pd(b.tangent_mm_per_frame.y, b.tangent_mm_per_frame.x);
+  for (std::int64_t f = f0; f < f1; ++f, ++h, out += stride, ok += stride) {
+    const __m128d xy = _mm_add_pd(_mm_add_pd(_mm_add_pd(_mm_mul_pd(_mm_set1_pd(h->h00), p0),
+                                                        _mm_mul_pd(_mm_set1_pd(h->h10), m0)),
+                                             _mm_mul_pd(_mm_set1_pd(h->h01), p1)),
+                                  _mm_mul_pd(_mm_set1_pd(h->h11), m1));
+    _mm_storel_pd(&out->x, xy);
+    _mm_storeh_pd(&out->y, xy);
+    out->z = hermite_axis(h->h00, h->h10, h->h01, h->h11, a.position_mm.z, a.tangent_mm_per_frame.z,
+                          b.position_mm.z, b.tangent_mm_per_frame.z);
+    *ok = 1;
+  }
+#else
+  for (std::int64_t f = f0; f < f1; ++f, ++h, out += stride, ok += stride) {
+    *out = hermite_combine(a, b, h->h00, h->h10, h->h01, h->h11);
+    *ok = 1;
+  }
+#endif
+}
 
 /// Position on the segment a→b at s = offset / (b.frame - a.frame), 0 <= s <= 1.
 /// Pure, deterministic; `offset` is frame time minus a.frame (exact for integer frames).
