@@ -12,6 +12,7 @@ namespace knotstream::codec {
 struct stream_decoder::impl {
   codec_descriptor d;
   double qp = 0, qv = 0;
+  detail::round_divider divisor{1};
   std::vector<detail::channel_state> st;
   std::vector<std::vector<decoded_run>> runs;
   detail::models models;
@@ -47,6 +48,7 @@ result<stream_decoder> stream_decoder::create(const codec_descriptor& d) {
   p->d = d;
   p->qp = d.position_step_mm;
   p->qv = d.tangent_step();
+  p->divisor = detail::round_divider(d.tangent_divisor);
   p->st.resize(d.channel_count);
   p->runs.resize(d.channel_count);
   return stream_decoder(std::move(p));
@@ -177,7 +179,7 @@ result<std::uint32_t> stream_decoder::decode_batch(std::span<const std::uint8_t>
   std::uint32_t knots = 0;
   for (std::size_t c = 0; c < m.st.size(); ++c) {
     m.evs.clear();
-    if (!detail::code_channel(rc, m.models, m.st[c], first, last, m.d.tangent_divisor, m.evs, max_events))
+    if (!detail::code_channel(rc, m.models, m.st[c], first, last, m.divisor, m.evs, max_events))
       return make_error("batch: malformed events for channel " + std::to_string(c), pos);
     auto& rs = m.runs[c];
     for (const auto& e : m.evs) {

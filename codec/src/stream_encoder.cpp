@@ -91,7 +91,8 @@ struct stream_encoder::impl {
   std::vector<lsq_sums> lsq_tab;  // [d], d <= basis_cap
   const basis& basis_of(std::int64_t k, std::int64_t d) const { return basis_tab[std::size_t(d * (d + 1) / 2 + k)]; }
   basis basis_get(std::int64_t k, std::int64_t d) const { return d <= basis_cap ? basis_of(k, d) : basis_at(k, d); }
-  std::int64_t divisor = 1, latency = 0, batch_len = 1, tangent_reach = 4;
+  detail::round_divider divisor{1};
+  std::int64_t latency = 0, batch_len = 1, tangent_reach = 4;
   std::vector<channel> ch;
   detail::models models;
   bool reset_next = false;
@@ -630,7 +631,7 @@ result<stream_encoder> stream_encoder::create(const encoder_config& cfg) {
     for (std::int64_t k = 1; k <= dd; ++k) p->lsq_tab[std::size_t(dd)].add(p->basis_of(k, dd));
   p->qp = d.position_step_mm;
   p->qv = d.tangent_step();
-  p->divisor = d.tangent_divisor;
+  p->divisor = detail::round_divider(d.tangent_divisor);
   p->tangent_reach = std::clamp<std::int64_t>(std::llround(k_tangent_reach_per_latency * double(p->latency)), 2, 16);
   p->make_tangent_weights();
   p->ch.resize(cfg.channel_count);

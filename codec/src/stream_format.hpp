@@ -58,15 +58,41 @@ struct models {
 
 /// |x|, saturated: INT64_MIN (a hostile varint can decode to it) maps to INT64_MAX instead of
 /// overflowing, so every range check that uses it stays defined.
+/// Branch-free: residual signs are coin tosses for the branch predictor.
 inline std::int64_t abs64(std::int64_t x) {
-  if (x >= 0) return x;
-  return x == std::numeric_limits<std::int64_t>::min() ? std::numeric_limits<std::int64_t>::max() : -x;
+  const auto s = std::uint64_t(x >> 63);
+  const std::uint64_t a = (std::uint64_t(x) ^ s) - s;
+  const auto top = std::uint64_t(std::numeric_limits<std::int64_t>::max());
+  return std::int64_t(a < top ? a : top);
 }
 
 /// Round-half-away-from-zero of a / d, d > 0.
 inline std::int64_t div_round(std::int64_t a, std::int64_t d) {
   return a >= 0 ? (a + d / 2) / d : -((-a + d / 2) / d);
 }
+
+/// div_round by a divisor fixed for the stream (the tangent divisor, 1..65536), by multiplying
+/// with ceil(2^64 / d) where that is exact: for n = |a| + d/2 < 2^48 the product's error is below
+/// n / 2^64 < 1/d, less than the distance from n/d to the next integer, so the floor is right.
+class round_divider {
+  __extension__ using u128 = unsigned __int128;  // GCC and Clang, x86-64 and ARM64
+
+ public:
+  explicit round_divider(std::int64_t d)
+      : d_(d), magic_(d > 1 ? ~std::uint64_t(0) / std::uint64_t(d) + 1 : 0) {}
+  [[gnu::always_inline]] std::int64_t operator()(std::int64_t a) const {
+    if (d_ == 1) return a;
+    const std::uint64_t n = std::uint64_t(abs64(a)) + std::uint64_t(d_ / 2);
+    if (n >= (std::uint64_t(1) << 48)) [[unlikely]] return div_round(a, d_);
+    const auto q = std::int64_t(u128(n) * magic_ >> 64);
+    return a >= 0 ? q : -q;
+  }
+  [[nodiscard]] std::int64_t divisor() const { return d_; }
+
+ private:
+  std::int64_t d_;
+  std::uint64_t magic_;
+};
 
 /// The knot the decoder reconstructs from grid values.
 inline hermite_knot dequantise(std::int64_t frame, const std::array<std::int64_t, 3>& p,
@@ -77,13 +103,13 @@ inline hermite_knot dequantise(std::int64_t frame, const std::array<std::int64_t
 }
 
 /// Predicted end-knot grid values of a segment of `dt` frames from the channel state.
-inline void predict(const channel_state& st, std::int64_t dt, std::int64_t divisor,
+inline void predict(const channel_state& st, std::int64_t dt, const round_divider& divisor,
                     std::array<std::int64_t, 3>& p, std::array<std::int64_t, 3>& v) {
   // Linear: the last knot's tangent carried over dt. Measured better than extrapolating the
   // acceleration from the last two tangents (docs/resampling.md).
   for (int a = 0; a < 3; ++a) {
     v[a] = st.v[a];
-    p[a] = st.p[a] + div_round(st.v[a] * dt, divisor);
+    p[a] = st.p[a] + divisor(st.v[a] * dt);
   }
 }
 
@@ -96,8 +122,8 @@ inline std::uint8_t activity(const std::array<std::int64_t, 3>& r) {
 
 // The grammar of one channel's events of a batch (code_channel below).
 template <class RC>
-bool code_channel_body(RC& rc, models& m, channel_state& st, std::int64_t batch_first,
-                       std::int64_t batch_last, std::int64_t divisor, std::vector<event>& evs,
+[[gnu::always_inline]] inline bool code_channel_body(RC& rc, models& m, channel_state& st, std::int64_t batch_first,
+                       std::int64_t batch_last, const round_divider& divisor, std::vector<event>& evs,
                        std::size_t max_events) {
   std::size_t i = 0;
   for (;; ++i) {
@@ -208,7 +234,7 @@ bool code_channel_body(RC& rc, models& m, channel_state& st, std::int64_t batch_
 /// local copy of the range decoder (its state stays in registers) and writes it back.
 template <class RC>
 bool code_channel(RC& rc, models& m, channel_state& st, std::int64_t batch_first,
-                  std::int64_t batch_last, std::int64_t divisor, std::vector<event>& evs,
+                  std::int64_t batch_last, const round_divider& divisor, std::vector<event>& evs,
                   std::size_t max_events) {
   if constexpr (RC::encoding) {
     return code_channel_body(rc, m, st, batch_first, batch_last, divisor, evs, max_events);
