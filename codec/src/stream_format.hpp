@@ -57,8 +57,8 @@ struct models {
 };
 
 /// |x|, saturated: INT64_MIN (a hostile varint can decode to it) maps to INT64_MAX instead of
-/// overflowing, so every range check that uses it stays defined.
-/// Branch-free: residual signs are coin tosses for the branch predictor.
+/// overflowing, so every range check that uses it stays defined. Branch-free: a residual's sign is
+/// a coin toss for the branch predictor.
 inline std::int64_t abs64(std::int64_t x) {
   const auto s = std::uint64_t(x >> 63);
   const std::uint64_t a = (std::uint64_t(x) ^ s) - s;
@@ -87,7 +87,6 @@ class round_divider {
     const auto q = std::int64_t(u128(n) * magic_ >> 64);
     return a >= 0 ? q : -q;
   }
-  [[nodiscard]] std::int64_t divisor() const { return d_; }
 
  private:
   std::int64_t d_;
@@ -120,11 +119,14 @@ inline std::uint8_t activity(const std::array<std::int64_t, 3>& r) {
   return std::uint8_t(bits < k_activity_classes - 1 ? bits : k_activity_classes - 1);
 }
 
-// The grammar of one channel's events of a batch (code_channel below).
+// The grammar of one channel's events of a batch (code_channel below). Always inlined into
+// code_channel: a separate function would take the decoder's local copy by reference and keep its
+// state in memory.
 template <class RC>
-[[gnu::always_inline]] inline bool code_channel_body(RC& rc, models& m, channel_state& st, std::int64_t batch_first,
-                       std::int64_t batch_last, const round_divider& divisor, std::vector<event>& evs,
-                       std::size_t max_events) {
+[[gnu::always_inline]] inline bool code_channel_body(RC& rc, models& m, channel_state& st,
+                                                     std::int64_t batch_first, std::int64_t batch_last,
+                                                     const round_divider& divisor, std::vector<event>& evs,
+                                                     std::size_t max_events) {
   std::size_t i = 0;
   for (;; ++i) {
     unsigned has = RC::encoding ? unsigned(i < evs.size()) : 0u;

@@ -24,8 +24,9 @@ TEST(FormatInternals, Abs64SaturatesAndIsExact) {
   EXPECT_EQ(abs64(lo), hi);
 }
 
-// Every divisor the descriptor allows, dividends on both sides of the 2^48 switch to division,
-// exact ties (k·d ± d/2), and the largest |v·dt| the grammar can form (2^40 · 2^20).
+// Divisors 1..300, powers of two and their neighbours up to 65536 (the descriptor's limit) and 200
+// random ones; dividends from 0 to 3d, on both sides of the 2^48 switch to division, exact ties
+// (k·d ± d/2), up to 2^60 (the largest |v·dt| the grammar forms is 2^40 · 2^20), and random.
 TEST(FormatInternals, RoundDividerEqualsDivRound) {
   std::mt19937_64 rng(12345);
   std::vector<std::int64_t> divisors;
@@ -35,7 +36,6 @@ TEST(FormatInternals, RoundDividerEqualsDivRound) {
   std::size_t checked = 0;
   for (const std::int64_t d : divisors) {
     const round_divider div(d);
-    ASSERT_EQ(div.divisor(), d);
     auto check = [&](std::int64_t a) {
       for (const std::int64_t x : {a, -a}) {
         ASSERT_EQ(div(x), div_round(x, d)) << "a = " << x << ", d = " << d;
