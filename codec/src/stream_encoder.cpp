@@ -607,8 +607,13 @@ result<stream_encoder> stream_encoder::create(const encoder_config& cfg) {
   codec_descriptor& d = p->d;
   d.error_bound_mm = cfg.error_bound_mm;
   d.position_step_mm = cfg.error_bound_mm * k_position_step_factor;
+  // Latency frames, but at most the frames of k_tangent_divisor_window_s (in double first: the
+  // rate may be huge; the latency is at most 65535 frames).
+  const double window_frames = std::floor(k_tangent_divisor_window_s * cfg.rate_hz + 1e-9);
+  const auto divisor_frames = std::clamp<std::int64_t>(
+      std::int64_t(std::min(double(p->latency), window_frames)), 1, k_tangent_divisor_latency_cap);
   d.tangent_divisor = std::uint32_t(std::clamp<std::int64_t>(
-      std::int64_t(std::llround(k_tangent_divisor_per_frame * double(std::clamp<std::int64_t>(p->latency, 1, k_tangent_divisor_latency_cap)))), 1, 65536));
+      std::int64_t(std::llround(k_tangent_divisor_per_frame * double(divisor_frames))), 1, 65536));
   d.rate_hz = cfg.rate_hz;
   d.channel_count = cfg.channel_count;
   d.max_latency_frames = std::uint32_t(p->latency);
@@ -632,7 +637,8 @@ result<stream_encoder> stream_encoder::create(const encoder_config& cfg) {
   p->qp = d.position_step_mm;
   p->qv = d.tangent_step();
   p->divisor = detail::round_divider(d.tangent_divisor);
-  p->tangent_reach = std::clamp<std::int64_t>(std::llround(k_tangent_reach_per_latency * double(p->latency)), 2, 16);
+  p->tangent_reach = std::clamp<std::int64_t>(
+      std::llround(std::min(k_tangent_reach_per_latency * double(p->latency), k_tangent_reach_s * cfg.rate_hz)), 2, 16);
   p->make_tangent_weights();
   p->ch.resize(cfg.channel_count);
   return stream_encoder(std::move(p));

@@ -11,10 +11,21 @@ namespace knotstream::codec {
 inline constexpr double k_position_step_factor = 1.1;  // 2/√3 = 1.1547
 /// Tangent grid: position step / (factor × latency frames).
 inline constexpr double k_tangent_divisor_per_frame = 0.25;
-/// ... counting at most this many latency frames (long windows: 500 ms measured better capped).
+/// ... counting at most this many latency frames (long windows: 500 ms measured better capped)
 inline constexpr std::int64_t k_tangent_divisor_latency_cap = 24;
-/// Half-width of the local quadratic fit that estimates a knot's tangent, per latency frame.
+/// ... and at most the frames of this many seconds: the grid follows the time scale of the motion,
+/// not the window. 500 ms, 0.1/0.5/1/2 cm: 20.56/55.93/80.93/117.06x with latency frames alone,
+/// 21.49/57.92/82.60/117.71x (100 ms: 22.04/57.97/81.84/115.82x; 200 ms: 21.09/57.34/82.59/118.48x).
+/// At latencies up to 100 ms it does not act.
+inline constexpr double k_tangent_divisor_window_s = 0.150;
+/// Half-width of the local quadratic fit that estimates a knot's tangent, per latency frame ...
 inline constexpr double k_tangent_reach_per_latency = 0.5;
+/// ... and at most the frames of this many seconds (the 100 ms value; below 100 ms it does not
+/// act). Without it the fit at 500 ms spanned ±250 ms, far smoother than the motion: 500 ms gave
+/// 16.34/47.13/71.75/107.37x, below 100 ms's 22.37/55.34/76.34/105.14x at 0.1–1 cm; with it
+/// 20.56/55.93/80.93/117.06x. (40 ms: 100 ms 22.68/55.44/76.66/105.44x, by −8 % to +5 % per file;
+/// not taken, so that the default latency's streams stay as they were tuned.)
+inline constexpr double k_tangent_reach_s = 0.050;
 /// Offline and sync file formats: knot value grid step as a fraction of the bound. Below 2/√3, so a
 /// knot's own rounding stays within the bound and the greedy always terminates. Measured (offline,
 /// 22 recordings, byte ratio at 0.1/0.5/1/2 cm): 0.35: 23.2/57.6/81.4/111.8; 0.5 (the issue's

@@ -33,12 +33,13 @@ TEST(CodecCorpus, ErrorBoundHoldsOnEveryRecordingBoundAndLatency) {
   const auto files = distinct_recordings();
   ASSERT_EQ(files.size(), 22u);
   for (const double cm : {0.1, 0.5, 1.0, 2.0}) {
-    double raw = 0, bytes = 0;
+    double raw = 0, bytes = 0, bytes_500 = 0;
     for (const auto& path : files) {
       auto t = formats::load_recording(path);
       ASSERT_TRUE(t.ok()) << t.err().describe();
       const std::int64_t one_frame_us = std::int64_t(std::ceil(1e6 / t->rate_hz));
-      for (const std::int64_t lat : {one_frame_us, std::int64_t(20'000), std::int64_t(100'000)}) {
+      for (const std::int64_t lat :
+           {one_frame_us, std::int64_t(20'000), std::int64_t(100'000), std::int64_t(500'000)}) {
         SCOPED_TRACE(testing::Message() << path.filename() << " " << cm << " cm, latency " << lat << " us");
         compress_options o;
         o.config.error_bound_mm = cm * 10;
@@ -57,9 +58,16 @@ TEST(CodecCorpus, ErrorBoundHoldsOnEveryRecordingBoundAndLatency) {
           raw += double(t->frames * t->marker_count() * 12);
           bytes += double(encoded_bytes(*s));
         }
+        if (lat == 500'000) bytes_500 += double(encoded_bytes(*s));
       }
     }
-    std::printf("[ codec ] %.1f cm, 100 ms: aggregate byte ratio %.2fx\n", cm, raw / bytes);
+    std::printf("[ codec ] %.1f cm: aggregate byte ratio %.2fx at 100 ms, %.2fx at 500 ms\n", cm, raw / bytes,
+                raw / bytes_500);
+    // A longer window must not cost bytes (the tangent fit and grid once grew with it: 500 ms was
+    // 15 % below 100 ms at 0.5 cm). At 0.1 cm it still does, by 4 % (docs/resampling.md).
+    if (cm >= 0.5) {
+      EXPECT_LE(bytes_500, bytes) << cm << " cm";
+    }
   }
 }
 
