@@ -43,6 +43,8 @@ class rc_encoder {
     }
     if (range_ < k_top) [[unlikely]] normalize();
   }
+  /// A modelled bit that only feeds arithmetic, never control flow (see rc_decoder::data_bit).
+  [[gnu::always_inline]] void data_bit(bit_model& m, unsigned& b) { bit(m, b); }
   [[gnu::always_inline]] void direct(unsigned& b) {
     range_ >>= 1;
     if (b) low_ += range_;
@@ -120,6 +122,21 @@ class rc_decoder {
     }
     normalize();
   }
+  /// bit() without a branch on the decoded value, for bits that only feed arithmetic (signs,
+  /// mantissa bits): they are coin tosses for the branch predictor, and nothing downstream
+  /// branches on them. Same arithmetic as bit(), so the same stream.
+  [[gnu::always_inline]] void data_bit(bit_model& m, unsigned& b) {
+    const std::uint32_t bound = (range_ >> k_prob_bits) * m.p;
+    const auto one = std::uint32_t(code_ >= bound);
+    const std::uint32_t mask = 0u - one;
+    const std::uint32_t p = m.p;
+    const std::uint32_t up = p + ((k_prob_one - p) >> k_adapt_shift), down = p - (p >> k_adapt_shift);
+    code_ -= bound & mask;
+    range_ = bound ^ ((bound ^ (range_ - bound)) & mask);
+    m.p = std::uint16_t(up ^ ((up ^ down) & mask));
+    b = one;
+    normalize();
+  }
   [[gnu::always_inline]] void direct(unsigned& b) {
     // A plain bit is a coin toss for the branch predictor: decide it without a branch.
     range_ >>= 1;
@@ -187,9 +204,9 @@ template <class RC>
     const unsigned shift = cls - 1 - i;
     unsigned b = RC::encoding ? unsigned((w >> shift) & 1u) : 0u;
     if (i == 0) {
-      rc.bit(m.lead[ctx_row][0], b);
+      rc.data_bit(m.lead[ctx_row][0], b);
     } else if (i == 1) {
-      rc.bit(m.lead[ctx_row][1 + unsigned(acc & 1u)], b);
+      rc.data_bit(m.lead[ctx_row][1 + unsigned(acc & 1u)], b);
     } else {
       rc.direct(b);
     }
@@ -215,7 +232,7 @@ template <class RC>
     return;
   }
   unsigned neg = RC::encoding ? unsigned(v < 0) : 0u;
-  rc.bit(m.sign, neg);
+  rc.data_bit(m.sign, neg);
   std::uint64_t mag = 0;
   if constexpr (RC::encoding) mag = (v < 0 ? std::uint64_t(0) - std::uint64_t(v) : std::uint64_t(v)) - 1;
   code_uint(rc, m.magnitude, mag);
