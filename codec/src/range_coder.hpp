@@ -222,24 +222,35 @@ struct int_model {
   bit_model sign{};
   uint_model magnitude{};
 };
+/// The zero flags and sign of an int_model alone, for contexts that choose them apart from the
+/// magnitude model.
+struct int_flags_model {
+  std::array<bit_model, 4> zero{};
+  bit_model sign{};
+};
 
 template <class RC>
-[[gnu::always_inline]] inline void code_int(RC& rc, int_model& m, unsigned zero_ctx, std::int64_t& v) {
+[[gnu::always_inline]] inline void code_int(RC& rc, std::array<bit_model, 4>& zero, bit_model& sign,
+                                            uint_model& magnitude, unsigned zero_ctx, std::int64_t& v) {
   unsigned nz = RC::encoding ? unsigned(v != 0) : 0u;
-  rc.bit(m.zero[zero_ctx & 3u], nz);
+  rc.bit(zero[zero_ctx & 3u], nz);
   if (!nz) {
     if constexpr (!RC::encoding) v = 0;
     return;
   }
   unsigned neg = RC::encoding ? unsigned(v < 0) : 0u;
-  rc.data_bit(m.sign, neg);
+  rc.data_bit(sign, neg);
   std::uint64_t mag = 0;
   if constexpr (RC::encoding) mag = (v < 0 ? std::uint64_t(0) - std::uint64_t(v) : std::uint64_t(v)) - 1;
-  code_uint(rc, m.magnitude, mag);
+  code_uint(rc, magnitude, mag);
   if constexpr (!RC::encoding) {
     const std::uint64_t full = mag + 1;
     v = neg ? -std::int64_t(full & 0x7FFFFFFFFFFFFFFFull) : std::int64_t(full & 0x7FFFFFFFFFFFFFFFull);
   }
+}
+template <class RC>
+[[gnu::always_inline]] inline void code_int(RC& rc, int_model& m, unsigned zero_ctx, std::int64_t& v) {
+  code_int(rc, m.zero, m.sign, m.magnitude, zero_ctx, v);
 }
 
 // Plain (not entropy-coded) LEB128 varints, for headers and sync points.

@@ -13,6 +13,7 @@ struct stream_decoder::impl {
   codec_descriptor d;
   double qp = 0, qv = 0;
   detail::round_divider divisor{1};
+  detail::grammar_options grammar;
   std::vector<detail::channel_state> st;
   std::vector<std::vector<decoded_run>> runs;
   detail::models models;
@@ -49,6 +50,7 @@ result<stream_decoder> stream_decoder::create(const codec_descriptor& d) {
   p->qp = d.position_step_mm;
   p->qv = d.tangent_step();
   p->divisor = detail::round_divider(d.tangent_divisor);
+  p->grammar = detail::grammar_options::of(d.version);
   p->st.resize(d.channel_count);
   p->runs.resize(d.channel_count);
   return stream_decoder(std::move(p));
@@ -60,7 +62,7 @@ result<void> stream_decoder::apply_sync(std::span<const std::uint8_t> in) {
   impl& m = *impl_;
   if (is_natural(m.d.kind)) return make_error("sync point: offline kinds have none", 0);
   std::size_t pos = 0;
-  if (in.empty() || in[0] != k_codec_version) return make_error("sync point: unsupported version", 0);
+  if (in.empty() || in[0] != m.d.version) return make_error("sync point: version differs from the descriptor's", 0);
   pos = 1;
   std::uint64_t next = 0, count = 0;
   if (!detail::get_varint(in, pos, next) || next > (std::uint64_t(1) << 53))
@@ -179,7 +181,7 @@ result<std::uint32_t> stream_decoder::decode_batch(std::span<const std::uint8_t>
   std::uint32_t knots = 0;
   for (std::size_t c = 0; c < m.st.size(); ++c) {
     m.evs.clear();
-    if (!detail::code_channel(rc, m.models, m.st[c], first, last, m.divisor, m.evs, max_events))
+    if (!detail::code_channel(rc, m.models, m.grammar, m.st[c], first, last, m.divisor, m.evs, max_events))
       return make_error("batch: malformed events for channel " + std::to_string(c), pos);
     auto& rs = m.runs[c];
     for (const auto& e : m.evs) {

@@ -92,6 +92,7 @@ struct stream_encoder::impl {
   const basis& basis_of(std::int64_t k, std::int64_t d) const { return basis_tab[std::size_t(d * (d + 1) / 2 + k)]; }
   basis basis_get(std::int64_t k, std::int64_t d) const { return d <= basis_cap ? basis_of(k, d) : basis_at(k, d); }
   detail::round_divider divisor{1};
+  detail::grammar_options grammar;
   std::int64_t latency = 0, batch_len = 1, tangent_reach = 4;
   std::vector<channel> ch;
   detail::models models;
@@ -575,7 +576,7 @@ struct stream_encoder::impl {
     detail::rc_encoder rc(pl);
     rc.set_start(pl.size());
     for (auto& c : ch) {
-      detail::code_channel(rc, models, c.coded, batch_first, now, divisor, c.events, c.events.size());
+      detail::code_channel(rc, models, grammar, c.coded, batch_first, now, divisor, c.events, c.events.size());
       c.events.clear();
     }
     rc.finish();
@@ -605,6 +606,7 @@ result<stream_encoder> stream_encoder::create(const encoder_config& cfg) {
   b = std::clamp<std::int64_t>(b, 1, std::max<std::int64_t>(1, p->latency));
   p->batch_len = b;
   codec_descriptor& d = p->d;
+  d.version = cfg.codec_version;
   d.error_bound_mm = cfg.error_bound_mm;
   d.position_step_mm = cfg.error_bound_mm * k_position_step_factor;
   // Latency frames, but at most the frames of k_tangent_divisor_window_s (in double first: the
@@ -637,6 +639,7 @@ result<stream_encoder> stream_encoder::create(const encoder_config& cfg) {
   p->qp = d.position_step_mm;
   p->qv = d.tangent_step();
   p->divisor = detail::round_divider(d.tangent_divisor);
+  p->grammar = detail::grammar_options::of(d.version);
   p->tangent_reach = std::clamp<std::int64_t>(
       std::llround(std::min(k_tangent_reach_per_latency * double(p->latency), k_tangent_reach_s * cfg.rate_hz)), 2, 16);
   p->make_tangent_weights();
@@ -710,7 +713,7 @@ void stream_encoder::finish(std::vector<batch>& out) {
 std::vector<std::uint8_t> stream_encoder::sync_state() {
   impl& m = *impl_;
   std::vector<std::uint8_t> out;
-  out.push_back(k_codec_version);
+  out.push_back(m.d.version);
   detail::put_varint(out, std::uint64_t(m.decoder_expected));
   detail::put_varint(out, m.ch.size());
   for (auto& c : m.ch) detail::write_channel_state(out, c.coded, m.decoder_expected);

@@ -22,6 +22,15 @@ inline constexpr std::int64_t k_decoder_tangent_limit = std::int64_t(1) << 40;
 inline constexpr std::int64_t k_max_residual = std::int64_t(1) << 61;
 inline constexpr std::int64_t k_max_dt = std::int64_t(1) << 20;
 inline constexpr unsigned k_activity_classes = 8;
+/// Classes of a knot's position residual on an axis, the context of its tangent residual there
+/// (version 2): zero, then by sign and size |r| = 1, 2..3, >= 4 (tangent_context).
+inline constexpr unsigned k_tangent_contexts = 7;
+
+/// What differs between the layout versions the grammar codes.
+struct grammar_options {
+  bool residual_context = true;  ///< version >= 2: tangent residual models chosen by the position residual
+  static grammar_options of(std::uint8_t version) { return {version >= 2}; }
+};
 
 /// Event kinds within a channel's batch record.
 enum class event_kind : std::uint8_t { start = 0, knot = 1, end = 2 };
@@ -50,7 +59,10 @@ struct models {
   std::array<uint_model, 2> knot_back{};  // [not first event of the channel in this batch]
   uint_model back{};
   std::array<std::array<int_model, 3>, k_activity_classes> pos{};  // [activity][axis]
-  std::array<std::array<int_model, 3>, k_activity_classes> tan{};
+  std::array<std::array<int_model, 3>, k_activity_classes> tan{};  // version 1
+  // Version 2: zero flags and sign by the tangent context, magnitude by its size class.
+  std::array<std::array<std::array<int_flags_model, k_tangent_contexts>, 3>, k_activity_classes> tan_flags{};
+  std::array<std::array<std::array<uint_model, 3>, 3>, k_activity_classes> tan_magnitude{};
   std::array<int_model, 3> start_pos{};
   std::array<int_model, 3> start_abs{};
   std::array<int_model, 3> start_tan{};
@@ -112,6 +124,18 @@ inline void predict(const channel_state& st, std::int64_t dt, const round_divide
   }
 }
 
+/// Context of a tangent residual from the same knot's position residual on that axis (version 2):
+/// the segment's end position and end tangent err together (an acceleration the linear prediction
+/// missed moves both), so the sign and size of the one tell the other's.
+inline unsigned tangent_context(std::int64_t position_residual) {
+  if (position_residual == 0) return 0;
+  const std::int64_t q = abs64(position_residual);
+  const unsigned size = q < 2 ? 0u : q < 4 ? 1u : 2u;
+  return 1u + 2u * size + (position_residual < 0 ? 1u : 0u);
+}
+/// The size alone (0: |r| <= 1, 1: 2..3, 2: >= 4): the tangent magnitude's context (version 2).
+inline unsigned tangent_size_class(unsigned context) { return context == 0 ? 0u : (context - 1) / 2; }
+
 /// Activity class of a channel from its last residuals: the bit length of their sum, capped.
 inline std::uint8_t activity(const std::array<std::int64_t, 3>& r) {
   const std::uint64_t sum = std::uint64_t(abs64(r[0])) + std::uint64_t(abs64(r[1])) + std::uint64_t(abs64(r[2]));
@@ -123,7 +147,7 @@ inline std::uint8_t activity(const std::array<std::int64_t, 3>& r) {
 // code_channel: a separate function would take the decoder's local copy by reference and keep its
 // state in memory.
 template <class RC>
-[[gnu::always_inline]] inline bool code_channel_body(RC& rc, models& m, channel_state& st,
+[[gnu::always_inline]] inline bool code_channel_body(RC& rc, models& m, grammar_options g, channel_state& st,
                                                      std::int64_t batch_first, std::int64_t batch_last,
                                                      const round_divider& divisor, std::vector<event>& evs,
                                                      std::size_t max_events) {
@@ -214,7 +238,13 @@ template <class RC>
     prev_zero = 2;
     for (int a = 0; a < 3; ++a) {
       std::int64_t r = RC::encoding ? e.v[a] - pv[a] : 0;
-      code_int(rc, m.tan[st.act_v][a], prev_zero, r);
+      // One coding call for both versions (two inlined copies measured slower); the models by version.
+      const unsigned tc = tangent_context(rp[a]);
+      auto& t = m.tan[st.act_v][a];
+      auto& f = m.tan_flags[st.act_v][a][tc];
+      const bool v2 = g.residual_context;
+      code_int(rc, v2 ? f.zero : t.zero, v2 ? f.sign : t.sign,
+               v2 ? m.tan_magnitude[st.act_v][a][tangent_size_class(tc)] : t.magnitude, prev_zero, r);
       rv[a] = r;
       if constexpr (!RC::encoding) {
         if (abs64(r) > k_max_residual) return false;
@@ -235,14 +265,14 @@ template <class RC>
 /// returns false on malformed input. `st` is advanced in both directions. The decoder works on a
 /// local copy of the range decoder (its state stays in registers) and writes it back.
 template <class RC>
-bool code_channel(RC& rc, models& m, channel_state& st, std::int64_t batch_first,
+bool code_channel(RC& rc, models& m, grammar_options g, channel_state& st, std::int64_t batch_first,
                   std::int64_t batch_last, const round_divider& divisor, std::vector<event>& evs,
                   std::size_t max_events) {
   if constexpr (RC::encoding) {
-    return code_channel_body(rc, m, st, batch_first, batch_last, divisor, evs, max_events);
+    return code_channel_body(rc, m, g, st, batch_first, batch_last, divisor, evs, max_events);
   } else {
     RC local = rc;
-    const bool ok = code_channel_body(local, m, st, batch_first, batch_last, divisor, evs, max_events);
+    const bool ok = code_channel_body(local, m, g, st, batch_first, batch_last, divisor, evs, max_events);
     rc = local;
     return ok;
   }

@@ -71,6 +71,53 @@ TEST(CodecCorpus, ErrorBoundHoldsOnEveryRecordingBoundAndLatency) {
   }
 }
 
+// Version 1 streams are still written byte for byte as the version 1 encoder wrote them (FNV-1a
+// of descriptor, batches and sync points, from the encoder at commit c09ab22, the last to write
+// version 1 by default), and still decode within the bound: recordings made then decode now.
+TEST(CodecCorpus, Version1StreamsAreTheFirstLayoutByteForByte) {
+  KNOTSTREAM_REQUIRE_CORPUS();
+  struct golden {
+    const char* file;
+    double mm;
+    std::uint64_t fnv;
+  };
+  const golden cases[] = {
+      {"Walk1.c3d", 1.0, 0x0a5256c25f948685ull},  {"Walk1.c3d", 5.0, 0x01b6c3e9ee5b96d0ull},
+      {"Walk1.c3d", 20.0, 0x7e739db822af29a2ull}, {"RCH.08.c3d", 1.0, 0x3146e7813218d0a4ull},
+      {"RCH.08.c3d", 5.0, 0x8d2283e4ae762342ull}, {"RCH.08.c3d", 20.0, 0x74a35d2c569daf79ull},
+  };
+  for (const auto& g : cases) {
+    SCOPED_TRACE(testing::Message() << g.file << " " << g.mm << " mm");
+    auto t = formats::load_recording(test::corpus_dir() / g.file);
+    ASSERT_TRUE(t.ok()) << t.err().describe();
+    std::size_t bytes[2] = {0, 0};
+    for (const std::uint8_t version : {std::uint8_t(1), k_codec_version}) {
+      compress_options o;
+      o.config.error_bound_mm = g.mm;
+      o.config.codec_version = version;
+      o.sync_interval_frames = 50;
+      auto s = compress_trajectory(*t, o);
+      ASSERT_TRUE(s.ok()) << s.err().describe();
+      std::uint64_t h = 1469598103934665603ull;
+      auto fnv = [&](const std::vector<std::uint8_t>& b) {
+        for (auto x : b) h = (h ^ x) * 1099511628211ull;
+      };
+      fnv(s->descriptor);
+      for (const auto& r : s->records) fnv(r.bytes);
+      if (version == 1) {
+        EXPECT_EQ(h, g.fnv) << std::hex << h;
+      }
+      bytes[version == 1 ? 0 : 1] = encoded_bytes(*s);
+      auto d = decompress_stream(*s, t->frames, t->labels);
+      ASSERT_TRUE(d.ok()) << d.err().describe();
+      const auto e = compare(*t, *d, g.mm);
+      EXPECT_EQ(e.violations, 0u);
+      EXPECT_EQ(e.validity_mismatches, 0u);
+    }
+    EXPECT_LT(bytes[1], bytes[0]) << "version 2 is smaller";
+  }
+}
+
 TEST(CodecCorpus, OfflineGreedyMeetsTheBound) {
   KNOTSTREAM_REQUIRE_CORPUS();
   for (const auto& path : distinct_recordings()) {

@@ -12,8 +12,14 @@
 
 namespace knotstream::codec {
 
-/// Version of the descriptor, batch and sync-point layouts. Bumped on any incompatible change.
-inline constexpr std::uint8_t k_codec_version = 1;
+/// Version of the descriptor, batch and sync-point layouts, bumped on any incompatible change;
+/// encoders write it by default. Decoders read every version from k_codec_oldest_version on.
+///  1: the first stream layout.
+///  2: a knot's tangent residual is coded with a context per axis from the same knot's position
+///     residual on that axis (its sign and size class); otherwise version 1's layout.
+inline constexpr std::uint8_t k_codec_version = 2;
+/// The oldest version decoders still read (and encoders may be asked to write).
+inline constexpr std::uint8_t k_codec_oldest_version = 1;
 /// Size of a serialised descriptor, bytes.
 inline constexpr std::size_t k_descriptor_size = 64;
 
@@ -32,7 +38,7 @@ enum class spline_kind : std::uint8_t {
 
 /// The stream's parameters. Plain value type.
 struct codec_descriptor {
-  std::uint8_t version = k_codec_version;      ///< layout version (k_codec_version)
+  std::uint8_t version = k_codec_version;      ///< layout version (k_codec_oldest_version .. k_codec_version)
   spline_kind kind = spline_kind::hermite_stream;
   double error_bound_mm = 5.0;                 ///< Euclidean bound every valid sample meets, mm
   double position_step_mm = 0.0;               ///< knot position grid step, mm

@@ -31,6 +31,9 @@ struct encoder_config {
   std::int64_t first_frame_number = 0;             ///< source frame number of frame index 0 (metadata)
   /// Batch cadence in frames; 0 picks the latency in frames (fewest batches within the bound).
   std::uint32_t batch_frames = 0;
+  /// Layout version to write (k_codec_oldest_version .. k_codec_version): an older one for
+  /// decoders that predate the current one, at its cost in bytes.
+  std::uint8_t codec_version = k_codec_version;
 };
 
 /// A marker not seen (or with non-finite / out-of-range coordinates) from `first` to `last`
