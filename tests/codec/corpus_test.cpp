@@ -64,7 +64,7 @@ TEST(CodecCorpus, ErrorBoundHoldsOnEveryRecordingBoundAndLatency) {
     std::printf("[ codec ] %.1f cm: aggregate byte ratio %.2fx at 100 ms, %.2fx at 500 ms\n", cm, raw / bytes,
                 raw / bytes_500);
     // A longer window must not cost bytes (the tangent fit and grid once grew with it: 500 ms was
-    // 15 % below 100 ms at 0.5 cm). At 0.1 cm it still does, by 4 % (docs/resampling.md).
+    // 15 % below 100 ms at 0.5 cm). At 0.1 cm it still does, by 4-6 % (docs/resampling.md).
     if (cm >= 0.5) {
       EXPECT_LE(bytes_500, bytes) << cm << " cm";
     }
