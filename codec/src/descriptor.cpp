@@ -26,8 +26,7 @@ std::uint64_t get_u(std::span<const std::uint8_t> b, std::size_t at, int n) {
 }  // namespace
 
 result<void> validate(const codec_descriptor& d) {
-  if (d.version < k_codec_oldest_version || d.version > k_codec_version)
-    return make_error("unsupported codec version " + std::to_string(d.version));
+  if (!is_supported_version(d.version)) return make_error("unsupported codec version " + std::to_string(d.version));
   if (d.kind != spline_kind::hermite_stream && !is_natural(d.kind)) return make_error("unknown spline kind");
   if (is_natural(d.kind) && (d.tangent_divisor != 1 || d.max_latency_frames != 0 || d.batch_frames != 1))
     return make_error("offline kinds have tangent divisor 1, latency 0 and batch length 1");
@@ -70,8 +69,7 @@ result<codec_descriptor> parse_descriptor(std::span<const std::uint8_t> b) {
   if (std::memcmp(b.data(), k_magic, 4) != 0) return make_error("not a knotstream codec descriptor", 0);
   codec_descriptor d;
   d.version = b[4];
-  if (d.version < k_codec_oldest_version || d.version > k_codec_version)
-    return make_error("unsupported codec version", 4);
+  if (!is_supported_version(d.version)) return make_error("unsupported codec version", 4);
   d.kind = spline_kind(b[5]);
   if (d.kind != spline_kind::hermite_stream && !is_natural(d.kind)) return make_error("unknown spline kind", 5);
   if (b[6] != 0 || b[7] != 0) return make_error("reserved bytes must be zero", 6);

@@ -39,9 +39,11 @@ trajectory random_trajectory(unsigned seed, std::size_t frames, std::size_t mark
   return t;
 }
 
-encoded_stream encode(const trajectory& t, double bound, std::int64_t latency_us, std::uint32_t sync = 0) {
+encoded_stream encode(const trajectory& t, double bound, std::int64_t latency_us, std::uint32_t sync = 0,
+                      std::uint8_t version = k_codec_version) {
   compress_options o;
   o.config.error_bound_mm = bound;
+  o.config.codec_version = version;
   o.config.max_latency = std::chrono::microseconds(latency_us);
   o.sync_interval_frames = sync;
   auto s = compress_trajectory(t, o);
@@ -173,34 +175,59 @@ TEST(Stream, LatencyBoundHoldsForEveryKnotAndGapsAreExact) {
 
 TEST(Stream, RestartFromAnySyncPointGivesTheSameSamples) {
   const auto t = random_trajectory(11, 600, 5, 700);
-  const auto s = encode(t, 0.5, 100'000, 37);
-  auto full = stream_decoder::create(s.descriptor);
-  ASSERT_TRUE(full.ok());
-  for (const auto& r : s.records)
-    if (r.type == stream_record::kind::batch) {
-      ASSERT_TRUE(full->decode_batch(r.bytes).ok());
-    }
-  std::size_t syncs = 0;
-  for (std::size_t i = 0; i < s.records.size(); ++i) {
-    if (s.records[i].type != stream_record::kind::sync) continue;
-    ++syncs;
-    auto late = stream_decoder::create(s.descriptor);
-    ASSERT_TRUE(late.ok());
-    ASSERT_TRUE(late->apply_sync(s.records[i].bytes).ok());
-    for (std::size_t j = i + 1; j < s.records.size(); ++j)
-      if (s.records[j].type == stream_record::kind::batch) {
-        ASSERT_TRUE(late->decode_batch(s.records[j].bytes).ok());
+  for (const std::uint8_t version : {k_codec_oldest_version, k_codec_version}) {
+    SCOPED_TRACE(testing::Message() << "codec version " << int(version));
+    const auto s = encode(t, 0.5, 100'000, 37, version);
+    auto full = stream_decoder::create(s.descriptor);
+    ASSERT_TRUE(full.ok());
+    for (const auto& r : s.records)
+      if (r.type == stream_record::kind::batch) {
+        ASSERT_TRUE(full->decode_batch(r.bytes).ok());
       }
-    for (std::size_t m = 0; m < 5; ++m)
-      for (std::int64_t f = s.records[i].last_frame + 1; f < std::int64_t(t.frames); ++f) {
-        const auto a = full->sample(m, f), b = late->sample(m, f);
-        ASSERT_EQ(a.has_value(), b.has_value()) << f;
-        if (a) {
-          EXPECT_EQ(*a, *b);
+    std::size_t syncs = 0;
+    for (std::size_t i = 0; i < s.records.size(); ++i) {
+      if (s.records[i].type != stream_record::kind::sync) continue;
+      ++syncs;
+      auto late = stream_decoder::create(s.descriptor);
+      ASSERT_TRUE(late.ok());
+      ASSERT_TRUE(late->apply_sync(s.records[i].bytes).ok());
+      for (std::size_t j = i + 1; j < s.records.size(); ++j)
+        if (s.records[j].type == stream_record::kind::batch) {
+          ASSERT_TRUE(late->decode_batch(s.records[j].bytes).ok());
         }
-      }
+      for (std::size_t m = 0; m < 5; ++m)
+        for (std::int64_t f = s.records[i].last_frame + 1; f < std::int64_t(t.frames); ++f) {
+          const auto a = full->sample(m, f), b = late->sample(m, f);
+          ASSERT_EQ(a.has_value(), b.has_value()) << f;
+          if (a) {
+            EXPECT_EQ(*a, *b);
+          }
+        }
+    }
+    EXPECT_GT(syncs, 10u);
   }
-  EXPECT_GT(syncs, 10u);
+}
+
+// A sync point carries its stream's layout version; one from a stream of another version is
+// refused, not decoded with the wrong grammar.
+TEST(Stream, SyncPointOfAnotherVersionIsRefused) {
+  const auto t = random_trajectory(12, 200, 3, 200);
+  const auto v1 = encode(t, 0.5, 100'000, 50, k_codec_oldest_version);
+  const auto v2 = encode(t, 0.5, 100'000, 50, k_codec_version);
+  const auto sync_of = [](const encoded_stream& s) {
+    for (const auto& r : s.records)
+      if (r.type == stream_record::kind::sync) return r.bytes;
+    return std::vector<std::uint8_t>{};
+  };
+  ASSERT_FALSE(sync_of(v1).empty());
+  auto d1 = stream_decoder::create(v1.descriptor);
+  auto d2 = stream_decoder::create(v2.descriptor);
+  ASSERT_TRUE(d1.ok() && d2.ok());
+  EXPECT_EQ(d1->descriptor().version, k_codec_oldest_version);
+  EXPECT_TRUE(d1->apply_sync(sync_of(v1)).ok());
+  EXPECT_FALSE(d1->apply_sync(sync_of(v2)).ok());
+  EXPECT_FALSE(d2->apply_sync(sync_of(v1)).ok());
+  EXPECT_TRUE(d2->apply_sync(sync_of(v2)).ok());
 }
 
 TEST(Stream, ResamplesContinuouslyBetweenFrames) {

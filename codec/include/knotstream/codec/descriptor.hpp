@@ -20,6 +20,10 @@ namespace knotstream::codec {
 inline constexpr std::uint8_t k_codec_version = 2;
 /// The oldest version decoders still read (and encoders may be asked to write).
 inline constexpr std::uint8_t k_codec_oldest_version = 1;
+/// True for the versions this build reads and writes.
+[[nodiscard]] constexpr bool is_supported_version(std::uint8_t v) {
+  return v >= k_codec_oldest_version && v <= k_codec_version;
+}
 /// Size of a serialised descriptor, bytes.
 inline constexpr std::size_t k_descriptor_size = 64;
 
