@@ -2,6 +2,7 @@
 # sockets, threads, clocks or files; encoders append to caller buffers, decoders take bytes.
 add_library(knotstream_protocol
   src/body_parser.cpp
+  src/compact.cpp
   src/crc32c.cpp
   src/encoder.cpp
   src/handshake.cpp
@@ -14,7 +15,7 @@ add_library(knotstream::protocol ALIAS knotstream_protocol)
 target_include_directories(knotstream_protocol PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:include>)
-target_link_libraries(knotstream_protocol PUBLIC knotstream::core)
+target_link_libraries(knotstream_protocol PUBLIC knotstream::core PRIVATE PkgConfig::ZSTD)
 target_compile_features(knotstream_protocol PUBLIC cxx_std_20)
 set_target_properties(knotstream_protocol PROPERTIES EXPORT_NAME protocol)
 knotstream_target_defaults(knotstream_protocol)

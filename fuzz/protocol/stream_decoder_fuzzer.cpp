@@ -19,13 +19,19 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   options.expect_preamble = (mode & 1) == 0;
   options.validate_session = (mode & 2) == 0;
   options.max_body_length = (mode & 4) ? 65536 : k_max_body_length;
+  // A WELCOME of version 2 switches to version 2 records, as in a client; with the cut field at
+  // its largest (31) the input is version 2 records from the start (docs/protocol.md §9.7).
+  options.follow_welcome = true;
+  const bool compact_from_start = (mode >> 3) == 31;
   const auto bytes = size ? input.subspan(1) : input;
 
   stream_decoder whole(options);
+  if (compact_from_start) whole.set_record_version(2);
   std::vector<record> a;
   (void)whole.feed(bytes, a);
 
   stream_decoder split(options);
+  if (compact_from_start) split.set_record_version(2);
   std::vector<record> b;
   const std::size_t cut = bytes.empty() ? 0 : (mode >> 3) % (bytes.size() + 1);
   (void)split.feed(bytes.first(cut), b);

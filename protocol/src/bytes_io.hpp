@@ -28,6 +28,20 @@ class byte_writer {
   void str8(std::string_view s) { u8(static_cast<std::uint8_t>(s.size())); raw(s); }
   void str16(std::string_view s) { u16(static_cast<std::uint16_t>(s.size())); raw(s); }
   void blob32(std::span<const std::uint8_t> b) { u32(static_cast<std::uint32_t>(b.size())); raw(b); }
+  // Version 2: LEB128 unsigned varints (7 bits a byte, least significant first, high bit set on
+  // every byte but the last) and ZigZag for signed values (docs/protocol.md §9.2).
+  void varint(std::uint64_t v) {
+    while (v >= 0x80) {
+      out_.push_back(static_cast<std::uint8_t>(v | 0x80));
+      v >>= 7;
+    }
+    out_.push_back(static_cast<std::uint8_t>(v));
+  }
+  void zigzag(std::int64_t v) {
+    varint((static_cast<std::uint64_t>(v) << 1) ^ static_cast<std::uint64_t>(v >> 63));
+  }
+  void vstr(std::string_view s) { varint(s.size()); raw(s); }
+  void vblob(std::span<const std::uint8_t> b) { varint(b.size()); raw(b); }
 
  private:
   void put_le(std::uint64_t v, int n) {
@@ -67,6 +81,48 @@ class byte_reader {
   void array(std::array<std::uint8_t, N>& a) {
     std::span<const std::uint8_t> s;
     if (take(N, s)) std::memcpy(a.data(), s.data(), N);
+  }
+  // Version 2 varints: at most 10 bytes, the tenth holding only the top bit; a longer or
+  // non-minimal encoding (a trailing 0x00 byte after a continuation) is malformed, so every value
+  // has exactly one encoding.
+  std::uint64_t varint() {
+    std::uint64_t v = 0;
+    for (int shift = 0; shift < 64; shift += 7) {
+      if (failed_ || remaining() < 1) { failed_ = true; return 0; }
+      const std::uint8_t b = b_[pos_++];
+      if (shift == 63 && b > 1) { failed_ = true; return 0; }
+      v |= std::uint64_t(b & 0x7F) << shift;
+      if ((b & 0x80) == 0) {
+        if (b == 0 && shift > 0) { failed_ = true; return 0; }
+        return v;
+      }
+    }
+    failed_ = true;
+    return 0;
+  }
+  std::int64_t zigzag() {
+    const std::uint64_t u = varint();
+    return static_cast<std::int64_t>((u >> 1) ^ (~(u & 1) + 1));
+  }
+  void vstr(std::string& s, std::size_t max) {
+    const std::uint64_t n = varint();
+    if (n > max) { failed_ = true; return; }
+    str(n, s);
+  }
+  void vblob(std::vector<std::uint8_t>& v) {
+    const std::uint64_t n = varint();
+    std::span<const std::uint8_t> s;
+    if (n <= remaining() && take(static_cast<std::size_t>(n), s)) v.assign(s.begin(), s.end());
+    else failed_ = true;
+  }
+  /// The rest of the body (a trailing opaque field).
+  void rest(std::vector<std::uint8_t>& v) {
+    std::span<const std::uint8_t> s;
+    if (take(remaining(), s)) v.assign(s.begin(), s.end());
+  }
+  void rest(std::string& v) {
+    std::span<const std::uint8_t> s;
+    if (take(remaining(), s)) v.assign(reinterpret_cast<const char*>(s.data()), s.size());
   }
   // Length-prefixed reads: the length is checked against the remaining bytes before allocating.
   void str8(std::string& s) { str(get(1), s); }

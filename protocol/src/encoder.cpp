@@ -2,6 +2,7 @@
 
 #include <type_traits>
 
+#include "body_writer.hpp"
 #include "bytes_io.hpp"
 #include "knotstream/protocol/crc32c.hpp"
 #include "validate.hpp"
@@ -21,8 +22,10 @@ void write_proof(byte_writer& w, const bytes& proof) {
   w.raw(proof);
 }
 
+}  // namespace
+
 // Body layouts of spec §4, field by field in wire order.
-void write_body(byte_writer& w, const message& m) {
+void detail::write_body_v1(byte_writer& w, const message& m) {
   std::visit(
       [&w](const auto& v) {
         using T = std::decay_t<decltype(v)>;
@@ -152,6 +155,8 @@ void write_body(byte_writer& w, const message& m) {
       m);
 }
 
+namespace {
+
 void write_header(std::vector<std::uint8_t>& out, std::uint16_t type, std::uint16_t flags,
                   std::uint32_t length) {
   byte_writer w(out);
@@ -180,7 +185,7 @@ result<void> encode(const message& m, std::vector<std::uint8_t>& out, std::uint1
   const std::size_t start = out.size();
   write_header(out, static_cast<std::uint16_t>(type_of(m)), flags, 0);
   byte_writer w(out);
-  write_body(w, m);
+  detail::write_body_v1(w, m);
   const std::size_t body = out.size() - start - k_header_size;
   if (body > k_max_body_length) {
     out.resize(start);

@@ -11,6 +11,7 @@ foreach(_h IN LISTS _ks_protocol_headers)
 endforeach()
 
 knotstream_add_test(protocol_tests
-  SOURCES crc32c_test.cpp decoder_test.cpp golden_test.cpp recording_test.cpp roundtrip_test.cpp
+  SOURCES compact_wire_test.cpp crc32c_test.cpp decoder_test.cpp golden_test.cpp golden_v2_test.cpp recording_test.cpp roundtrip_test.cpp
           ${_ks_header_tus}
   LIBS knotstream::protocol)
+target_compile_definitions(protocol_tests PRIVATE KNOTSTREAM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

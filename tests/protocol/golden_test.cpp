@@ -148,7 +148,7 @@ TEST(Golden, Preamble) {
 
 TEST(Golden, FileHeader) {
   std::vector<std::uint8_t> out;
-  encode_file_header(out);
+  encode_file_header(out, 1);
   EXPECT_EQ(out, hex("4b 4e 53 54 52 45 43 00 | 01 00 | 00 00 | ef 2e ba fe"));
   EXPECT_TRUE(check_file_header(out).ok());
 }

@@ -16,9 +16,10 @@ struct written {
   std::vector<message> records;
 };
 
+// Version 1 files (spec §7): each record is in the file as soon as it is appended.
 written write(const std::vector<message>& session, bool with_index) {
   written w;
-  recording_writer writer;
+  recording_writer writer(recording_options{.version = 1});
   writer.begin(w.file);
   for (const auto& m : session) {
     auto ok = writer.append(m, w.file);
@@ -99,6 +100,7 @@ TEST(Recording, CorruptionStopsReadingAndKeepsWhatCameBefore) {
 }
 
 TEST(Recording, HeaderIsChecked) {
+  // (A version 1 file; the version 2 header is the same 16 bytes with version 2.)
   const auto w = write(test::make_session(9, 2, 1), false);
   auto wrong_magic = w.file;
   wrong_magic[0] = 'X';
@@ -107,7 +109,7 @@ TEST(Recording, HeaderIsChecked) {
   wrong_crc[13] ^= 1;
   EXPECT_TRUE(read_recording(wrong_crc).failure);
   // A later version (with a correct header CRC) is refused.
-  std::vector<std::uint8_t> v2 = test::hex("4b 4e 53 54 52 45 43 00 02 00 00 00");
+  std::vector<std::uint8_t> v2 = test::hex("4b 4e 53 54 52 45 43 00 03 00 00 00");
   auto crc = crc32c(v2);
   for (int i = 0; i < 4; ++i) v2.push_back(std::uint8_t(crc >> (8 * i)));
   const auto c = read_recording(v2);
@@ -129,7 +131,7 @@ TEST(Recording, ConnectionRecordsInAFileAreAnError) {
 }
 
 TEST(Recording, WriterRefusesWhatAReaderWouldReject) {
-  recording_writer writer;
+  recording_writer writer(recording_options{.version = 1});
   std::vector<std::uint8_t> out;
   EXPECT_FALSE(writer.append(ping{1, 1}, out).ok());  // before begin
   writer.begin(out);
@@ -149,6 +151,246 @@ TEST(Recording, WriterRefusesWhatAReaderWouldReject) {
   const auto c = read_recording(out);
   EXPECT_FALSE(c.failure);
   EXPECT_EQ(c.records.size(), 4u);
+}
+
+// ---- version 2 (spec §9.5): blocks of compact records ------------------------------------------
+
+// True when the block at `offset` starts with a SYNC that has a state (a seek point): its
+// records decode with no state but the file header (a full SYNC names its seq, epoch and frame).
+bool read_recording_from_block(const std::vector<std::uint8_t>& file, std::uint64_t offset) {
+  std::vector<std::uint8_t> head(file.begin(), file.begin() + std::ptrdiff_t(k_file_header_size));
+  // The block's length prefix, then the first record's type byte.
+  std::size_t at = offset;
+  while (file[at] & 0x80) ++at;
+  ++at;
+  return (file[at] & 0x7F) == static_cast<std::uint8_t>(record_type::sync) && file[at + 1] != 0;
+}
+
+struct written_v2 {
+  std::vector<std::uint8_t> file;
+  std::vector<message> records;  // what a reader must give back (bare SYNCs without their state)
+  std::vector<index_entry> sync_points;
+};
+
+written_v2 write_v2(const std::vector<message>& session, recording_options o, bool with_index) {
+  written_v2 w;
+  recording_writer writer(o);
+  writer.begin(w.file);
+  for (const auto& m : session) {
+    auto ok = writer.append(m, w.file);
+    EXPECT_TRUE(ok.ok()) << ok.err().describe();
+    w.records.push_back(m);
+  }
+  if (with_index) {
+    EXPECT_TRUE(writer.finish(w.file).ok());
+    w.records.emplace_back(index{writer.sync_points()});
+  } else {
+    writer.flush(w.file);
+  }
+  EXPECT_EQ(writer.size(), w.file.size());
+  EXPECT_EQ(writer.pending_bytes(), 0u);
+  w.sync_points = writer.sync_points();
+  return w;
+}
+
+// A record equals what was written, but for a SYNC written bare (its state left out).
+bool same_record(const message& read, const message& written) {
+  if (const auto* y = std::get_if<sync>(&read); y && y->state.empty()) {
+    const auto* x = std::get_if<sync>(&written);
+    return x != nullptr && x->seq == y->seq && x->epoch == y->epoch && x->frame == y->frame;
+  }
+  return read == written;
+}
+
+TEST(RecordingV2, WriteThenReadGivesEveryRecord) {
+  const auto session = test::make_session(5, 300, 8);
+  const auto w = write_v2(session, {}, true);
+  const auto c = read_recording(w.file);
+  ASSERT_FALSE(c.failure) << c.failure->describe();
+  EXPECT_EQ(c.discarded_bytes, 0u);
+  ASSERT_EQ(c.records.size(), w.records.size());
+  std::size_t bare = 0;
+  for (std::size_t i = 0; i < w.records.size(); ++i) {
+    EXPECT_TRUE(same_record(c.records[i].body, w.records[i])) << i;
+    if (const auto* y = std::get_if<sync>(&c.records[i].body); y && y->state.empty()) ++bare;
+  }
+  // The random session's SYNCs come every few batches: most are inside the seek interval.
+  EXPECT_GT(bare, 0u);
+  // Every SYNC that kept its state starts a block, and the INDEX and the reader agree on where.
+  const auto& idx = std::get<index>(c.records.back().body);
+  EXPECT_EQ(c.sync_points, idx.entries);
+  EXPECT_EQ(idx.entries, w.sync_points);
+  ASSERT_FALSE(idx.entries.empty());
+  for (const auto& e : idx.entries) {
+    const auto from_block = read_recording_from_block(w.file, e.offset);
+    EXPECT_TRUE(from_block) << "no SYNC with a state first in the block at " << e.offset;
+  }
+}
+
+TEST(RecordingV2, ASessionCostsItsPayloadAndAFewBytesARecord) {
+  const auto session = test::make_session(11, 400, 16, false);
+  std::uint64_t payload = 0, knots_records = 0;
+  for (const auto& m : session) {
+    if (const auto* k = std::get_if<knots>(&m)) {
+      payload += k->payload.size();
+      ++knots_records;
+    }
+  }
+  const auto v1 = write(session, false);
+  const auto v2 = write_v2(session, {}, false);
+  // Version 1 frames each KNOTS with 44 bytes; version 2 with its type, length and frame count
+  // (and its first frame only after a jump), plus the blocks' lengths and CRCs.
+  EXPECT_LT(v2.file.size(), v1.file.size());
+  EXPECT_LE(v2.file.size(), payload + 8 * knots_records + 4000) << "payload " << payload;
+}
+
+TEST(RecordingV2, TruncatedAtEveryOffsetReadsUpToTheLastCompleteBlock) {
+  const auto session = test::make_session(6, 40, 2);
+  recording_options o;
+  o.block_bytes = 96;  // many blocks
+  const auto w = write_v2(session, o, true);
+  const auto whole = read_recording(w.file);
+  ASSERT_FALSE(whole.failure);
+  ASSERT_LT(w.file.size(), 40000u);
+  std::uint64_t last_complete = 0;
+  std::size_t blocks = 0;
+  for (std::size_t cut = 0; cut <= w.file.size(); ++cut) {
+    recording_reader reader;
+    std::vector<record> got;
+    (void)reader.feed(std::span(w.file).first(cut), got);
+    ASSERT_FALSE(reader.failure()) << "cut " << cut << ": " << reader.failure()->describe();
+    ASSERT_LE(got.size(), whole.records.size());
+    for (std::size_t i = 0; i < got.size(); ++i) ASSERT_TRUE(got[i] == whole.records[i]) << "cut " << cut;
+    ASSERT_EQ(reader.discarded_bytes(), cut - reader.complete_offset()) << "cut " << cut;
+    ASSERT_GE(reader.complete_offset(), last_complete);
+    if (reader.complete_offset() != last_complete) ++blocks;
+    last_complete = reader.complete_offset();
+  }
+  EXPECT_EQ(last_complete, w.file.size());
+  EXPECT_GT(blocks, 10u);
+}
+
+TEST(RecordingV2, ChunkedReadingEqualsWholeReading) {
+  const auto w = write_v2(test::make_session(7, 100, 4), {}, false);
+  const auto whole = read_recording(w.file);
+  for (std::size_t chunk : {std::size_t(1), std::size_t(3), std::size_t(17), std::size_t(4096)}) {
+    recording_reader reader;
+    std::vector<record> out;
+    for (std::size_t at = 0; at < w.file.size(); at += chunk)
+      (void)reader.feed(std::span(w.file).subspan(at, std::min(chunk, w.file.size() - at)), out);
+    EXPECT_FALSE(reader.failure());
+    EXPECT_EQ(reader.discarded_bytes(), 0u);
+    EXPECT_EQ(out, whole.records);
+    EXPECT_EQ(reader.complete_offset(), w.file.size());
+  }
+}
+
+TEST(RecordingV2, CorruptionStopsReadingAtTheBlockAndKeepsTheBlocksBefore) {
+  recording_options o;
+  o.block_bytes = 256;
+  const auto w = write_v2(test::make_session(8, 60, 2), o, false);
+  // Find the block boundaries by reading byte by byte.
+  recording_reader probe;
+  std::vector<record> tmp;
+  std::vector<std::uint64_t> ends;
+  for (std::size_t i = 0; i < w.file.size(); ++i) {
+    (void)probe.feed(std::span(w.file).subspan(i, 1), tmp);
+    if (ends.empty() || probe.complete_offset() != ends.back()) ends.push_back(probe.complete_offset());
+  }
+  ASSERT_GE(ends.size(), 4u);
+  auto bad = w.file;
+  bad[ends[2] + 5] ^= 0x40;  // inside the third block
+  recording_reader reader;
+  std::vector<record> got;
+  (void)reader.feed(bad, got);
+  ASSERT_TRUE(reader.failure());
+  EXPECT_EQ(reader.complete_offset(), ends[2]);
+  EXPECT_EQ(reader.discarded_bytes(), bad.size() - ends[2]);
+  EXPECT_GE(reader.failure()->offset, ends[2]);
+  recording_reader upto;
+  std::vector<record> expected;
+  (void)upto.feed(std::span(w.file).first(ends[2]), expected);
+  EXPECT_EQ(got, expected);
+}
+
+TEST(RecordingV2, ResumedFileReadsAsTheUninterruptedOne) {
+  const auto session = test::make_session(12, 200, 3);
+  const auto full = write_v2(session, {}, false);
+  const auto expected = read_recording(full.file).records;
+  for (std::size_t cut : {full.file.size() / 3, full.file.size() / 2, full.file.size() - 7}) {
+    // A writer killed after `cut` bytes: read what is complete, continue from the next record.
+    recording_reader reader;
+    std::vector<record> got;
+    (void)reader.feed(std::span(full.file).first(cut), got);
+    ASSERT_FALSE(reader.failure());
+    auto file = std::vector<std::uint8_t>(full.file.begin(), full.file.begin() + std::ptrdiff_t(reader.complete_offset()));
+    recording_writer writer;
+    writer.resume(reader.position());
+    for (std::size_t i = got.size(); i < session.size(); ++i) ASSERT_TRUE(writer.append(session[i], file).ok()) << i;
+    writer.flush(file);
+    const auto c = read_recording(file);
+    ASSERT_FALSE(c.failure) << c.failure->describe();
+    ASSERT_EQ(c.records.size(), expected.size());
+    for (std::size_t i = 0; i < expected.size(); ++i) EXPECT_TRUE(same_record(c.records[i].body, session[i])) << i;
+  }
+}
+
+TEST(RecordingV2, CarriedGapsComeBackAsGapRecords) {
+  descriptor d;
+  d.seq = 10;
+  d.epoch = 1;
+  d.rate_hz = 100;
+  d.first_frame = 500;
+  d.labels = {"A", "B", "C"};
+  const std::vector<message> session = {
+      d,
+      knots{11, 1, 500, 510, {1, 2, 3}},
+      gap{12, 1, 2, 480, 505},
+      gap{13, 1, 0, 509, 512},
+      knots{14, 1, 510, 520, {4}},
+      gap{15, 1, 1, 200, 201},
+      end{16, end_reason::source_ended, 20, 0, 2, 4},
+  };
+  const auto w = write_v2(session, {}, false);
+  const auto c = read_recording(w.file);
+  ASSERT_FALSE(c.failure) << c.failure->describe();
+  ASSERT_EQ(c.records.size(), session.size());
+  for (std::size_t i = 0; i < session.size(); ++i) EXPECT_TRUE(c.records[i].body == session[i]) << i;
+}
+
+TEST(RecordingV2, WriterRefusesWhatItCannotWrite) {
+  recording_writer writer;
+  std::vector<std::uint8_t> out;
+  writer.begin(out);
+  descriptor d;
+  d.seq = 1;
+  d.epoch = 1;
+  d.rate_hz = 100;
+  d.labels = {"A"};
+  ASSERT_TRUE(writer.append(d, out).ok());
+  // A type beyond 127 does not fit version 2's type byte.
+  EXPECT_FALSE(writer.append(unknown_record{0x5555, {1}}, out).ok());
+  EXPECT_TRUE(writer.append(unknown_record{0x55, {1}}, out).ok());
+  // A SYNC without its state where the reader would need one (after a SKIP).
+  ASSERT_TRUE(writer.append(skip{2, 5, skip_reason::live_policy}, out).ok());
+  EXPECT_FALSE(writer.append(sync{5, 1, 0, {}}, out).ok());
+  EXPECT_TRUE(writer.append(sync{5, 1, 0, {7, 7}}, out).ok());
+  writer.flush(out);
+  const auto c = read_recording(out);
+  EXPECT_FALSE(c.failure);
+  EXPECT_EQ(c.records.size(), 4u);
+}
+
+TEST(RecordingV2, ReadsVersion1FilesAsBefore) {
+  const auto session = test::make_session(13, 50, 3);
+  const auto v1 = write(session, true);
+  const auto c = read_recording(v1.file);
+  ASSERT_FALSE(c.failure);
+  ASSERT_EQ(c.records.size(), v1.records.size());
+  recording_reader reader;
+  std::vector<record> got;
+  (void)reader.feed(v1.file, got);
+  EXPECT_EQ(reader.version(), 1);
 }
 
 }  // namespace

@@ -22,6 +22,13 @@ class session_validator {
 
   /// The last accepted session record's seq, if any.
   [[nodiscard]] std::optional<std::uint64_t> last_seq() const { return last_seq_; }
+  /// The seq the next session record must have, when the records so far say (the last seq + 1,
+  /// or the end of the SKIPs since).
+  [[nodiscard]] std::optional<std::uint64_t> next_seq() const {
+    if (pending_skip_end_) return pending_skip_end_;
+    if (last_seq_) return *last_seq_ + 1;
+    return std::nullopt;
+  }
   /// The current session (from the last DESCRIPTOR), if any.
   [[nodiscard]] const std::optional<session_id>& session() const { return session_; }
   /// The current descriptor epoch, if a DESCRIPTOR was seen.

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "knotstream/core/result.hpp"
+#include "knotstream/protocol/compact.hpp"
 #include "knotstream/protocol/records.hpp"
 #include "knotstream/protocol/session_validator.hpp"
 
@@ -25,6 +26,9 @@ struct decoder_options {
   /// When set, a record whose type it rejects is an error (e.g. allowed_in_file for recordings,
   /// or a server accepting only client-to-server types). Checked after the CRC.
   bool (*accept_type)(std::uint16_t type) = nullptr;
+  /// A client's decoder: after a WELCOME that names protocol version 2 or later, the records
+  /// that follow are version 2 records (§9.7): compact bodies in their own framing.
+  bool follow_welcome = false;
 };
 
 /// State of a decoder after feed().
@@ -67,18 +71,27 @@ class stream_decoder {
   [[nodiscard]] const std::optional<error>& failure() const { return failure_; }
   /// Session rule state; replace it to continue a session across connections.
   [[nodiscard]] const session_validator& validator() const { return validator_; }
-  void set_validator(const session_validator& v) { validator_ = v; }
+  void set_validator(const session_validator& v);
+  /// The records from the next byte on are framed as version `v` (1, or 2: §9.7). A server calls
+  /// this with the version it negotiated, once it has sent its WELCOME; a client's decoder does
+  /// it itself with decoder_options::follow_welcome.
+  void set_record_version(std::uint16_t v);
+  [[nodiscard]] std::uint16_t record_version() const { return version_; }
 
  private:
   std::optional<std::size_t> unit_size(std::span<const std::uint8_t> data);
   std::size_t decode_units(std::span<const std::uint8_t> data, std::vector<record>& out,
                            std::size_t& produced);
+  void decode_compact(std::span<const std::uint8_t> unit, std::vector<record>& out, std::size_t& produced);
 
   std::vector<std::uint64_t>* offsets_ = nullptr;  ///< during feed() only
   void fail(std::string message, std::uint64_t offset);
 
   decoder_options options_;
   session_validator validator_;
+  std::uint16_t version_ = 1;
+  compact_state compact_;  ///< version 2: what the records so far imply
+  std::vector<gap> carried_;
   std::vector<std::uint8_t> pending_;  ///< a partial unit (preamble or record), never more
   std::uint64_t consumed_ = 0;         ///< stream bytes fed so far
   std::uint64_t complete_ = 0;         ///< stream offset after the last complete unit
