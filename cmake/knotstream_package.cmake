@@ -31,6 +31,10 @@ include(CMakeFindDependencyMacro)
 find_dependency(Threads)
 find_dependency(Boost 1.81 CONFIG)
 find_dependency(OpenSSL)
+# knotstream::protocol compresses a recording's marker labels with libzstd (a static library's
+# private dependency is still linked by its users).
+find_dependency(PkgConfig)
+pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
 include("${CMAKE_CURRENT_LIST_DIR}/knotstreamTargets.cmake")
 check_required_components(knotstream)
 ]=])

@@ -74,6 +74,8 @@ recording_scan scan_recording(const std::filesystem::path& path) {
   if (!summary) throw command_error(summary.err().describe());
   decoder.finish(frames);
   out.file_size = summary->file_size;
+  out.bytes_by_type = summary->bytes_by_type;
+  out.version = summary->version;
   out.complete_size = summary->complete_size;
   out.discarded_bytes = summary->discarded_bytes;
   out.corruption = summary->corruption;

@@ -27,6 +27,8 @@ struct recording_scan {
 
   std::uint64_t records = 0;
   std::map<protocol::record_type, std::uint64_t> records_by_type;  ///< in type order
+  std::map<protocol::record_type, std::uint64_t> bytes_by_type;    ///< framing included
+  std::uint16_t version = 0;                                       ///< file format version
   std::vector<protocol::descriptor> descriptors;                    ///< one per epoch, in order
   std::vector<protocol::gap> gaps;
   std::vector<protocol::drop> drops;

@@ -17,6 +17,7 @@
 
 #include "knotstream/client/auth.hpp"
 #include "knotstream/client/backoff.hpp"
+#include "knotstream/protocol/compact.hpp"
 #include "knotstream/protocol/encoder.hpp"
 #include "knotstream/protocol/handshake.hpp"
 #include "knotstream/protocol/stream_decoder.hpp"
@@ -56,6 +57,7 @@ struct link {
   tcp::socket socket;
   std::deque<std::vector<std::uint8_t>> queue;
   bool writing = false;
+  std::uint16_t version = 1;  // the negotiated protocol version: its framing after WELCOME
   std::vector<std::uint8_t> read_buffer = std::vector<std::uint8_t>(64 * 1024);
 };
 
@@ -110,6 +112,11 @@ struct connection::impl : std::enable_shared_from_this<impl> {
   }
 
   void send(const std::shared_ptr<link>& l, const proto::message& m) {
+    if (l->version >= 2) {
+      std::vector<std::uint8_t> bytes;
+      if (proto::encode_compact_record(m, bytes)) send(l, std::move(bytes));
+      return;
+    }
     auto bytes = proto::encode_record(m);
     if (bytes) send(l, std::move(*bytes));
   }
@@ -180,7 +187,10 @@ struct connection::impl : std::enable_shared_from_this<impl> {
     if (stopped) co_return outcome{"stopped", true};
 
     set_state(connection_state::handshaking, "");
-    proto::stream_decoder decoder({.expect_preamble = true, .max_body_length = opts.max_body_length, .validate_session = true});
+    proto::stream_decoder decoder({.expect_preamble = true,
+                                   .max_body_length = opts.max_body_length,
+                                   .validate_session = true,
+                                   .follow_welcome = true});
     std::vector<proto::record> queue;
     std::size_t pos = 0;
     std::string why;
@@ -216,6 +226,11 @@ struct connection::impl : std::enable_shared_from_this<impl> {
     const auto* wp = std::get_if<proto::welcome>(&second->body);
     if (!wp) co_return outcome{"handshake: expected WELCOME, got " + std::string(proto::to_string(proto::type_of(second->body)))};
     const proto::welcome welcome = *wp;
+    if (welcome.version < 1 || welcome.version > proto::k_protocol_version ||
+        welcome.version > challenge.max_version || welcome.version < challenge.min_version)
+      co_return outcome{"the server chose protocol version " + std::to_string(welcome.version) +
+                            ", which is not one both sides offered", true};
+    l->version = welcome.version;  // the records after WELCOME are framed in this version
     if (opts.token) {
       const auto expected = server_proof(*opts.token, challenge.server_nonce, hello.client_nonce, challenge.session,
                                          opts.client_role);

@@ -25,13 +25,17 @@ result<recording_summary> read_recording_file(const std::filesystem::path& path,
   recording_summary summary;
   std::vector<std::uint8_t> chunk(1 << 20);
   std::vector<protocol::record> records;
+  std::vector<std::uint64_t> sizes;
   for (;;) {
     const std::size_t n = std::fread(chunk.data(), 1, chunk.size(), f);
     if (n == 0) break;
     summary.file_size += n;
     records.clear();
-    (void)reader.feed(std::span(chunk).first(n), records);
-    for (const auto& r : records) {
+    sizes.clear();
+    (void)reader.feed(std::span(chunk).first(n), records, &sizes);
+    for (std::size_t i = 0; i < records.size(); ++i) {
+      const auto& r = records[i];
+      if (i < sizes.size()) summary.bytes_by_type[protocol::type_of(r.body)] += sizes[i];
       ++summary.records;
       if (on_record) on_record(r);
     }
@@ -44,6 +48,8 @@ result<recording_summary> read_recording_file(const std::filesystem::path& path,
   summary.corruption = reader.failure();
   summary.sync_points = reader.sync_points();
   summary.state = reader.state();
+  summary.position = reader.position();
+  summary.version = reader.version();
   return summary;
 }
 
@@ -51,17 +57,19 @@ recording_file_writer::~recording_file_writer() {
   if (file_) std::fclose(file_);
 }
 
-result<void> recording_file_writer::create(const std::filesystem::path& path) {
+result<void> recording_file_writer::create(const std::filesystem::path& path,
+                                           const protocol::recording_options& options) {
   if (file_) return make_error("recording_file_writer already open");
   file_ = std::fopen(path.c_str(), "wb");
   if (!file_) return io_error("cannot create", path);
   buffer_.clear();
-  writer_ = protocol::recording_writer{};
+  writer_ = protocol::recording_writer{options};
   writer_.begin(buffer_);
   return flush();
 }
 
-result<protocol::session_validator> recording_file_writer::open_append(const std::filesystem::path& path) {
+result<protocol::session_validator> recording_file_writer::open_append(const std::filesystem::path& path,
+                                                                       const protocol::recording_options& fresh) {
   if (file_) return make_error("recording_file_writer already open");
   auto summary = read_recording_file(path, nullptr);
   if (!summary) return summary.err();
@@ -75,12 +83,12 @@ result<protocol::session_validator> recording_file_writer::open_append(const std
   if (summary->complete_size == 0) {
     // Nothing complete, not even the header: start the file afresh.
     buffer_.clear();
-    writer_ = protocol::recording_writer{};
+    writer_ = protocol::recording_writer{fresh};
     writer_.begin(buffer_);
     if (auto ok = flush(); !ok) return ok.err();
     return protocol::session_validator{};
   }
-  writer_.resume(summary->state, summary->sync_points, summary->complete_size);
+  writer_.resume(summary->position);
   return summary->state;
 }
 
@@ -91,6 +99,7 @@ result<void> recording_file_writer::append(const protocol::message& m, std::uint
 
 result<void> recording_file_writer::flush(bool durable) {
   if (!file_) return make_error("recording_file_writer not open");
+  writer_.flush(buffer_);  // a version 2 file: close the open block
   if (!buffer_.empty()) {
     const std::size_t n = std::fwrite(buffer_.data(), 1, buffer_.size(), file_);
     if (n != buffer_.size()) {

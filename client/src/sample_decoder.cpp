@@ -102,6 +102,10 @@ result<void> sample_decoder::on_record(const proto::record& r, std::vector<decod
   }
   if (const auto* y = std::get_if<proto::sync>(&r.body)) {
     if (!s.decoder) return {};
+    // A bare sync point (version 2, spec §9.3): the state was left out because a reader of every
+    // record before it has it already. It changes nothing for a decoder in step; one that is not
+    // waits for a SYNC with a state.
+    if (y->state.empty()) return {};
     const bool was_usable = s.usable;
     if (auto ok = s.decoder->apply_sync(y->state); !ok) {
       s.usable = false;

@@ -92,7 +92,7 @@ void spool::open_new(const logged_record& sync_record, clock::time_point now) {
   opened_at_ = now;
   file_size_ = 0;
   buffer_.clear();
-  protocol::encode_file_header(buffer_);
+  protocol::encode_file_header(buffer_, 1);  // the spool holds the version 1 records it serves
   file_size_ = buffer_.size();
   auto& f = files_.back();
   if (descriptor_) {

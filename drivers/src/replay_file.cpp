@@ -142,7 +142,11 @@ result<trajectory> decode_knotstream_recording(std::span<const std::uint8_t> fil
                           std::to_string(complete) + "; " + std::to_string(contents.discarded_bytes) +
                           " bytes from there on are unreadable",
                       complete);
-  if (contents.discarded_bytes > 0) {
+  // (Version 1 only: there a record's length is at a fixed place. A version 2 block's CRC
+  // covers its length, so a damaged one is a corrupt block, reported above.)
+  const auto header = protocol::check_file_header(file.first(protocol::k_file_header_size));
+  const bool version1 = header.ok() && *header == 1;
+  if (contents.discarded_bytes > 0 && version1) {
     if (const auto next = complete_record_after(file, complete))
       return make_error("corrupt knotstream recording: the record at byte " + std::to_string(complete) + " claims " +
                             std::to_string(le32(file, static_cast<std::size_t>(complete) + 4)) +

@@ -8,6 +8,7 @@
 #include "knotstream/codec/stream_encoder.hpp"
 #include "knotstream/protocol/encoder.hpp"
 #include "knotstream/protocol/recording.hpp"
+#include "knotstream/protocol/stream_decoder.hpp"
 
 namespace knotstream::session {
 namespace {
@@ -278,11 +279,9 @@ const source_identity& session_pipeline::identity() const noexcept { return impl
 const pipeline_config& session_pipeline::config() const noexcept { return impl_->cfg; }
 
 result<recording_file> compress_to_recording(const trajectory& t, const pipeline_config& config,
-                                             const source_identity& id) {
+                                             const source_identity& id, const protocol::recording_options& file) {
   auto pipeline = session_pipeline::create(config, id);
   if (!pipeline) return pipeline.err();
-  recording_file file;
-  protocol::encode_file_header(file.bytes);
   std::vector<logged_record> out;
   const std::uint64_t base = t.first_frame > 0 ? static_cast<std::uint64_t>(t.first_frame) : 0;
   for (std::size_t i = 0; i < t.frames; ++i) {
@@ -292,9 +291,29 @@ result<recording_file> compress_to_recording(const trajectory& t, const pipeline
     pipeline->push(f, 0, out);
   }
   pipeline->finish(protocol::end_reason::source_ended, out);
-  for (const auto& r : out) file.bytes.insert(file.bytes.end(), r.bytes->begin(), r.bytes->end());
-  file.counters = pipeline->counters();
-  return file;
+  recording_file result;
+  result.counters = pipeline->counters();
+  if (file.version == 1) {
+    // The session's own record bytes, as the daemon spools them.
+    protocol::encode_file_header(result.bytes, 1);
+    for (const auto& r : out) result.bytes.insert(result.bytes.end(), r.bytes->begin(), r.bytes->end());
+    return result;
+  }
+  // Version 2: the same records, re-framed compactly (the pipeline makes each record once, in
+  // version 1, for every client and the spool).
+  protocol::stream_decoder records_v1(protocol::decoder_options{.expect_preamble = false});
+  protocol::recording_writer writer(file);
+  writer.begin(result.bytes);
+  std::vector<protocol::record> decoded;
+  for (const auto& r : out) {
+    decoded.clear();
+    if (auto fed = records_v1.feed(*r.bytes, decoded); fed.failure) return make_error("session record: " + fed.failure->describe());
+    for (const auto& rec : decoded) {
+      if (auto ok = writer.append(rec.body, result.bytes, rec.flags); !ok) return ok.err();
+    }
+  }
+  writer.flush(result.bytes);
+  return result;
 }
 
 }  // namespace knotstream::session

@@ -91,7 +91,16 @@ TEST(RealSession, BundledRecordingThroughFileAndStream) {
   ASSERT_TRUE(summary.ok());
   ASSERT_FALSE(summary->corruption);
   ASSERT_EQ(from_file.size(), session.size() + 1);  // + INDEX
-  for (std::size_t i = 0; i < session.size(); ++i) ASSERT_TRUE(from_file[i].body == session[i]) << i;
+  for (std::size_t i = 0; i < session.size(); ++i) {
+    // A version 2 file writes a SYNC of a reader in step bare: its state left out.
+    const auto* bare = std::get_if<proto::sync>(&from_file[i].body);
+    if (bare != nullptr && bare->state.empty()) {
+      const auto& y = std::get<proto::sync>(session[i]);
+      ASSERT_TRUE(bare->seq == y.seq && bare->frame == y.frame) << i;
+      continue;
+    }
+    ASSERT_TRUE(from_file[i].body == session[i]) << i;
+  }
 
   // Path 2: a byte stream fed in TCP-sized pieces.
   std::vector<std::uint8_t> bytes;

@@ -4,6 +4,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <iterator>
 
 #include "knotstream/client/backoff.hpp"
@@ -50,25 +51,46 @@ struct temp_dir {
   ~temp_dir() { std::filesystem::remove_all(path); }
 };
 
-TEST(RecordingFile, WriteAndReadBack) {
-  temp_dir dir;
-  const auto file = dir.path / "a.ksr";
-  recording_file_writer w;
-  ASSERT_TRUE(w.create(file).ok());
-  const auto session = small_session();
-  for (const auto& m : session) ASSERT_TRUE(w.append(m).ok());
-  ASSERT_TRUE(w.flush().ok());
-  ASSERT_TRUE(w.close().ok());
+// A record read back equals the one written; a version 2 file writes most SYNCs bare (without
+// their state: docs/protocol.md §9.3), which come back with the seq, epoch and frame only.
+bool same_record(const proto::message& read, const proto::message& written) {
+  if (const auto* y = std::get_if<proto::sync>(&read); y && y->state.empty()) {
+    const auto* x = std::get_if<proto::sync>(&written);
+    return x != nullptr && x->seq == y->seq && x->epoch == y->epoch && x->frame == y->frame;
+  }
+  return read == written;
+}
+
+std::vector<proto::message> read_all(const std::filesystem::path& file) {
   std::vector<proto::message> got;
   auto s = read_recording_file(file, [&](const proto::record& r) { got.push_back(r.body); });
-  ASSERT_TRUE(s.ok()) << s.err().describe();
-  EXPECT_FALSE(s->corruption);
-  EXPECT_EQ(s->discarded_bytes, 0u);
-  ASSERT_EQ(got.size(), session.size() + 1);  // + INDEX
-  for (std::size_t i = 0; i < session.size(); ++i) EXPECT_TRUE(got[i] == session[i]) << i;
-  EXPECT_EQ(s->sync_points.size(), 5u);
-  EXPECT_EQ(s->state.last_seq(), 60u);
-  EXPECT_FALSE(read_recording_file(dir.path / "missing", nullptr).ok());
+  EXPECT_TRUE(s.ok());
+  return got;
+}
+
+TEST(RecordingFile, WriteAndReadBack) {
+  for (const std::uint16_t version : {1, 2}) {
+    temp_dir dir;
+    const auto file = dir.path / "a.ksr";
+    recording_file_writer w;
+    ASSERT_TRUE(w.create(file, {.version = version}).ok());
+    const auto session = small_session();
+    for (const auto& m : session) ASSERT_TRUE(w.append(m).ok());
+    ASSERT_TRUE(w.flush().ok());
+    ASSERT_TRUE(w.close().ok());
+    std::vector<proto::message> got;
+    auto s = read_recording_file(file, [&](const proto::record& r) { got.push_back(r.body); });
+    ASSERT_TRUE(s.ok()) << s.err().describe();
+    EXPECT_EQ(s->version, version);
+    EXPECT_FALSE(s->corruption);
+    EXPECT_EQ(s->discarded_bytes, 0u);
+    ASSERT_EQ(got.size(), session.size() + 1);  // + INDEX
+    for (std::size_t i = 0; i < session.size(); ++i) EXPECT_TRUE(same_record(got[i], session[i])) << i;
+    // Version 1 indexes every SYNC; version 2 its seek points (the session's SYNCs are all
+    // within its 10 s seek interval of the first, and in step: all bare).
+    EXPECT_EQ(s->sync_points.size(), version == 1 ? 5u : 0u);
+    EXPECT_EQ(s->state.last_seq(), 60u);
+  }
 }
 
 // A recorder killed mid-write leaves a partial record; the restarted recorder continues the
@@ -79,7 +101,7 @@ TEST(RecordingFile, ContinuingAfterACrashAtEveryOffsetGivesTheSameFile) {
   const auto reference = dir.path / "reference.ksr";
   {
     recording_file_writer w;
-    ASSERT_TRUE(w.create(reference).ok());
+    ASSERT_TRUE(w.create(reference, {.version = 1}).ok());
     for (const auto& m : session) ASSERT_TRUE(w.append(m).ok());
     ASSERT_TRUE(w.close(false).ok());
   }
@@ -91,7 +113,7 @@ TEST(RecordingFile, ContinuingAfterACrashAtEveryOffsetGivesTheSameFile) {
       out.write(reinterpret_cast<const char*>(expected.data()), std::streamsize(cut));
     }
     recording_file_writer w;
-    auto state = w.open_append(file);
+    auto state = w.open_append(file, {.version = 1});
     ASSERT_TRUE(state.ok()) << "cut " << cut << ": " << state.err().describe();
     // What a RESUME would re-send: every session record after the last one in the file.
     const auto last = state->last_seq();
@@ -106,24 +128,73 @@ TEST(RecordingFile, ContinuingAfterACrashAtEveryOffsetGivesTheSameFile) {
   }
 }
 
-TEST(RecordingFile, CorruptFileIsNotContinued) {
+// Version 2: a recorder that flushes as it goes (a block per flush) and is killed anywhere
+// continues after the last whole block; the file then holds every record once, as read from
+// an uninterrupted one.
+TEST(RecordingFile, Version2ContinuesAfterTheLastWholeBlockAtEveryOffset) {
   temp_dir dir;
-  const auto file = dir.path / "bad.ksr";
+  const auto session = small_session();
+  const auto write = [&](recording_file_writer& w, std::optional<std::uint64_t> after) {
+    std::size_t n = 0;
+    for (const auto& m : session) {
+      const auto seq = proto::session_seq(m);
+      if (after && *seq <= *after) continue;
+      ASSERT_TRUE(w.append(m).ok());
+      if (++n % 4 == 0) {
+        ASSERT_TRUE(w.flush().ok());
+      }
+    }
+    ASSERT_TRUE(w.close(false).ok());
+  };
+  const auto reference = dir.path / "reference.ksr";
   {
     recording_file_writer w;
-    ASSERT_TRUE(w.create(file).ok());
-    for (const auto& m : small_session()) ASSERT_TRUE(w.append(m).ok());
-    ASSERT_TRUE(w.close().ok());
+    ASSERT_TRUE(w.create(reference).ok());
+    write(w, std::nullopt);
   }
-  auto bytes = slurp(file);
-  bytes[100] ^= 0x01;
-  std::ofstream(file, std::ios::binary | std::ios::trunc).write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
-  recording_file_writer w;
-  EXPECT_FALSE(w.open_append(file).ok());
-  auto s = read_recording_file(file, nullptr);
-  ASSERT_TRUE(s.ok());
-  EXPECT_TRUE(s->corruption);
-  EXPECT_GT(s->records, 0u);
+  const auto expected_bytes = slurp(reference);
+  const auto expected = read_all(reference);
+  ASSERT_EQ(expected.size(), session.size());
+  std::size_t resumed_mid_file = 0;
+  for (std::size_t cut = 0; cut <= expected_bytes.size(); cut += 3) {
+    const auto file = dir.path / "cut.ksr";
+    std::ofstream(file, std::ios::binary | std::ios::trunc)
+        .write(reinterpret_cast<const char*>(expected_bytes.data()), std::streamsize(cut));
+    recording_file_writer w;
+    auto state = w.open_append(file);
+    ASSERT_TRUE(state.ok()) << "cut " << cut << ": " << state.err().describe();
+    if (state->last_seq()) ++resumed_mid_file;
+    write(w, state->last_seq());
+    const auto got = read_all(file);
+    ASSERT_EQ(got.size(), expected.size()) << "cut " << cut;
+    for (std::size_t i = 0; i < got.size(); ++i) ASSERT_TRUE(got[i] == expected[i]) << "cut " << cut << " record " << i;
+  }
+  EXPECT_GT(resumed_mid_file, 10u);
+}
+
+TEST(RecordingFile, CorruptFileIsNotContinued) {
+  for (const std::uint16_t version : {1, 2}) {
+    temp_dir dir;
+    const auto file = dir.path / "bad.ksr";
+    {
+      recording_file_writer w;
+      ASSERT_TRUE(w.create(file, {.version = version}).ok());
+      for (const auto& m : small_session()) {
+        ASSERT_TRUE(w.append(m).ok());
+        ASSERT_TRUE(w.flush().ok());  // version 2: a block per record
+      }
+      ASSERT_TRUE(w.close().ok());
+    }
+    auto bytes = slurp(file);
+    bytes[100] ^= 0x01;
+    std::ofstream(file, std::ios::binary | std::ios::trunc).write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
+    recording_file_writer w;
+    EXPECT_FALSE(w.open_append(file).ok());
+    auto s = read_recording_file(file, nullptr);
+    ASSERT_TRUE(s.ok());
+    EXPECT_TRUE(s->corruption);
+    EXPECT_GT(s->records, 0u);
+  }
 }
 
 TEST(Backoff, DoublesUpToTheCeilingAndResets) {

@@ -31,8 +31,9 @@ namespace {
 constexpr double k_bound_mm = 2.0;
 
 /// The bytes `knotstream compress` writes for `t`: the session pipeline's records after the
-/// file header.
-std::vector<std::uint8_t> compress_to_recording(const trajectory& t, double bound_mm) {
+/// file header, in format version `version` (the tests that cut a file at its records' edges
+/// walk version 1's layout).
+std::vector<std::uint8_t> compress_to_recording(const trajectory& t, double bound_mm, std::uint16_t version = 2) {
   namespace dm = knotstream::session;
   dm::pipeline_config pc;
   pc.error_bound_mm = bound_mm;
@@ -41,7 +42,9 @@ std::vector<std::uint8_t> compress_to_recording(const trajectory& t, double boun
   id.rate_hz = t.rate_hz;
   id.device_model = "file";
   id.device_serial = "test";
-  auto rec = dm::compress_to_recording(t, pc, id);
+  knotstream::protocol::recording_options file;
+  file.version = version;
+  auto rec = dm::compress_to_recording(t, pc, id, file);
   EXPECT_TRUE(rec.ok()) << rec.err().describe();
   return rec.ok() ? std::move(rec->bytes) : std::vector<std::uint8_t>{};
 }
@@ -264,7 +267,7 @@ TEST(ReplayKsr, CutShortRecordingReplaysItsCompletePrefixAndSaysWhere) {
   KNOTSTREAM_REQUIRE_CORPUS();
   // 26 markers at 50 Hz with gaps, compressed as `knotstream compress` does.
   const trajectory source = load(knotstream::test::corpus_dir() / "Eb015pi.c3d");
-  const auto bytes = compress_to_recording(source, k_bound_mm);
+  const auto bytes = compress_to_recording(source, k_bound_mm, 1);
   const record_layout layout = layout_of(bytes);
   std::optional<kd::recording_cut> cut;
   auto whole = kd::decode_knotstream_recording(bytes, &cut);
@@ -343,7 +346,7 @@ TEST(ReplayKsr, CutShortRecordingReplaysItsCompletePrefixAndSaysWhere) {
 TEST(ReplayKsr, CutShortFilePlaysItsPrefixWithAWarning) {
   KNOTSTREAM_REQUIRE_CORPUS();
   const trajectory source = load(knotstream::test::corpus_dir() / "SprintMotion.trc");
-  const auto bytes = compress_to_recording(source, k_bound_mm);
+  const auto bytes = compress_to_recording(source, k_bound_mm, 1);
   const record_layout layout = layout_of(bytes);
   temp_file whole_file("sprint_whole.ksr", bytes);
   auto whole = kd::replay_source::from_file(whole_file.path, {.rate_hz = 0, .paced = false, .loop = false});
@@ -393,7 +396,7 @@ TEST(ReplayKsr, CutShortFilePlaysItsPrefixWithAWarning) {
 
 TEST(ReplayKsr, BadBytesInTheMiddleAreAnErrorAtTheirRecord) {
   const trajectory source = knotstream::test::bundled_trajectory();
-  const auto bytes = compress_to_recording(source, k_bound_mm);
+  const auto bytes = compress_to_recording(source, k_bound_mm, 1);
   ASSERT_EQ(kd::sniff_recording(bytes), kd::recording_kind::knotstream);
   const record_layout layout = layout_of(bytes);
   const std::size_t last = layout.starts.size() - 1;

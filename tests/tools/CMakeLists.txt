@@ -12,6 +12,7 @@ if(TARGET knotstream AND TARGET knotstreamd)
     PROPERTIES TIMEOUT 300 LABELS tools)
   target_compile_definitions(tools_tests PRIVATE
     KNOTSTREAM_TOOL_PATH="$<TARGET_FILE:knotstream>"
-    KNOTSTREAMD_PATH="$<TARGET_FILE:knotstreamd>")
+    KNOTSTREAMD_PATH="$<TARGET_FILE:knotstreamd>"
+    KNOTSTREAM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   add_dependencies(tools_tests knotstream knotstreamd)
 endif()

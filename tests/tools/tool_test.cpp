@@ -103,6 +103,42 @@ std::vector<fs::path> sample_of_corpus() {
   return out;
 }
 
+// Every tool reads both file versions; `convert` turns a version 1 recording into version 2 with
+// the same samples (and back, while no SYNC has been written bare), and the CSV decodes agree
+// byte for byte.
+TEST(Convert, Version1RecordingBecomesVersion2WithTheSameSamples) {
+  temp_dir dir("convert-ksr");
+  const fs::path source = fs::path(KNOTSTREAM_SOURCE_DIR) / "sim/data/Capture0002.c3d";
+  const std::string v1 = dir / "v1.ksr", v2 = dir / "v2.ksr", back = dir / "back.ksr";
+  ASSERT_EQ(run_tool(dir, {"compress", source.string(), "-o", v1, "--file-version", "1", "--sync-interval", "1s", "-q"})
+                .exit_code, 0);
+  const auto c = run_tool(dir, {"convert", v1, v2});
+  ASSERT_EQ(c.exit_code, 0) << c.out << c.err;
+  EXPECT_NE(c.out.find("same samples"), std::string::npos) << c.out;
+  EXPECT_LT(fs::file_size(v2), fs::file_size(v1) * 2 / 3);
+  const auto i1 = parse_json(run_tool(dir, {"info", v1, "--json"}));
+  const auto i2 = parse_json(run_tool(dir, {"info", v2, "--json"}));
+  EXPECT_EQ(i1["details"]["format_version"], 1);
+  EXPECT_EQ(i2["details"]["format_version"], 2);
+  EXPECT_EQ(i1["frames"], i2["frames"]);
+  EXPECT_EQ(i1["details"]["records_by_type"]["KNOTS"], i2["details"]["records_by_type"]["KNOTS"]);
+  // The bytes by type add up to the file.
+  std::uint64_t sum = 0;
+  for (const auto& [type, n] : i2["details"]["bytes_by_type"].items()) sum += n.get<std::uint64_t>();
+  EXPECT_EQ(sum, fs::file_size(v2));
+  const std::string csv1 = dir / "v1.csv", csv2 = dir / "v2.csv";
+  ASSERT_EQ(run_tool(dir, {"decode", v1, "-o", csv1}).exit_code, 0);
+  ASSERT_EQ(run_tool(dir, {"decode", v2, "-o", csv2}).exit_code, 0);
+  EXPECT_EQ(read_text(csv1), read_text(csv2));
+  // Back to version 1: refused, since the version 2 file wrote most SYNCs bare and a version 1
+  // reader needs every state; the message says so.
+  const auto b = run_tool(dir, {"convert", v2, back, "--file-version", "1"});
+  EXPECT_NE(b.exit_code, 0);
+  EXPECT_NE(b.err.find("bare SYNC"), std::string::npos) << b.err;
+  // A .ksr converts to .ksr only.
+  EXPECT_NE(run_tool(dir, {"convert", v1, std::string(dir / "x.c3d")}).exit_code, 0);
+}
+
 TEST(Info, ARecordingMadeByCompressShowsWhatCompressAndDecodeReport) {
   KNOTSTREAM_REQUIRE_CORPUS();
   knotstream::test::watchdog w(240s, "Info.ARecordingMadeByCompress...");
@@ -143,7 +179,11 @@ TEST(Info, ARecordingMadeByCompressShowsWhatCompressAndDecodeReport) {
     EXPECT_EQ(d["spline_kind"], "hermite_stream");
     EXPECT_GT(d["position_step_mm"].get<double>(), 0.0);
     EXPECT_EQ(d["source_serial"], source.filename().string());
-    EXPECT_EQ(d["sync_points"].get<std::uint64_t>(), *syncs);
+    // A version 2 file keeps the state of its seek points only (the first SYNC is bare: the
+    // DESCRIPTOR starts a fresh decoder), at most one per 10 s --sync-interval.
+    EXPECT_EQ(d["format_version"], 2);
+    EXPECT_LT(d["sync_points"].get<std::uint64_t>(), *syncs);
+    EXPECT_LE(d["sync_points"].get<std::uint64_t>(), src["duration_s"].get<double>() / 10.0 + 1.0);
     EXPECT_EQ(d["end_reason"], "source ended");
     EXPECT_EQ(d["end_knot_records"], d["records_by_type"]["KNOTS"]);
     EXPECT_EQ(d["end_frames_in"], src["frames"]);
@@ -342,7 +382,8 @@ TEST(Live, ACutShortRecordingReplaysItsCompletePrefixWithAWarning) {
   const auto frames = parse_json(run_tool(dir, {"info", source.string(), "--json"}))["frames"].get<std::uint64_t>();
   const std::string whole = dir / "whole.ksr", cut = dir / "cut.ksr";
   ASSERT_EQ(run_tool(dir, {"compress", source.string(), "-o", whole, "--err", "3mm", "-q"}).exit_code, 0);
-  copy_prefix(whole, cut, fs::file_size(whole) * 3 / 5);
+  // (4/5: a version 2 file keeps its whole 4 KiB blocks, and this one has four.)
+  copy_prefix(whole, cut, fs::file_size(whole) * 4 / 5);
   const auto cut_info = parse_json(run_tool(dir, {"info", cut, "--json"}));
   ASSERT_EQ(cut_info["details"]["ending"], "truncated");
   const auto complete = cut_info["details"]["complete_bytes"].get<std::uint64_t>();

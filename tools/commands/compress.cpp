@@ -33,15 +33,23 @@ struct compress_args {
   std::string error_bound = "0.5cm";
   std::string mode = "stream";
   std::string max_latency = "100ms";
-  std::string sync_interval = "1s";
+  std::string sync_interval = "10s";
+  int file_version = protocol::k_recording_version;
   bool quiet = false;
 };
 
 // What was written, for the summary.
 struct written {
   std::vector<std::uint8_t> file;
-  std::uint64_t knots = 0, records = 0, syncs = 0, gaps = 0;
+  std::uint64_t knots = 0, records = 0, syncs = 0, gaps = 0, payload_bytes = 0;
 };
+
+protocol::recording_options file_options(const compress_args& a) {
+  protocol::recording_options o;
+  o.version = static_cast<std::uint16_t>(a.file_version);
+  if (auto sync = parse_duration(a.sync_interval)) o.seek_interval_s = double(sync->count()) / 1e6;
+  return o;
+}
 
 // The offline modes: one DESCRIPTOR, the codec's payloads as KNOTS, END. No SYNC (a whole-channel
 // payload has no restart point) and no GAP (the decoder reports missing samples from the runs).
@@ -53,7 +61,7 @@ written write_offline(const compress_args& a, const trajectory& t, double bound_
   if (!s) throw command_error("codec: " + s.err().describe());
   const std::uint64_t base = t.first_frame > 0 ? static_cast<std::uint64_t>(t.first_frame) : 0;
   written w;
-  protocol::recording_writer writer;
+  protocol::recording_writer writer(file_options(a));
   writer.begin(w.file);
   std::uint64_t seq = 0;
   auto append = [&](const protocol::message& m) {
@@ -89,7 +97,9 @@ written write_offline(const compress_args& a, const trajectory& t, double bound_
   e.frames_in = t.frames;
   e.knot_records = s->records.size();
   e.payload_bytes = payload_bytes;
+  w.payload_bytes = payload_bytes;
   append(e);
+  writer.flush(w.file);
   return w;
 }
 
@@ -102,12 +112,15 @@ written write_stream(const compress_args& a, const trajectory& t, double bound_m
   pc.error_bound_mm = bound_mm;
   pc.max_latency = *latency;
   pc.sync_interval = std::chrono::duration_cast<std::chrono::milliseconds>(*sync);
+  // A file has no clock to correlate (its device times follow from the rate): a TIME record at
+  // each restart point is enough for a reader that seeks.
+  pc.time_interval = pc.sync_interval;
   session::source_identity id;
   id.labels = t.labels;
   id.rate_hz = t.rate_hz;
   id.device_model = "file";
   id.device_serial = std::filesystem::path(a.input).filename().string();
-  auto rec = session::compress_to_recording(t, pc, id);
+  auto rec = session::compress_to_recording(t, pc, id, file_options(a));
   if (!rec) throw command_error("codec: " + rec.err().describe());
   written w;
   w.file = std::move(rec->bytes);
@@ -116,6 +129,7 @@ written write_stream(const compress_args& a, const trajectory& t, double bound_m
   w.records = c.records;
   w.syncs = c.syncs;
   w.gaps = c.gaps;
+  w.payload_bytes = c.payload_bytes;
   return w;
 }
 
@@ -148,8 +162,10 @@ void run_compress(const compress_args& a) {
                t->frames, t->marker_count(), t->rate_hz, t->duration_s(), *bound, a.mode,
                a.mode == "stream" ? ", max latency " + a.max_latency : std::string());
     fmt::print("  knots {}  records {}  syncs {}  gaps {}\n", w.knots, w.records, w.syncs, w.gaps);
-    fmt::print("  {} bytes written ({:.1f}x smaller than float32 xyz: {:.0f} bytes)\n", file.size(),
-               raw / double(file.size()), raw);
+    // The ratio of what is stored (the file's bytes), with the codec's share beside it.
+    fmt::print("  {} bytes written: {:.1f}x smaller than float32 xyz ({:.0f} bytes); knot payload {} bytes ({:.1f}x)\n",
+               file.size(), raw / double(file.size()), raw, w.payload_bytes,
+               w.payload_bytes > 0 ? raw / double(w.payload_bytes) : 0.0);
     fmt::print("  decoded back: max error {:.4f} mm, rms {:.4f} mm over {} valid samples, {} violations\n",
                err.max_mm, err.rms_mm, err.samples, err.violations);
   }
@@ -171,7 +187,11 @@ void setup_compress(CLI::App& app) {
       ->check(CLI::IsMember({"stream", "offline", "sync"}))
       ->capture_default_str();
   cmd->add_option("--max-latency", a->max_latency, "stream mode: every sample is covered by knots within this")->capture_default_str();
-  cmd->add_option("--sync-interval", a->sync_interval, "stream mode: restart points this often")->capture_default_str();
+  cmd->add_option("--sync-interval", a->sync_interval, "stream mode: restart (seek) points this often")->capture_default_str();
+  cmd->add_option("--file-version", a->file_version,
+                  "recording format: 2 (compact, the default) or 1 (what knotstream 0.1 reads)")
+      ->check(CLI::IsMember({1, 2}))
+      ->capture_default_str();
   cmd->add_flag("-q,--quiet", a->quiet, "print nothing on success");
   cmd->callback([a] { run_compress(*a); });
 }

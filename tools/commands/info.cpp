@@ -231,6 +231,16 @@ knotstream::result<report> describe_recording(const fs::path& path) {
   json by_type = json::object();
   for (const auto& [type, n] : scan.records_by_type) by_type[proto::to_string(type)] = n;
   d["records_by_type"] = by_type;
+  json bytes_by_type = json::object();
+  std::uint64_t in_records = 0;
+  for (const auto& [type, n] : scan.bytes_by_type) {
+    bytes_by_type[proto::to_string(type)] = n;
+    in_records += n;
+  }
+  // What is not in any record: the file header and, in version 2, the blocks' lengths and CRCs.
+  bytes_by_type["framing"] = scan.complete_size - std::min(scan.complete_size, in_records);
+  d["bytes_by_type"] = bytes_by_type;
+  d["format_version"] = scan.version;
   if (scan.first_seq) {
     d["first_seq"] = *scan.first_seq;
     d["last_seq"] = *scan.last_seq;

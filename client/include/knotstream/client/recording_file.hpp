@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <functional>
+#include <map>
 #include <optional>
 #include <vector>
 
@@ -24,6 +25,11 @@ struct recording_summary {
   std::optional<error> corruption;     ///< a bad header, CRC or record; records before it were delivered
   std::vector<protocol::index_entry> sync_points;
   protocol::session_validator state;   ///< session state after the last complete record
+  protocol::recording_position position;  ///< what a writer needs to continue the file
+  std::uint16_t version = 0;                ///< the file's format version
+  /// Bytes of the records of each type, framing included (spec §9.5: the rest of a version 2
+  /// file is its header and the blocks' lengths and CRCs).
+  std::map<protocol::record_type, std::uint64_t> bytes_by_type;
 };
 
 /// Read a recording in chunks, handing each record to `on_record`. Fails only when the file
@@ -40,12 +46,15 @@ class recording_file_writer {
   recording_file_writer(const recording_file_writer&) = delete;
   recording_file_writer& operator=(const recording_file_writer&) = delete;
 
-  /// Create (or replace) `path` and write the file header.
-  result<void> create(const std::filesystem::path& path);
+  /// Create (or replace) `path` and write the file header (format version 2 unless `options`
+  /// say otherwise).
+  result<void> create(const std::filesystem::path& path, const protocol::recording_options& options = {});
   /// Open an existing recording to continue it: reads it, cuts off a partial tail, and returns
   /// the session state to resume from (protocol::session_validator; pass it in
   /// client_options::resume_state). A corrupt file is an error.
-  result<protocol::session_validator> open_append(const std::filesystem::path& path);
+  /// A file without even a whole header is started afresh with `fresh`.
+  result<protocol::session_validator> open_append(const std::filesystem::path& path,
+                                                  const protocol::recording_options& fresh = {});
   /// Append one record (validated as a reader would).
   result<void> append(const protocol::message& m, std::uint16_t flags = 0);
   /// Push written bytes to the operating system (fflush), and to the disk when `durable` (fsync).

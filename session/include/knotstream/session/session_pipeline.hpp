@@ -19,6 +19,7 @@
 #include "knotstream/core/trajectory.hpp"
 #include "knotstream/session/session_record.hpp"
 #include "knotstream/protocol/records.hpp"
+#include "knotstream/protocol/recording.hpp"
 
 namespace knotstream::session {
 
@@ -112,12 +113,14 @@ class session_pipeline {
 
 /// A whole recording file made from a trajectory: the file header, then the records of one
 /// session of every row of `t` (frame counters from t.first_frame, device times from the rate),
-/// ended as source_ended. What `knotstream compress` writes in stream mode.
+/// ended as source_ended. What `knotstream compress` writes in stream mode: a version 2 file by
+/// default (`file.version` 1: the version 1 record bytes the daemon spools).
 struct recording_file {
   std::vector<std::uint8_t> bytes;
   session_counters counters;
 };
 [[nodiscard]] result<recording_file> compress_to_recording(const trajectory& t, const pipeline_config& config,
-                                                           const source_identity& id);
+                                                           const source_identity& id,
+                                                           const protocol::recording_options& file = {});
 
 }  // namespace knotstream::session
