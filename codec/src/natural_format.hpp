@@ -2,7 +2,7 @@
 // The offline and sync file formats (spline kinds natural_cubic_offline / natural_cubic_sync):
 // payload grammar shared by encoder and decoder (one template per element, direction chosen by the
 // range coder type), and the one routine that turns decoded knots into a run and evaluates it.
-// Layout described in docs/resampling.md, "Offline and sync payloads".
+// Layout described in docs/codec-format.md, "Offline and sync payloads".
 
 #include <algorithm>
 #include <array>

@@ -1,6 +1,6 @@
 #pragma once
 // The stream codec's bitstream grammar, shared by encoder and decoder (one template per syntax
-// element, direction chosen by the range coder type). Layout described in docs/resampling.md.
+// element, direction chosen by the range coder type). Layout described in docs/codec-format.md.
 
 #include <array>
 #include <cstdint>
@@ -117,7 +117,7 @@ inline hermite_knot dequantise(std::int64_t frame, const std::array<std::int64_t
 inline void predict(const channel_state& st, std::int64_t dt, const round_divider& divisor,
                     std::array<std::int64_t, 3>& p, std::array<std::int64_t, 3>& v) {
   // Linear: the last knot's tangent carried over dt. Measured better than extrapolating the
-  // acceleration from the last two tangents (docs/resampling.md).
+  // acceleration from the last two tangents (docs/notes/codec-measurements.md).
   for (int a = 0; a < 3; ++a) {
     v[a] = st.v[a];
     p[a] = st.p[a] + divisor(st.v[a] * dt);
@@ -221,7 +221,7 @@ template <class RC>
     std::array<std::int64_t, 3> pp{}, pv{};
     predict(st, dt, divisor, pp, pv);
     // Tried and measured worse: predicting these residuals from the previous channel's at the same
-    // knot (53.0x against 55.4x at 0.5 cm), or using them as context (55.0x); docs/resampling.md.
+    // knot (53.0x against 55.4x at 0.5 cm), or using them as context (55.0x); docs/notes/codec-measurements.md.
     unsigned prev_zero = 2;
     std::array<std::int64_t, 3> rp{}, rv{};
     for (int a = 0; a < 3; ++a) {
@@ -278,7 +278,7 @@ bool code_channel(RC& rc, models& m, grammar_options g, channel_state& st, std::
   }
 }
 
-/// Sync-point body: plain varints (see docs/resampling.md).
+/// Sync-point body: plain varints (see docs/codec-format.md).
 inline void write_channel_state(std::vector<std::uint8_t>& out, const channel_state& st,
                                 std::int64_t next_frame) {
   const unsigned flags = (st.in_run ? 1u : 0u) | (st.has_last ? 2u : 0u);

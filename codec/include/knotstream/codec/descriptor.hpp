@@ -1,7 +1,7 @@
 #pragma once
 /// \file
 /// codec_descriptor: everything a decoder needs to turn a stream's batches back into positions,
-/// serialised as a fixed 64-byte little-endian record (layout in docs/resampling.md).
+/// serialised as a fixed 64-byte little-endian record (layout in docs/codec-format.md).
 
 #include <cstddef>
 #include <cstdint>
