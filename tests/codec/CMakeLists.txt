@@ -1,6 +1,9 @@
 knotstream_add_test(codec_tests
-  SOURCES descriptor_test.cpp format_internals_test.cpp natural_codec_test.cpp offline_test.cpp stream_test.cpp
+  SOURCES descriptor_test.cpp format_internals_test.cpp golden_test.cpp natural_codec_test.cpp offline_test.cpp
+          stream_test.cpp
   LIBS knotstream::codec Eigen3::Eigen)
+# golden_test.cpp reads (and, asked to, rewrites) the golden vectors in the source tree.
+target_compile_definitions(codec_tests PRIVATE KNOTSTREAM_CODEC_GOLDEN_DIR="${CMAKE_CURRENT_SOURCE_DIR}/golden")
 # format_internals_test.cpp reaches the grammar's private header.
 target_include_directories(codec_tests PRIVATE ${PROJECT_SOURCE_DIR}/codec/src)
 if(TARGET knotstream_formats)
