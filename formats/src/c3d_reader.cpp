@@ -282,16 +282,18 @@ void decode_points(bool is_float, const std::uint8_t* data, std::size_t frames, 
   }
 }
 
-}  // namespace
+// ---- read_c3d's steps, in file order -----------------------------------------------------------
 
-result<c3d_file> read_c3d(std::span<const std::uint8_t> in) {
-  c3d_file file;
-  c3d_info& info = file.info;
-  trajectory& t = file.points;
-  std::vector<std::string>& warn = t.warnings;
-  info.file_bytes = in.size();
+// What the header says that the parameters may override.
+struct header_fields {
+  std::size_t param_at = 0;  // byte offset of the parameter section
+  std::size_t points = 0;    // word 2
+  float scale = 0;           // words 7-8
+  float rate = 0;            // words 11-12
+};
 
-  // ---- header and parameter-section prefix
+// The 512-byte header and the parameter section's 4-byte prefix (which gives the processor type).
+result<header_fields> read_header(std::span<const std::uint8_t> in, c3d_info& info) {
   if (in.empty()) return make_error("empty input: a C3D file holds at least a 512-byte header", 0);
   if (in.size() < k_block) {
     return make_error("truncated C3D header: " + num(in.size()) + " bytes, need 512", in.size());
@@ -303,32 +305,38 @@ result<c3d_file> read_c3d(std::span<const std::uint8_t> in) {
   if (info.parameter_block == 0) {
     return make_error("header byte 0 gives parameter block 0; blocks are numbered from 1", 0);
   }
-  const std::size_t param_at = (std::size_t(info.parameter_block) - 1) * k_block;
-  if (param_at + 4 > in.size()) {
+  header_fields hf;
+  hf.param_at = (std::size_t(info.parameter_block) - 1) * k_block;
+  if (hf.param_at + 4 > in.size()) {
     return make_error("parameter section at block " + num(info.parameter_block) + " (byte " +
-                          num(param_at) + ") lies past the end of the file (" + num(in.size()) +
+                          num(hf.param_at) + ") lies past the end of the file (" + num(in.size()) +
                           " bytes)",
                       0);
   }
-  const std::uint8_t proc_byte = in[param_at + 3];
+  const std::uint8_t proc_byte = in[hf.param_at + 3];
   if (proc_byte < 84 || proc_byte > 86) {
     return make_error("unknown processor type " + num(proc_byte) +
                           " (expected 84 Intel, 85 DEC or 86 MIPS)",
-                      param_at + 3);
+                      hf.param_at + 3);
   }
   info.processor = static_cast<c3d_processor>(proc_byte);
-  info.parameter_blocks = in[param_at + 2];
+  info.parameter_blocks = in[hf.param_at + 2];
   const decoder dec{info.processor};
 
   const std::uint8_t* h = in.data();
-  const std::size_t header_points = dec.u16(h + 2);
+  hf.points = dec.u16(h + 2);
   info.analog_words_per_frame = dec.u16(h + 4);
   info.header_first_frame = dec.u16(h + 6);
   info.header_last_frame = dec.u16(h + 8);
-  const float header_scale = dec.f32(h + 12);
+  hf.scale = dec.f32(h + 12);
   info.header_data_start = dec.u16(h + 16);
-  const float header_rate = dec.f32(h + 20);
+  hf.rate = dec.f32(h + 20);
+  return hf;
+}
 
+// The group/parameter chain into info.groups; a file without a POINT group is refused.
+result<void> read_parameter_section(std::span<const std::uint8_t> in, const header_fields& hf,
+                                    c3d_info& info, std::vector<std::string>& warn) {
   // The chain ends where the data starts. The section's declared block count is not a bound:
   // Dance1 declares 3 blocks and uses 10, walkingOptiTrack declares 8 and uses 2.
   std::size_t limit = in.size();
@@ -336,22 +344,27 @@ result<c3d_file> read_c3d(std::span<const std::uint8_t> in) {
       (std::size_t(info.header_data_start) - 1) * k_block <= in.size()) {
     limit = (std::size_t(info.header_data_start) - 1) * k_block;
   }
-  auto parsed = parse_parameters(in, dec, param_at + 4, limit, warn);
+  auto parsed = parse_parameters(in, decoder{info.processor}, hf.param_at + 4, limit, warn);
   if (!parsed) return parsed.err();
   info.groups = std::move(parsed->groups);
   if (info.group("POINT") == nullptr) {
-    return make_error("no POINT group in the parameter section", param_at);
+    return make_error("no POINT group in the parameter section", hf.param_at);
   }
+  return {};
+}
 
-  // ---- what the parameters say, reconciled with the header
+// Point count, scale and storage, frame rate and the analog figures: the parameters, reconciled
+// with the header.
+result<void> reconcile_point_parameters(const header_fields& hf, c3d_info& info, trajectory& t) {
+  std::vector<std::string>& warn = t.warnings;
   const auto used = count_value(info.parameter("POINT", "USED"));
-  info.point_count = used.value_or(header_points);
-  if (used && *used != header_points) {
+  info.point_count = used.value_or(hf.points);
+  if (used && *used != hf.points) {
     warn.push_back("POINT:USED is " + num(*used) + " but header word 2 says " +
-                   num(header_points) + "; using POINT:USED");
+                   num(hf.points) + "; using POINT:USED");
   }
   const auto scale_param = real_value(info.parameter("POINT", "SCALE"));
-  info.point_scale = scale_param.value_or(header_scale);
+  info.point_scale = scale_param.value_or(hf.scale);
   if (!std::isfinite(info.point_scale)) {
     return make_error("POINT:SCALE is not a finite number", scale_param ? 
                       info.parameter("POINT", "SCALE")->offset : 12);
@@ -363,17 +376,21 @@ result<c3d_file> read_c3d(std::span<const std::uint8_t> in) {
   const auto rate_param = real_value(info.parameter("POINT", "RATE"));
   if (rate_param && std::isfinite(*rate_param) && *rate_param > 0) {
     t.rate_hz = *rate_param;
-  } else if (std::isfinite(header_rate) && header_rate > 0) {
-    t.rate_hz = header_rate;
+  } else if (std::isfinite(hf.rate) && hf.rate > 0) {
+    t.rate_hz = hf.rate;
   } else {
     t.rate_hz = 0;
     warn.push_back("no usable frame rate (POINT:RATE and header words 11-12); rate unknown");
   }
   info.analog_channels = count_value(info.parameter("ANALOG", "USED")).value_or(0);
   info.analog_rate_hz = real_value(info.parameter("ANALOG", "RATE")).value_or(0);
+  return {};
+}
 
-  // Frame count: the header (last - first + 1) unless it cannot represent the recording, in
-  // which case TRIAL:ACTUAL_START_FIELD/END_FIELD (32-bit) describe it.
+// Frame count and first frame number: the header (last - first + 1) unless it cannot represent
+// the recording, in which case TRIAL:ACTUAL_START_FIELD/END_FIELD (32-bit) describe it.
+result<void> resolve_frame_range(c3d_info& info, trajectory& t) {
+  std::vector<std::string>& warn = t.warnings;
   info.parameter_frames = count_value(info.parameter("POINT", "FRAMES"));
   info.trial_start_field = field_value(info.parameter("TRIAL", "ACTUAL_START_FIELD"));
   info.trial_end_field = field_value(info.parameter("TRIAL", "ACTUAL_END_FIELD"));
@@ -412,8 +429,13 @@ result<c3d_file> read_c3d(std::span<const std::uint8_t> in) {
     warn.push_back("first frame number is 0 (C3D numbers frames from 1); kept as 0");
   }
   t.first_frame = first_frame;
+  return {};
+}
 
-  // Data start: the header word unless it is unusable, then POINT:DATA_START.
+// Data start: the header word unless it is unusable, then POINT:DATA_START. Returns its byte
+// offset.
+result<std::size_t> resolve_data_start(std::span<const std::uint8_t> in, c3d_info& info,
+                                       std::vector<std::string>& warn) {
   if (const auto* ds = info.parameter("POINT", "DATA_START")) {
     if (auto v = count_value(ds)) info.parameter_data_start = std::uint32_t(*v);
   }
@@ -438,9 +460,12 @@ result<c3d_file> read_c3d(std::span<const std::uint8_t> in) {
                           num(in.size()) + " bytes), and POINT:DATA_START does not help",
                       16);
   }
-  const std::size_t data_at = (std::size_t(info.data_start_block) - 1) * k_block;
+  return (std::size_t(info.data_start_block) - 1) * k_block;
+}
 
-  // Frames present: never trust a count the data section cannot hold.
+// Frames to read: never trust a count the data section cannot hold.
+result<std::uint64_t> frames_to_read(std::span<const std::uint8_t> in, std::size_t data_at,
+                                     c3d_info& info, std::vector<std::string>& warn) {
   const std::uint64_t word_bytes = info.storage == c3d_storage::float32 ? 4 : 2;
   const std::uint64_t frame_words = 4 * std::uint64_t(info.point_count) + info.analog_words_per_frame;
   info.frame_bytes = std::size_t(frame_words * word_bytes);
@@ -461,8 +486,11 @@ result<c3d_file> read_c3d(std::span<const std::uint8_t> in) {
                    " complete frames; reading " + num(info.frames_in_file));
     frames = info.frames_in_file;
   }
+  return frames;
+}
 
-  // ---- labels and units
+// POINT:LABELS, LABELS2, ...; points without one are named point_<n>.
+void read_labels(const c3d_info& info, trajectory& t) {
   const std::size_t points = info.point_count;
   t.labels.reserve(points);
   for (int i = 1; t.labels.size() < points; ++i) {
@@ -485,9 +513,14 @@ result<c3d_file> read_c3d(std::span<const std::uint8_t> in) {
     }
   }
   if (unnamed > 0) {
-    warn.push_back(num(unnamed) + " of " + num(points) +
-                   " points have no label in POINT:LABELS...; named point_<n>");
+    t.warnings.push_back(num(unnamed) + " of " + num(points) +
+                         " points have no label in POINT:LABELS...; named point_<n>");
   }
+}
+
+// info.model_output: the points POINT:ANGLES/FORCES/... list as computed by a model.
+void mark_model_outputs(c3d_info& info, const trajectory& t) {
+  const std::size_t points = info.point_count;
   // A set, not a nested loop: both lists can be long in a hostile file.
   std::unordered_set<std::string_view> computed;
   for (const char* kind : {"ANGLES", "FORCES", "MOMENTS", "POWERS", "SCALARS", "REACTIONS"}) {
@@ -501,40 +534,70 @@ result<c3d_file> read_c3d(std::span<const std::uint8_t> in) {
   for (std::size_t i = 0; i < points && !computed.empty(); ++i) {
     info.model_output[i] = computed.count(t.labels[i]) != 0 ? 1 : 0;
   }
+}
+
+// POINT:UNITS into t.original_units; returns the factor from stored values to millimetres.
+double point_units_to_mm(const c3d_info& info, trajectory& t) {
   double to_mm = 1;
   if (const auto* u = info.parameter("POINT", "UNITS"); u != nullptr && !u->strings.empty()) {
     t.original_units = u->strings[0];
     if (auto f = detail::mm_per_unit(t.original_units)) {
       to_mm = *f;
     } else {
-      warn.push_back("unknown POINT:UNITS '" + t.original_units + "'; values kept as stored");
+      t.warnings.push_back("unknown POINT:UNITS '" + t.original_units + "'; values kept as stored");
     }
   } else {
     t.original_units = "mm";
-    warn.push_back("no POINT:UNITS; assuming mm");
+    t.warnings.push_back("no POINT:UNITS; assuming mm");
   }
+  return to_mm;
+}
 
-  // ---- samples
+// The samples of `frames` frames from byte data_at, decoded for the file's processor type.
+void read_samples(std::span<const std::uint8_t> in, std::size_t data_at, std::uint64_t frames,
+                  double to_mm, c3d_info& info, trajectory& t) {
+  const std::size_t points = info.point_count;
   t.resize(std::size_t(frames));
-  if (points > 0 && frames > 0) {
-    const std::uint8_t* data = in.data() + data_at;
-    const bool is_float = info.storage == c3d_storage::float32;
-    const double scale = std::abs(info.point_scale);
-    switch (info.processor) {
-      case c3d_processor::intel:
-        decode_points<c3d_processor::intel>(is_float, data, t.frames, points, info.frame_bytes,
-                                            scale, to_mm, t, info.missing);
-        break;
-      case c3d_processor::dec:
-        decode_points<c3d_processor::dec>(is_float, data, t.frames, points, info.frame_bytes,
+  if (points == 0 || frames == 0) return;
+  const std::uint8_t* data = in.data() + data_at;
+  const bool is_float = info.storage == c3d_storage::float32;
+  const double scale = std::abs(info.point_scale);
+  switch (info.processor) {
+    case c3d_processor::intel:
+      decode_points<c3d_processor::intel>(is_float, data, t.frames, points, info.frame_bytes,
                                           scale, to_mm, t, info.missing);
-        break;
-      case c3d_processor::mips:
-        decode_points<c3d_processor::mips>(is_float, data, t.frames, points, info.frame_bytes,
-                                           scale, to_mm, t, info.missing);
-        break;
-    }
+      break;
+    case c3d_processor::dec:
+      decode_points<c3d_processor::dec>(is_float, data, t.frames, points, info.frame_bytes,
+                                        scale, to_mm, t, info.missing);
+      break;
+    case c3d_processor::mips:
+      decode_points<c3d_processor::mips>(is_float, data, t.frames, points, info.frame_bytes,
+                                         scale, to_mm, t, info.missing);
+      break;
   }
+}
+
+}  // namespace
+
+result<c3d_file> read_c3d(std::span<const std::uint8_t> in) {
+  c3d_file file;
+  c3d_info& info = file.info;
+  trajectory& t = file.points;
+  info.file_bytes = in.size();
+  auto header = read_header(in, info);
+  if (!header) return header.err();
+  if (auto r = read_parameter_section(in, *header, info, t.warnings); !r) return r.err();
+  if (auto r = reconcile_point_parameters(*header, info, t); !r) return r.err();
+  if (auto r = resolve_frame_range(info, t); !r) return r.err();
+  auto data_at = resolve_data_start(in, info, t.warnings);
+  if (!data_at) return data_at.err();
+  auto frames = frames_to_read(in, *data_at, info, t.warnings);
+  if (!frames) return frames.err();
+  read_labels(info, t);
+  mark_model_outputs(info, t);
+  const double to_mm = point_units_to_mm(info, t);
+  read_samples(in, *data_at, *frames, to_mm, info, t);
   return file;
 }
 
