@@ -99,13 +99,161 @@ file_mode run_file_mode(const trajectory& t, double mm, codec::compress_mode mod
 
 double paper_cr_async(double markers, double frames, double units) { return units > 0 ? (markers + 1) * frames / units : 0; }
 
-void run_report(const report_args& a) {
+// "0.1,0.5,1" (cm unless suffixed) → bounds in cm.
+std::vector<double> parse_bounds_cm(const std::string& err) {
   std::vector<double> bounds_cm;
-  for (std::size_t p = 0; p <= a.err.size();) {
-    const std::size_t q = std::min(a.err.find(',', p), a.err.size());
-    bounds_cm.push_back(tools::parse_length_mm(a.err.substr(p, q - p)) / 10.0);
+  for (std::size_t p = 0; p <= err.size();) {
+    const std::size_t q = std::min(err.find(',', p), err.size());
+    bounds_cm.push_back(tools::parse_length_mm(err.substr(p, q - p)) / 10.0);
     p = q + 1;
   }
+  return bounds_cm;
+}
+
+// One file at one bound: the row, plus the figures the per-file output shows but the aggregate
+// recomputes.
+struct bound_result {
+  row r;
+  double s_rms_mm = 0;           // stream RMS error
+  double o_paper_cr = 0;         // the paper's greedy CR for this file
+};
+
+bound_result measure_bound(const trajectory& t, double mm, std::int64_t lat_us, bool no_sync) {
+  bound_result out;
+  row& r = out.r;
+  r.frames = double(t.frames);
+  r.markers = double(t.marker_count());
+  r.raw_bytes = r.frames * r.markers * 12;
+  codec::compress_options o;
+  o.config.error_bound_mm = mm;
+  o.config.max_latency = std::chrono::microseconds(lat_us);
+  const auto t0 = std::chrono::steady_clock::now();
+  auto s = codec::compress_trajectory(t, o);
+  const auto t1 = std::chrono::steady_clock::now();
+  if (!s) throw tools::command_error(s.err().describe());
+  auto d = codec::decompress_stream(*s, t.frames, t.labels);
+  const auto t2 = std::chrono::steady_clock::now();
+  if (!d) throw tools::command_error(d.err().describe());
+  const auto e = codec::compare(t, *d, mm);
+  r.s_knots = double(s->stats.knots);
+  r.s_bytes = double(codec::encoded_bytes(*s));
+  r.s_max = e.max_mm;
+  r.s_rms2 = e.rms_mm * e.rms_mm * double(e.samples);
+  r.s_samples = double(e.samples);
+  r.s_viol = e.violations + e.validity_mismatches;
+  r.s_lat_ms = t.rate_hz > 0 ? double(s->stats.max_latency_frames) * 1000.0 / t.rate_hz : 0;
+  r.enc_s = std::chrono::duration<double>(t1 - t0).count();
+  r.dec_s = std::chrono::duration<double>(t2 - t1).count();
+  out.s_rms_mm = e.rms_mm;
+  const auto off = codec::resample_offline(t, mm);
+  r.o_knots = double(off.total_knots);
+  r.o_max = off.max_error_mm;
+  out.o_paper_cr = off.paper_cr;
+  const auto of = run_file_mode(t, mm, codec::compress_mode::offline);
+  r.o_bytes = of.bytes;
+  r.o_file_knots = of.knots;
+  r.o_file_max = of.max_mm;
+  r.o_viol = of.violations;
+  if (!no_sync) {
+    const auto sy = codec::resample_sync(t, mm);
+    r.k_frames = double(sy.key_frames.size());
+    r.k_max = sy.max_error_mm;
+    const auto kf = run_file_mode(t, mm, codec::compress_mode::sync);
+    r.k_bytes = kf.bytes;
+    r.k_file_knots = kf.knots;
+    r.k_file_max = kf.max_mm;
+    r.k_viol = kf.violations;
+  }
+  return out;
+}
+
+// Adds one file's row to the aggregate of its bound.
+void accumulate(row& T, const row& r) {
+  T.raw_bytes += r.raw_bytes;
+  T.frames += r.frames;
+  T.s_knots += r.s_knots;
+  T.s_bytes += r.s_bytes;
+  T.s_max = std::max(T.s_max, r.s_max);
+  T.s_rms2 += r.s_rms2;
+  T.s_samples += r.s_samples;
+  T.s_viol += r.s_viol;
+  T.s_lat_ms = std::max(T.s_lat_ms, r.s_lat_ms);
+  T.enc_s += r.enc_s;
+  T.dec_s += r.dec_s;
+  T.o_knots += r.o_knots;
+  T.o_max = std::max(T.o_max, r.o_max);
+  T.k_frames += r.k_frames;
+  T.o_bytes += r.o_bytes;
+  T.o_file_knots += r.o_file_knots;
+  T.o_file_max = std::max(T.o_file_max, r.o_file_max);
+  T.o_viol += r.o_viol;
+  T.k_bytes += r.k_bytes;
+  T.k_file_knots += r.k_file_knots;
+  T.k_file_max = std::max(T.k_file_max, r.k_file_max);
+  T.k_viol += r.k_viol;
+  T.markers += r.markers * r.frames;  // for the aggregate CR: Σ (N+1)·frames below
+}
+
+json bound_json(double err_cm, const bound_result& m) {
+  const row& r = m.r;
+  const double slots = r.frames * r.markers;
+  return {{"err_cm", err_cm},
+          {"stream", {{"knots", r.s_knots}, {"paper_cr", paper_cr_async(r.markers, r.frames, 3 * r.s_knots)},
+                      {"bytes", r.s_bytes}, {"byte_ratio", r.raw_bytes / r.s_bytes},
+                      {"max_error_mm", r.s_max}, {"rms_error_mm", m.s_rms_mm}, {"violations", r.s_viol},
+                      {"max_latency_ms", r.s_lat_ms}, {"encode_msamples_s", slots / r.enc_s / 1e6},
+                      {"decode_msamples_s", slots / r.dec_s / 1e6}}},
+          {"offline", {{"knots", r.o_knots}, {"paper_cr", m.o_paper_cr}, {"max_error_mm", r.o_max},
+                       {"file_knots", r.o_file_knots}, {"bytes", r.o_bytes},
+                       {"byte_ratio", r.raw_bytes / r.o_bytes}, {"file_max_error_mm", r.o_file_max},
+                       {"violations", r.o_viol}}},
+          {"sync", {{"key_frames", r.k_frames}, {"paper_cr", r.k_frames > 0 ? r.frames / r.k_frames : 0}, {"max_error_mm", r.k_max},
+                    {"file_knots", r.k_file_knots}, {"bytes", r.k_bytes},
+                    {"byte_ratio", r.k_bytes > 0 ? r.raw_bytes / r.k_bytes : 0}, {"file_max_error_mm", r.k_file_max},
+                    {"violations", r.k_viol}}}};
+}
+
+void print_bound_line(double err_cm, const bound_result& m) {
+  const row& r = m.r;
+  std::printf("  %4.1f cm  stream %7.0f knots CR %6.2f  %9.0f B %7.1fx  max %6.3f rms %6.3f mm  viol %zu  lat %5.1f ms | "
+              "offline CR %6.2f %7.1fx | sync CR %6.2f %7.1fx\n",
+              err_cm, r.s_knots, paper_cr_async(r.markers, r.frames, 3 * r.s_knots), r.s_bytes,
+              r.raw_bytes / r.s_bytes, r.s_max, m.s_rms_mm, r.s_viol, r.s_lat_ms, m.o_paper_cr,
+              r.raw_bytes / r.o_bytes, r.k_frames > 0 ? r.frames / r.k_frames : 0.0,
+              r.k_bytes > 0 ? r.raw_bytes / r.k_bytes : 0.0);
+}
+
+// The aggregate of every file at one bound: a JSON entry, and a table line unless JSON only.
+json aggregate_bound(double err_cm, const row& T, bool print) {
+  // Σ(N+1)·frames = Σ N·frames + Σ frames.
+  const double units = T.markers + T.frames;
+  const double slots = T.raw_bytes / 12;
+  const double s_cr = T.s_knots > 0 ? units / (3 * T.s_knots) : 0;
+  const double o_cr = T.o_knots > 0 ? units / (2 * T.o_knots) : 0;
+  const double k_cr = T.k_frames > 0 ? T.frames / T.k_frames : 0;
+  const double rms = T.s_samples > 0 ? std::sqrt(T.s_rms2 / T.s_samples) : 0;
+  if (print)
+    std::printf("  %4.1f cm  %12.0f  %9.2f  %10.0f  %10.2fx  %10.3f  %6.3f  %4zu  %10.1f  %8.1f  %8.1f  %10.2f  %7.2f"
+                "  %13.0f  %6.2fx  %7.3f  %4zu  %10.0f  %6.2fx  %7.3f  %4zu\n",
+                err_cm, T.s_knots, s_cr, T.s_bytes, T.raw_bytes / T.s_bytes, T.s_max, rms, T.s_viol,
+                T.s_lat_ms, slots / T.enc_s / 1e6, slots / T.dec_s / 1e6, o_cr, k_cr, T.o_bytes,
+                T.raw_bytes / T.o_bytes, T.o_file_max, T.o_viol, T.k_bytes,
+                T.k_bytes > 0 ? T.raw_bytes / T.k_bytes : 0.0, T.k_file_max, T.k_viol);
+  return {{"err_cm", err_cm}, {"stream_knots", T.s_knots}, {"stream_paper_cr", s_cr},
+          {"bytes", T.s_bytes}, {"byte_ratio", T.raw_bytes / T.s_bytes}, {"max_error_mm", T.s_max},
+          {"rms_error_mm", rms}, {"violations", T.s_viol}, {"max_latency_ms", T.s_lat_ms},
+          {"encode_msamples_s", slots / T.enc_s / 1e6}, {"decode_msamples_s", slots / T.dec_s / 1e6},
+          {"offline_paper_cr", o_cr}, {"sync_paper_cr", k_cr},
+          {"offline_bytes", T.o_bytes}, {"offline_byte_ratio", T.raw_bytes / T.o_bytes},
+          {"offline_file_knots", T.o_file_knots}, {"offline_max_error_mm", T.o_file_max},
+          {"offline_violations", T.o_viol}, {"sync_bytes", T.k_bytes},
+          {"sync_byte_ratio", T.k_bytes > 0 ? T.raw_bytes / T.k_bytes : 0},
+          {"sync_file_knots", T.k_file_knots}, {"sync_max_error_mm", T.k_file_max},
+          {"sync_violations", T.k_viol}};
+}
+
+void run_report(const report_args& a) {
+  const std::vector<double> bounds_cm = parse_bounds_cm(a.err);
   const std::int64_t lat_us = tools::parse_latency_us(a.latency);
   json out = json::object();
   out["latency_us"] = lat_us;
@@ -116,97 +264,12 @@ void run_report(const report_args& a) {
     if (!t) throw tools::command_error(t.err().describe());
     json jf = {{"file", file}, {"frames", t->frames}, {"markers", t->marker_count()}, {"rate_hz", t->rate_hz}, {"bounds", json::array()}};
     for (std::size_t b = 0; b < bounds_cm.size(); ++b) {
-      const double mm = bounds_cm[b] * 10;
-      row r;
-      r.frames = double(t->frames);
-      r.markers = double(t->marker_count());
-      r.raw_bytes = r.frames * r.markers * 12;
-      codec::compress_options o;
-      o.config.error_bound_mm = mm;
-      o.config.max_latency = std::chrono::microseconds(lat_us);
-      const auto t0 = std::chrono::steady_clock::now();
-      auto s = codec::compress_trajectory(*t, o);
-      const auto t1 = std::chrono::steady_clock::now();
-      if (!s) throw tools::command_error(s.err().describe());
-      auto d = codec::decompress_stream(*s, t->frames, t->labels);
-      const auto t2 = std::chrono::steady_clock::now();
-      if (!d) throw tools::command_error(d.err().describe());
-      const auto e = codec::compare(*t, *d, mm);
-      r.s_knots = double(s->stats.knots);
-      r.s_bytes = double(codec::encoded_bytes(*s));
-      r.s_max = e.max_mm;
-      r.s_rms2 = e.rms_mm * e.rms_mm * double(e.samples);
-      r.s_samples = double(e.samples);
-      r.s_viol = e.violations + e.validity_mismatches;
-      r.s_lat_ms = t->rate_hz > 0 ? double(s->stats.max_latency_frames) * 1000.0 / t->rate_hz : 0;
-      r.enc_s = std::chrono::duration<double>(t1 - t0).count();
-      r.dec_s = std::chrono::duration<double>(t2 - t1).count();
-      const auto off = codec::resample_offline(*t, mm);
-      r.o_knots = double(off.total_knots);
-      r.o_max = off.max_error_mm;
-      const auto of = run_file_mode(*t, mm, codec::compress_mode::offline);
-      r.o_bytes = of.bytes;
-      r.o_file_knots = of.knots;
-      r.o_file_max = of.max_mm;
-      r.o_viol = of.violations;
-      file_mode kf;
-      if (!a.no_sync) {
-        const auto sy = codec::resample_sync(*t, mm);
-        r.k_frames = double(sy.key_frames.size());
-        r.k_max = sy.max_error_mm;
-        kf = run_file_mode(*t, mm, codec::compress_mode::sync);
-        r.k_bytes = kf.bytes;
-        r.k_file_knots = kf.knots;
-        r.k_file_max = kf.max_mm;
-        r.k_viol = kf.violations;
-      }
-      auto& T = total[b];
-      T.raw_bytes += r.raw_bytes;
-      T.frames += r.frames;
-      T.s_knots += r.s_knots;
-      T.s_bytes += r.s_bytes;
-      T.s_max = std::max(T.s_max, r.s_max);
-      T.s_rms2 += r.s_rms2;
-      T.s_samples += r.s_samples;
-      T.s_viol += r.s_viol;
-      T.s_lat_ms = std::max(T.s_lat_ms, r.s_lat_ms);
-      T.enc_s += r.enc_s;
-      T.dec_s += r.dec_s;
-      T.o_knots += r.o_knots;
-      T.o_max = std::max(T.o_max, r.o_max);
-      T.k_frames += r.k_frames;
-      T.o_bytes += r.o_bytes;
-      T.o_file_knots += r.o_file_knots;
-      T.o_file_max = std::max(T.o_file_max, r.o_file_max);
-      T.o_viol += r.o_viol;
-      T.k_bytes += r.k_bytes;
-      T.k_file_knots += r.k_file_knots;
-      T.k_file_max = std::max(T.k_file_max, r.k_file_max);
-      T.k_viol += r.k_viol;
-      T.markers += r.markers * r.frames;  // for the aggregate CR: Σ (N+1)·frames below
-      const double slots = r.frames * r.markers;
-      jf["bounds"].push_back({{"err_cm", bounds_cm[b]},
-                              {"stream", {{"knots", r.s_knots}, {"paper_cr", paper_cr_async(r.markers, r.frames, 3 * r.s_knots)},
-                                          {"bytes", r.s_bytes}, {"byte_ratio", r.raw_bytes / r.s_bytes},
-                                          {"max_error_mm", r.s_max}, {"rms_error_mm", e.rms_mm}, {"violations", r.s_viol},
-                                          {"max_latency_ms", r.s_lat_ms}, {"encode_msamples_s", slots / r.enc_s / 1e6},
-                                          {"decode_msamples_s", slots / r.dec_s / 1e6}}},
-                              {"offline", {{"knots", r.o_knots}, {"paper_cr", off.paper_cr}, {"max_error_mm", r.o_max},
-                                           {"file_knots", r.o_file_knots}, {"bytes", r.o_bytes},
-                                           {"byte_ratio", r.raw_bytes / r.o_bytes}, {"file_max_error_mm", r.o_file_max},
-                                           {"violations", r.o_viol}}},
-                              {"sync", {{"key_frames", r.k_frames}, {"paper_cr", r.k_frames > 0 ? r.frames / r.k_frames : 0}, {"max_error_mm", r.k_max},
-                                        {"file_knots", r.k_file_knots}, {"bytes", r.k_bytes},
-                                        {"byte_ratio", r.k_bytes > 0 ? r.raw_bytes / r.k_bytes : 0}, {"file_max_error_mm", r.k_file_max},
-                                        {"violations", r.k_viol}}}});
+      const auto m = measure_bound(*t, bounds_cm[b] * 10, lat_us, a.no_sync);
+      accumulate(total[b], m.r);
+      jf["bounds"].push_back(bound_json(bounds_cm[b], m));
       if (!a.json_out) {
         if (b == 0) std::printf("%s  (%zu frames, %zu markers, %.3f Hz)\n", file.c_str(), t->frames, t->marker_count(), t->rate_hz);
-        std::printf("  %4.1f cm  stream %7.0f knots CR %6.2f  %9.0f B %7.1fx  max %6.3f rms %6.3f mm  viol %zu  lat %5.1f ms | "
-                    "offline CR %6.2f %7.1fx | sync CR %6.2f %7.1fx\n",
-                    bounds_cm[b], r.s_knots, paper_cr_async(r.markers, r.frames, 3 * r.s_knots), r.s_bytes,
-                    r.raw_bytes / r.s_bytes, r.s_max, e.rms_mm, r.s_viol, r.s_lat_ms, off.paper_cr,
-                    r.raw_bytes / r.o_bytes, r.k_frames > 0 ? r.frames / r.k_frames : 0.0,
-                    r.k_bytes > 0 ? r.raw_bytes / r.k_bytes : 0.0);
+        print_bound_line(bounds_cm[b], m);
       }
     }
     out["files"].push_back(jf);
@@ -217,34 +280,8 @@ void run_report(const report_args& a) {
     std::printf("  bound   stream knots  stream CR  bytes       byte ratio  max err mm  rms mm  viol  max lat ms  enc Ms/s  dec Ms/s  offline CR  sync CR"
                 "  offline bytes  ratio    max mm  viol  sync bytes  ratio    max mm  viol\n");
   }
-  for (std::size_t b = 0; b < bounds_cm.size(); ++b) {
-    const auto& T = total[b];
-    // Σ(N+1)·frames = Σ N·frames + Σ frames.
-    const double units = T.markers + T.frames;
-    const double slots = T.raw_bytes / 12;
-    const double s_cr = T.s_knots > 0 ? units / (3 * T.s_knots) : 0;
-    const double o_cr = T.o_knots > 0 ? units / (2 * T.o_knots) : 0;
-    const double k_cr = T.k_frames > 0 ? T.frames / T.k_frames : 0;
-    const double rms = T.s_samples > 0 ? std::sqrt(T.s_rms2 / T.s_samples) : 0;
-    out["aggregate"].push_back({{"err_cm", bounds_cm[b]}, {"stream_knots", T.s_knots}, {"stream_paper_cr", s_cr},
-                                {"bytes", T.s_bytes}, {"byte_ratio", T.raw_bytes / T.s_bytes}, {"max_error_mm", T.s_max},
-                                {"rms_error_mm", rms}, {"violations", T.s_viol}, {"max_latency_ms", T.s_lat_ms},
-                                {"encode_msamples_s", slots / T.enc_s / 1e6}, {"decode_msamples_s", slots / T.dec_s / 1e6},
-                                {"offline_paper_cr", o_cr}, {"sync_paper_cr", k_cr},
-                                {"offline_bytes", T.o_bytes}, {"offline_byte_ratio", T.raw_bytes / T.o_bytes},
-                                {"offline_file_knots", T.o_file_knots}, {"offline_max_error_mm", T.o_file_max},
-                                {"offline_violations", T.o_viol}, {"sync_bytes", T.k_bytes},
-                                {"sync_byte_ratio", T.k_bytes > 0 ? T.raw_bytes / T.k_bytes : 0},
-                                {"sync_file_knots", T.k_file_knots}, {"sync_max_error_mm", T.k_file_max},
-                                {"sync_violations", T.k_viol}});
-    if (!a.json_out)
-      std::printf("  %4.1f cm  %12.0f  %9.2f  %10.0f  %10.2fx  %10.3f  %6.3f  %4zu  %10.1f  %8.1f  %8.1f  %10.2f  %7.2f"
-                  "  %13.0f  %6.2fx  %7.3f  %4zu  %10.0f  %6.2fx  %7.3f  %4zu\n",
-                  bounds_cm[b], T.s_knots, s_cr, T.s_bytes, T.raw_bytes / T.s_bytes, T.s_max, rms, T.s_viol,
-                  T.s_lat_ms, slots / T.enc_s / 1e6, slots / T.dec_s / 1e6, o_cr, k_cr, T.o_bytes,
-                  T.raw_bytes / T.o_bytes, T.o_file_max, T.o_viol, T.k_bytes,
-                  T.k_bytes > 0 ? T.raw_bytes / T.k_bytes : 0.0, T.k_file_max, T.k_viol);
-  }
+  for (std::size_t b = 0; b < bounds_cm.size(); ++b)
+    out["aggregate"].push_back(aggregate_bound(bounds_cm[b], total[b], !a.json_out));
   if (a.json_out) std::printf("%s\n", out.dump(2).c_str());
   for (const auto& T : total)
     if (T.s_viol + T.o_viol + T.k_viol != 0) throw tools::command_error("error-bound violations found", 3);
