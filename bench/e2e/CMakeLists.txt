@@ -11,6 +11,7 @@ target_link_libraries(e2e_report PUBLIC nlohmann_json::nlohmann_json)
 
 add_executable(e2e_bench
   e2e_main.cpp
+  e2e_results.cpp
   daemon_process.cpp
   e2e_client.cpp
 )
