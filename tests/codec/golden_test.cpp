@@ -36,7 +36,8 @@ constexpr std::uint32_t k_sync_interval = 100;  // sync points before frames 100
 
 // A small deterministic jitter in [-0.4, 0.4] mm from integer hashing (exact on every machine).
 double jitter(std::size_t frame, std::size_t marker, std::uint32_t axis) {
-  std::uint32_t h = std::uint32_t(frame) * 73856093u ^ std::uint32_t(marker) * 19349663u ^ axis * 83492791u;
+  std::uint32_t h =
+      std::uint32_t(frame) * 73856093u ^ std::uint32_t(marker) * 19349663u ^ axis * 83492791u;
   h *= 2654435761u;
   h ^= h >> 15;
   return double(int(h % 2001u) - 1000) / 2500.0;
@@ -139,7 +140,8 @@ std::vector<std::uint8_t> from_hex(const std::string& s) {
   std::vector<std::uint8_t> b;
   if (s == "-") return b;
   const auto nibble = [](char c) { return c <= '9' ? c - '0' : c - 'a' + 10; };
-  for (std::size_t i = 0; i + 1 < s.size(); i += 2) b.push_back(std::uint8_t(nibble(s[i]) * 16 + nibble(s[i + 1])));
+  for (std::size_t i = 0; i + 1 < s.size(); i += 2)
+    b.push_back(std::uint8_t(nibble(s[i]) * 16 + nibble(s[i + 1])));
   return b;
 }
 
@@ -148,7 +150,8 @@ std::vector<std::string> golden_lines(const encoded_stream& s, std::uint64_t dec
   std::vector<std::string> lines{"descriptor " + to_hex(s.descriptor)};
   for (const auto& r : s.records) {
     if (r.type == stream_record::kind::batch) {
-      lines.push_back("batch " + std::to_string(r.last_frame) + " " + std::to_string(r.knots) + " " + to_hex(r.bytes));
+      lines.push_back("batch " + std::to_string(r.last_frame) + " " + std::to_string(r.knots) +
+                      " " + to_hex(r.bytes));
     } else {
       lines.push_back("sync " + std::to_string(r.last_frame) + " " + to_hex(r.bytes));
     }
@@ -218,8 +221,10 @@ void write_golden(const golden_case& g, const std::vector<std::string>& lines) {
       << g.batch_frames << " (0: one batch per latency window)\n"
       << "# tests/codec/golden_test.cpp's golden_trajectory(), " << k_bound_mm << " mm, "
       << k_latency_us / 1000 << " ms, a sync point every " << k_sync_interval << " frames.\n"
-      << "# Lines: descriptor <hex>; batch <last_frame> <knots> <payload hex>; sync <last_frame> <hex>;\n"
-      << "# decoded <FNV-1a of every decoded sample>. Regenerate only deliberately: see README.md.\n";
+      << "# Lines: descriptor <hex>; batch <last_frame> <knots> <payload hex>; sync <last_frame> "
+         "<hex>;\n"
+      << "# decoded <FNV-1a of every decoded sample>. Regenerate only deliberately: see "
+         "README.md.\n";
   for (const auto& l : lines) out << l << "\n";
   if (!out) ADD_FAILURE() << "cannot write " << golden_path(g);
 }
@@ -246,11 +251,15 @@ TEST(CodecGolden, EncoderGivesTheStoredBytes) {
     const auto stored = read_lines(golden_path(g));
     ASSERT_FALSE(stored.empty()) << "missing " << golden_path(g);
     for (std::size_t i = 0; i < std::max(stored.size(), fresh.size()); ++i) {
-      const std::string a = i < stored.size() ? stored[i] : "(none)", b = i < fresh.size() ? fresh[i] : "(none)";
-      ASSERT_EQ(a, b) << "record line " << i << " differs (stored first): the encoder's output changed";
+      const std::string a = i < stored.size() ? stored[i] : "(none)",
+                        b = i < fresh.size() ? fresh[i] : "(none)";
+      ASSERT_EQ(a, b) << "record line " << i
+                      << " differs (stored first): the encoder's output changed";
     }
   }
-  if (write) GTEST_SKIP() << "golden vectors rewritten under " << KNOTSTREAM_CODEC_GOLDEN_DIR << ": review git diff";
+  if (write)
+    GTEST_SKIP() << "golden vectors rewritten under " << KNOTSTREAM_CODEC_GOLDEN_DIR
+                 << ": review git diff";
 }
 
 TEST(CodecGolden, StoredBytesDecodeWithinTheBound) {
