@@ -125,88 +125,156 @@ handler bytes_key(Get get) {
   };
 }
 
-const std::map<std::string, handler, std::less<>>& handlers() {
-  using std::chrono::microseconds;
+// The key table: every key once, with its flag, its help and its reader. config_keys(), the TOML
+// reader and knotstreamd's flags are all made from it (adding a key is one row here).
+struct key_row {
+  config_key info;
+  handler read;
+};
+
+handler source_kind_key() {
+  return [](const toml::node& n, config& c) -> result<void> {
+    const auto* v = n.as_string();
+    if (v == nullptr) return make_error("must be \"replay\", \"serial\" or \"usb\"");
+    if (v->get() == "replay") c.source.kind = source_kind::replay;
+    else if (v->get() == "serial") c.source.kind = source_kind::serial;
+    else if (v->get() == "usb") c.source.kind = source_kind::usb;
+    else return make_error("must be \"replay\", \"serial\" or \"usb\", not \"" + v->get() + "\"");
+    return {};
+  };
+}
+
+handler usb_id_key() {
+  return [](const toml::node& n, config& c) -> result<void> {
+    const auto* v = n.as_string();
+    if (v == nullptr) return make_error("must be a string \"VID:PID\" in hex, e.g. \"1d50:6188\"");
+    auto ids = parse_vid_pid(v->get());
+    if (!ids) return ids.err();
+    c.source.usb_vid = ids->first;
+    c.source.usb_pid = ids->second;
+    return {};
+  };
+}
+
+handler error_bound_key() {
+  return [](const toml::node& n, config& c) -> result<void> {
+    const auto* v = n.as_string();
+    if (v == nullptr) return make_error("must be a length string such as \"0.5cm\" or \"5mm\"");
+    auto mm = parse_length_mm(v->get());
+    if (!mm) return mm.err();
+    if (!(*mm > 0) || *mm > 1000) return make_error("must be > 0 and at most 1 m");
+    c.codec.error_bound_mm = *mm;
+    return {};
+  };
+}
+
+handler batch_interval_key() {
   using namespace std::chrono_literals;
-  static const std::map<std::string, handler, std::less<>> table = {
-      {"source.kind",
-       [](const toml::node& n, config& c) -> result<void> {
-         const auto* v = n.as_string();
-         if (v == nullptr) return make_error("must be \"replay\", \"serial\" or \"usb\"");
-         if (v->get() == "replay") c.source.kind = source_kind::replay;
-         else if (v->get() == "serial") c.source.kind = source_kind::serial;
-         else if (v->get() == "usb") c.source.kind = source_kind::usb;
-         else return make_error("must be \"replay\", \"serial\" or \"usb\", not \"" + v->get() + "\"");
-         return {};
-       }},
-      {"source.path", path_key([](config& c) -> auto& { return c.source.replay_path; })},
-      {"source.rate_hz", real_key([](config& c) -> auto& { return c.source.replay_rate_hz; }, -1e-300, 1000)},
-      {"source.paced", bool_key([](config& c) -> auto& { return c.source.replay_paced; })},
-      {"source.loop", bool_key([](config& c) -> auto& { return c.source.replay_loop; })},
-      {"source.device", path_key([](config& c) -> auto& { return c.source.serial_device; })},
-      {"source.baud", uint_key([](config& c) -> auto& { return c.source.serial_baud; }, 9600, 12'000'000)},
-      {"source.usb_id",
-       [](const toml::node& n, config& c) -> result<void> {
-         const auto* v = n.as_string();
-         if (v == nullptr) return make_error("must be a string \"VID:PID\" in hex, e.g. \"1d50:6188\"");
-         auto ids = parse_vid_pid(v->get());
-         if (!ids) return ids.err();
-         c.source.usb_vid = ids->first;
-         c.source.usb_pid = ids->second;
-         return {};
-       }},
-      {"source.usb_serial", string_key([](config& c) -> auto& { return c.source.usb_serial; })},
-      {"source.device_rate_hz", real_key([](config& c) -> auto& { return c.source.device_rate_hz; }, -1e-300, 1000)},
-      {"codec.error_bound", [](const toml::node& n, config& c) -> result<void> {
-         const auto* v = n.as_string();
-         if (v == nullptr) return make_error("must be a length string such as \"0.5cm\" or \"5mm\"");
-         auto mm = parse_length_mm(v->get());
-         if (!mm) return mm.err();
-         if (!(*mm > 0) || *mm > 1000) return make_error("must be > 0 and at most 1 m");
-         c.codec.error_bound_mm = *mm;
-         return {};
-       }},
-      {"codec.max_latency", duration_key<std::chrono::milliseconds>([](config& c) -> auto& { return c.codec.max_latency; }, 1ms, 60s)},
-      {"codec.batch_interval", [](const toml::node& n, config& c) -> result<void> {
-         if (const auto* v = n.as_string(); v != nullptr && v->get() == "auto") {
-           c.codec.batch_interval = 0ms;
-           return {};
-         }
-         return duration_key<std::chrono::milliseconds>([](config& k) -> auto& { return k.codec.batch_interval; }, 1ms, 60s)(n, c);
-       }},
-      {"codec.sync_interval", duration_key<std::chrono::milliseconds>([](config& c) -> auto& { return c.codec.sync_interval; }, 10ms, 3600s)},
-      {"listen.address", string_key([](config& c) -> auto& { return c.listen.address; })},
-      {"listen.port", uint_key([](config& c) -> auto& { return c.listen.port; }, 0, 65535)},
-      {"listen.metrics_address", string_key([](config& c) -> auto& { return c.listen.metrics_address; })},
-      {"listen.metrics_port", uint_key([](config& c) -> auto& { return c.listen.metrics_port; }, 0, 65535)},
-      {"delivery.retention", duration_key<std::chrono::seconds>([](config& c) -> auto& { return c.delivery.retention; }, 1s, 86400s)},
-      {"delivery.retention_max_bytes", bytes_key([](config& c) -> auto& { return c.delivery.retention_max_bytes; })},
-      {"delivery.max_clients", uint_key([](config& c) -> auto& { return c.delivery.max_clients; }, 1, 4096)},
-      {"delivery.client_queue_bytes", bytes_key([](config& c) -> auto& { return c.delivery.client_queue_bytes; })},
-      {"delivery.stall_timeout", duration_key<std::chrono::seconds>([](config& c) -> auto& { return c.delivery.stall_timeout; }, 1s, 3600s)},
-      {"delivery.handshake_timeout", duration_key<std::chrono::seconds>([](config& c) -> auto& { return c.delivery.handshake_timeout; }, 1s, 600s)},
-      {"spool.directory", path_key([](config& c) -> auto& { return c.spool.directory; })},
-      {"spool.rotate_bytes", bytes_key([](config& c) -> auto& { return c.spool.rotate_bytes; })},
-      {"spool.rotate_interval", duration_key<std::chrono::seconds>([](config& c) -> auto& { return c.spool.rotate_interval; }, 1s, 7 * 86400s)},
-      {"spool.flush_interval", duration_key<std::chrono::milliseconds>([](config& c) -> auto& { return c.spool.flush_interval; }, 1ms, 3600s)},
-      {"auth.token_file", path_key([](config& c) -> auto& { return c.auth.token_file; })},
-      {"log.file", path_key([](config& c) -> auto& { return c.log.file; })},
-      {"log.level",
-       [](const toml::node& n, config& c) -> result<void> {
-         const auto* v = n.as_string();
-         static const char* const levels[] = {"trace", "debug", "info", "warn", "error", "critical", "off"};
-         if (v != nullptr) {
-           for (const char* l : levels) {
-             if (v->get() == l) {
-               c.log.level = l;
-               return {};
-             }
-           }
-         }
-         return make_error("must be one of trace, debug, info, warn, error, critical, off");
-       }},
+  return [](const toml::node& n, config& c) -> result<void> {
+    if (const auto* v = n.as_string(); v != nullptr && v->get() == "auto") {
+      c.codec.batch_interval = 0ms;
+      return {};
+    }
+    return duration_key<std::chrono::milliseconds>([](config& k) -> auto& { return k.codec.batch_interval; }, 1ms, 60s)(n, c);
+  };
+}
+
+handler log_level_key() {
+  return [](const toml::node& n, config& c) -> result<void> {
+    const auto* v = n.as_string();
+    static const char* const levels[] = {"trace", "debug", "info", "warn", "error", "critical", "off"};
+    if (v != nullptr) {
+      for (const char* l : levels) {
+        if (v->get() == l) {
+          c.log.level = l;
+          return {};
+        }
+      }
+    }
+    return make_error("must be one of trace, debug, info, warn, error, critical, off");
+  };
+}
+
+const std::vector<key_row>& key_table() {
+  using namespace std::chrono_literals;
+  using fv = flag_value;
+  static const std::vector<key_row> table = {
+      {{"source.kind", "--source", fv::text, "replay, serial or usb", ""}, source_kind_key()},
+      {{"source.path", "--replay", fv::text, "recording to replay (C3D, TRC or a knotstream recording .ksr); implies --source replay", "replay"},
+       path_key([](config& c) -> auto& { return c.source.replay_path; })},
+      {{"source.rate_hz", "--rate", fv::real, "replay rate in Hz, resampled by a cubic spline (0 = the recording's own)", ""},
+       real_key([](config& c) -> auto& { return c.source.replay_rate_hz; }, -1e-300, 1000)},
+      {{"source.paced", "--paced", fv::boolean, "replay in real time (true) or as fast as possible (false)", ""},
+       bool_key([](config& c) -> auto& { return c.source.replay_paced; })},
+      {{"source.loop", "--loop", fv::boolean, "start the replay over at its end", ""},
+       bool_key([](config& c) -> auto& { return c.source.replay_loop; })},
+      {{"source.device", "--device", fv::text, "serial tty of the capture unit; implies --source serial", "serial"},
+       path_key([](config& c) -> auto& { return c.source.serial_device; })},
+      {{"source.baud", "--baud", fv::integer, "serial link speed", ""},
+       uint_key([](config& c) -> auto& { return c.source.serial_baud; }, 9600, 12'000'000)},
+      {{"source.usb_id", "--usb-id", fv::text, "VID:PID of the USB capture unit (hex); implies --source usb", "usb"}, usb_id_key()},
+      {{"source.usb_serial", "--usb-serial", fv::text, "only the USB unit with this serial number", ""},
+       string_key([](config& c) -> auto& { return c.source.usb_serial; })},
+      {{"source.device_rate_hz", "--device-rate", fv::real, "frame rate to set on the device, 60-1000 Hz (0 = keep)", ""},
+       real_key([](config& c) -> auto& { return c.source.device_rate_hz; }, -1e-300, 1000)},
+      {{"codec.error_bound", "--error-bound", fv::text, "ErrLim, e.g. 5mm or 0.5cm", ""}, error_bound_key()},
+      {{"codec.max_latency", "--max-latency", fv::text, "e.g. 100ms", ""},
+       duration_key<std::chrono::milliseconds>([](config& c) -> auto& { return c.codec.max_latency; }, 1ms, 60s)},
+      {{"codec.batch_interval", "--batch-interval", fv::text, "a KNOTS batch this often, e.g. 10ms, or auto (default)", ""},
+       batch_interval_key()},
+      {{"codec.sync_interval", "--sync-interval", fv::text, "SYNC points this often, e.g. 1s", ""},
+       duration_key<std::chrono::milliseconds>([](config& c) -> auto& { return c.codec.sync_interval; }, 10ms, 3600s)},
+      {{"listen.address", "--listen", fv::text, "IP address to listen on (default 127.0.0.1: loopback only)", ""},
+       string_key([](config& c) -> auto& { return c.listen.address; })},
+      {{"listen.port", "--port", fv::integer, "TCP port (0 = any free port)", ""},
+       uint_key([](config& c) -> auto& { return c.listen.port; }, 0, 65535)},
+      {{"listen.metrics_port", "--metrics-port", fv::integer, "Prometheus HTTP port (0 = off)", ""},
+       uint_key([](config& c) -> auto& { return c.listen.metrics_port; }, 0, 65535)},
+      {{"listen.metrics_address", "--metrics-address", fv::text, "IP address of the Prometheus endpoint (default 127.0.0.1)", ""},
+       string_key([](config& c) -> auto& { return c.listen.metrics_address; })},
+      {{"delivery.retention", "--retention", fv::text, "resume buffer in memory, e.g. 60s", ""},
+       duration_key<std::chrono::seconds>([](config& c) -> auto& { return c.delivery.retention; }, 1s, 86400s)},
+      {{"delivery.retention_max_bytes", "--retention-max-bytes", fv::text, "and at most this many bytes of it, e.g. 64MiB", ""},
+       bytes_key([](config& c) -> auto& { return c.delivery.retention_max_bytes; })},
+      {{"delivery.max_clients", "--max-clients", fv::integer, "more clients are refused (too_many_clients)", ""},
+       uint_key([](config& c) -> auto& { return c.delivery.max_clients; }, 1, 4096)},
+      {{"delivery.client_queue_bytes", "--client-queue", fv::text, "per-client bound, e.g. 1MiB", ""},
+       bytes_key([](config& c) -> auto& { return c.delivery.client_queue_bytes; })},
+      {{"delivery.stall_timeout", "--stall-timeout", fv::text, "drop a client that reads nothing this long", ""},
+       duration_key<std::chrono::seconds>([](config& c) -> auto& { return c.delivery.stall_timeout; }, 1s, 3600s)},
+      {{"delivery.handshake_timeout", "--handshake-timeout", fv::text, "the handshake must complete within this, e.g. 5s", ""},
+       duration_key<std::chrono::seconds>([](config& c) -> auto& { return c.delivery.handshake_timeout; }, 1s, 600s)},
+      {{"spool.directory", "--spool", fv::text, "write the session here (\"\" = no spool)", ""},
+       path_key([](config& c) -> auto& { return c.spool.directory; })},
+      {{"spool.rotate_bytes", "--rotate-bytes", fv::text, "a new spool file after this many bytes, e.g. 256MiB", ""},
+       bytes_key([](config& c) -> auto& { return c.spool.rotate_bytes; })},
+      {{"spool.rotate_interval", "--rotate-interval", fv::text, "a new spool file after this long, e.g. 1h", ""},
+       duration_key<std::chrono::seconds>([](config& c) -> auto& { return c.spool.rotate_interval; }, 1s, 7 * 86400s)},
+      {{"spool.flush_interval", "--flush-interval", fv::text, "buffered records are written this often, e.g. 1s", ""},
+       duration_key<std::chrono::milliseconds>([](config& c) -> auto& { return c.spool.flush_interval; }, 1ms, 3600s)},
+      {{"auth.token_file", "--token-file", fv::text, "pre-shared token (without one only loopback clients)", ""},
+       path_key([](config& c) -> auto& { return c.auth.token_file; })},
+      {{"log.level", "--log-level", fv::text, "trace, debug, info, warn, error, critical, off", ""}, log_level_key()},
+      {{"log.file", "--log-file", fv::text, "log to this file (reopened on SIGHUP) instead of standard error", ""},
+       path_key([](config& c) -> auto& { return c.log.file; })},
   };
   return table;
+}
+
+const key_row* find_key(std::string_view key) {
+  for (const auto& r : key_table()) {
+    if (r.info.key == key) return &r;
+  }
+  return nullptr;
+}
+
+std::string toml_string(std::string_view s) {
+  std::string o = "\"";
+  for (char ch : s) {
+    if (ch == '"' || ch == '\\') o += '\\';
+    o += ch;
+  }
+  return o + "\"";
 }
 
 result<void> apply_table(const toml::table& table, const std::string& prefix, config& c) {
@@ -217,10 +285,9 @@ result<void> apply_table(const toml::table& table, const std::string& prefix, co
       if (auto r = apply_table(*sub, key, c); !r) return r;
       continue;
     }
-    const auto& table_of_handlers = handlers();
-    auto it = table_of_handlers.find(key);
-    if (it == table_of_handlers.end()) return key_error(key, "unknown setting");
-    if (auto r = it->second(node, c); !r) return key_error(key, r.err().message);
+    const key_row* row = find_key(key);
+    if (row == nullptr) return key_error(key, "unknown setting");
+    if (auto r = row->read(node, c); !r) return key_error(key, r.err().message);
   }
   return {};
 }
@@ -242,6 +309,34 @@ result<std::pair<std::uint16_t, std::uint16_t>> parse_vid_pid(std::string_view t
     return make_error("'" + std::string(text) + "' is not VID:PID (hex, e.g. 1d50:6188)");
   }
   return std::pair{vid, pid};
+}
+
+std::span<const config_key> config_keys() {
+  static const std::vector<config_key> keys = [] {
+    std::vector<config_key> k;
+    for (const auto& r : key_table()) k.push_back(r.info);
+    return k;
+  }();
+  return keys;
+}
+
+result<config> apply_overrides(const config& base, std::span<const key_override> overrides) {
+  std::map<std::string, std::string> tables;  // table -> its overriding lines
+  bool kind_given = false;
+  std::string_view implied_kind;
+  for (const auto& o : overrides) {
+    const key_row* row = find_key(o.key);
+    if (row == nullptr) return make_error("command line: " + o.key + ": unknown setting");
+    if (o.key == "source.kind") kind_given = true;
+    if (!row->info.implies_source.empty() && implied_kind.empty()) implied_kind = row->info.implies_source;
+    const auto dot = o.key.find('.');
+    const bool quoted = row->info.value == flag_value::text;
+    tables[o.key.substr(0, dot)] += o.key.substr(dot + 1) + " = " + (quoted ? toml_string(o.value) : o.value) + "\n";
+  }
+  if (!kind_given && !implied_kind.empty()) tables["source"] += "kind = " + toml_string(implied_kind) + "\n";
+  std::string text;
+  for (const auto& [table, lines] : tables) text += "[" + table + "]\n" + lines;
+  return parse_config(text, "command line", base);
 }
 
 result<config> parse_config(std::string_view toml_text, std::string_view origin) {

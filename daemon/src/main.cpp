@@ -10,11 +10,15 @@
 
 #include <CLI/CLI.hpp>
 
+#include <array>
+#include <charconv>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
-#include <map>
+#include <optional>
 #include <sstream>
+#include <variant>
+#include <vector>
 
 #include "knotstream/daemon/auth.hpp"
 #include "knotstream/daemon/config.hpp"
@@ -66,124 +70,147 @@ std::string read_file(const std::string& path) {
   return s.str();
 }
 
-int run(int argc, char** argv) {
+// What the command line says: the config file, the two mode flags, and the keys it overrides.
+struct command_line {
+  std::string config_path;
+  bool check_only = false;
+  bool exit_when_done = false;
+  std::vector<key_override> overrides;
+};
+
+// One flag per config key (config_keys()), typed as the key's value so CLI11 rejects "--port x".
+// Returns the parsed command line, or the exit code when CLI11 has answered (--help, an error).
+std::variant<command_line, int> parse_command_line(int argc, char** argv) {
   CLI::App app{"knotstreamd: the knotstream capture daemon. Reads frames from a capture unit (serial or USB) "
                "or a replay of a recording, compresses every marker trajectory live with the error-bounded "
                "spline codec, spools the session to disk and serves it to recorders and viewers over TCP. "
                "Options override the config file; see docs/operations.md."};
-  std::string config_path;
-  app.add_option("-c,--config", config_path, "TOML config file (every key: systemd/knotstreamd.toml)");
-  bool check_only = false;
-  app.add_flag("--check-config", check_only, "Validate the configuration, print it, and exit");
-  bool exit_when_done = false;
-  app.add_flag("--exit-when-done", exit_when_done, "Exit (after END to the clients) when a replay source ends");
-
-  // Flags override keys of the file; each is only applied when given.
-  std::optional<std::string> source_kind_s, replay_path, serial_device, usb_id, error_bound, max_latency, sync_interval, batch_interval,
-      listen_address, metrics_address, retention, stall_timeout, spool_dir, flush_interval, rotate_bytes, rotate_interval,
-      token_file, log_level, log_file, client_queue, usb_serial;
-  std::optional<double> rate_hz, device_rate_hz;
-  std::optional<bool> paced, loop;
-  std::optional<std::uint32_t> baud, max_clients;
-  std::optional<std::uint16_t> port, metrics_port;
-  app.add_option("--source", source_kind_s, "source.kind: replay, serial or usb")->check(CLI::IsMember({"replay", "serial", "usb"}));
-  app.add_option("--replay", replay_path, "source.path: recording to replay (C3D, TRC or a knotstream recording .ksr); implies --source replay");
-  app.add_option("--rate", rate_hz, "source.rate_hz: replay rate in Hz, resampled by a cubic spline (0 = the recording's own)");
-  app.add_option("--paced", paced, "source.paced: replay in real time (true) or as fast as possible (false)");
-  app.add_option("--loop", loop, "source.loop: start the replay over at its end");
-  app.add_option("--device", serial_device, "source.device: serial tty of the capture unit; implies --source serial");
-  app.add_option("--baud", baud, "source.baud: serial link speed");
-  app.add_option("--usb-id", usb_id, "source.usb_id: VID:PID of the USB capture unit (hex); implies --source usb");
-  app.add_option("--usb-serial", usb_serial, "source.usb_serial: only the USB unit with this serial number");
-  app.add_option("--device-rate", device_rate_hz, "source.device_rate_hz: frame rate to set on the device, 60-1000 Hz (0 = keep)");
-  app.add_option("--error-bound", error_bound, "codec.error_bound: ErrLim, e.g. 5mm or 0.5cm");
-  app.add_option("--max-latency", max_latency, "codec.max_latency: e.g. 100ms");
-  app.add_option("--batch-interval", batch_interval, "codec.batch_interval: a KNOTS batch this often, e.g. 10ms, or auto (default)");
-  app.add_option("--sync-interval", sync_interval, "codec.sync_interval: SYNC points this often, e.g. 1s");
-  app.add_option("--listen", listen_address, "listen.address: IP address to listen on (default 127.0.0.1: loopback only)");
-  app.add_option("--port", port, "listen.port: TCP port (0 = any free port)");
-  app.add_option("--metrics-port", metrics_port, "listen.metrics_port: Prometheus HTTP port (0 = off)");
-  app.add_option("--metrics-address", metrics_address, "listen.metrics_address");
-  app.add_option("--retention", retention, "delivery.retention: resume buffer in memory, e.g. 60s");
-  app.add_option("--max-clients", max_clients, "delivery.max_clients");
-  app.add_option("--client-queue", client_queue, "delivery.client_queue_bytes: per-client bound, e.g. 1MiB");
-  app.add_option("--stall-timeout", stall_timeout, "delivery.stall_timeout: drop a client that reads nothing this long");
-  app.add_option("--spool", spool_dir, "spool.directory: write the session here (\"\" = no spool)");
-  app.add_option("--flush-interval", flush_interval, "spool.flush_interval, e.g. 1s");
-  app.add_option("--rotate-bytes", rotate_bytes, "spool.rotate_bytes, e.g. 256MiB");
-  app.add_option("--rotate-interval", rotate_interval, "spool.rotate_interval, e.g. 1h");
-  app.add_option("--token-file", token_file, "auth.token_file: pre-shared token (without one only loopback clients)");
-  app.add_option("--log-level", log_level, "log.level: trace, debug, info, warn, error, critical, off");
-  app.add_option("--log-file", log_file, "log.file: log to this file (reopened on SIGHUP) instead of standard error");
+  command_line cl;
+  app.add_option("-c,--config", cl.config_path, "TOML config file (every key: systemd/knotstreamd.toml)");
+  app.add_flag("--check-config", cl.check_only, "Validate the configuration, print it, and exit");
+  app.add_flag("--exit-when-done", cl.exit_when_done, "Exit (after END to the clients) when a replay source ends");
+  using slot = std::variant<std::optional<std::string>, std::optional<bool>, std::optional<std::int64_t>, std::optional<double>>;
+  const auto keys = config_keys();
+  std::vector<slot> slots(keys.size());  // sized once: CLI11 keeps pointers into it
+  for (std::size_t i = 0; i < keys.size(); ++i) {
+    const auto& k = keys[i];
+    const std::string name(k.flag), help = std::string(k.key) + ": " + std::string(k.help);
+    switch (k.value) {
+      case flag_value::text: app.add_option(name, slots[i].emplace<std::optional<std::string>>(), help); break;
+      case flag_value::boolean: app.add_option(name, slots[i].emplace<std::optional<bool>>(), help); break;
+      case flag_value::integer: app.add_option(name, slots[i].emplace<std::optional<std::int64_t>>(), help); break;
+      case flag_value::real: app.add_option(name, slots[i].emplace<std::optional<double>>(), help); break;
+    }
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
   }
+  for (std::size_t i = 0; i < keys.size(); ++i) {
+    std::optional<std::string> text = std::visit(
+        [](const auto& v) -> std::optional<std::string> {
+          if (!v) return std::nullopt;
+          using T = std::decay_t<decltype(*v)>;
+          if constexpr (std::is_same_v<T, std::string>) return *v;
+          else if constexpr (std::is_same_v<T, bool>) return *v ? "true" : "false";
+          else if constexpr (std::is_same_v<T, std::int64_t>) return std::to_string(*v);
+          else {
+            std::array<char, 64> buf{};
+            const auto r = std::to_chars(buf.data(), buf.data() + buf.size(), *v);
+            return std::string(buf.data(), r.ptr);
+          }
+        },
+        slots[i]);
+    if (text) cl.overrides.push_back({std::string(keys[i].key), std::move(*text)});
+  }
+  return cl;
+}
 
-  // The file, then the flags, as TOML text through the same validated parser: a bad flag is
-  // reported with its key exactly like a bad line in the file.
-  std::string text = config_path.empty() ? std::string() : read_file(config_path);
-  auto cfg = parse_config(text, config_path.empty() ? "(defaults)" : config_path);
+// The file, then the flags through the same validated parser, then the cross-field rules.
+// Throws std::runtime_error naming the key of a bad value.
+config load_config(const command_line& cl) {
+  const std::string text = cl.config_path.empty() ? std::string() : read_file(cl.config_path);
+  auto cfg = parse_config(text, cl.config_path.empty() ? "(defaults)" : cl.config_path);
   if (!cfg) throw std::runtime_error(cfg.err().describe());
-  std::map<std::string, std::string> over;  // table -> its overriding lines
-  const auto q = [](const std::string& s) {
-    std::string o = "\"";
-    for (char ch : s) {
-      if (ch == '"' || ch == '\\') o += '\\';
-      o += ch;
-    }
-    return o + "\"";
-  };
-  const auto kv = [&](const char* table, const char* key, const std::string& value) {
-    over[table] += std::string(key) + " = " + value + "\n";
-  };
-  if (replay_path && !source_kind_s) source_kind_s = "replay";
-  if (serial_device && !source_kind_s) source_kind_s = "serial";
-  if (usb_id && !source_kind_s) source_kind_s = "usb";
-  if (source_kind_s) kv("source", "kind", q(*source_kind_s));
-  if (replay_path) kv("source", "path", q(*replay_path));
-  if (rate_hz) kv("source", "rate_hz", std::to_string(*rate_hz));
-  if (paced) kv("source", "paced", *paced ? "true" : "false");
-  if (loop) kv("source", "loop", *loop ? "true" : "false");
-  if (serial_device) kv("source", "device", q(*serial_device));
-  if (baud) kv("source", "baud", std::to_string(*baud));
-  if (usb_id) kv("source", "usb_id", q(*usb_id));
-  if (usb_serial) kv("source", "usb_serial", q(*usb_serial));
-  if (device_rate_hz) kv("source", "device_rate_hz", std::to_string(*device_rate_hz));
-  if (error_bound) kv("codec", "error_bound", q(*error_bound));
-  if (max_latency) kv("codec", "max_latency", q(*max_latency));
-  if (sync_interval) kv("codec", "sync_interval", q(*sync_interval));
-  if (batch_interval) kv("codec", "batch_interval", q(*batch_interval));
-  if (listen_address) kv("listen", "address", q(*listen_address));
-  if (port) kv("listen", "port", std::to_string(*port));
-  if (metrics_port) kv("listen", "metrics_port", std::to_string(*metrics_port));
-  if (metrics_address) kv("listen", "metrics_address", q(*metrics_address));
-  if (retention) kv("delivery", "retention", q(*retention));
-  if (max_clients) kv("delivery", "max_clients", std::to_string(*max_clients));
-  if (client_queue) kv("delivery", "client_queue_bytes", q(*client_queue));
-  if (stall_timeout) kv("delivery", "stall_timeout", q(*stall_timeout));
-  if (spool_dir) kv("spool", "directory", q(*spool_dir));
-  if (flush_interval) kv("spool", "flush_interval", q(*flush_interval));
-  if (rotate_bytes) kv("spool", "rotate_bytes", q(*rotate_bytes));
-  if (rotate_interval) kv("spool", "rotate_interval", q(*rotate_interval));
-  if (token_file) kv("auth", "token_file", q(*token_file));
-  if (log_level) kv("log", "level", q(*log_level));
-  if (log_file) kv("log", "file", q(*log_file));
-  std::string flags_toml;
-  for (const auto& [table, lines] : over) flags_toml += "[" + table + "]\n" + lines;
-  auto merged = parse_config(flags_toml, "command line", *cfg);
+  auto merged = apply_overrides(*cfg, cl.overrides);
   if (!merged) throw std::runtime_error(merged.err().describe());
-  const config c = *merged;
-  if (auto v = validate(c); !v) throw std::runtime_error(v.err().describe());
+  if (auto v = validate(*merged); !v) throw std::runtime_error(v.err().describe());
+  return *merged;
+}
 
-  if (check_only) {
-    std::printf("configuration ok: source %s, listen %s:%u, spool %s\n",
-                c.source.kind == source_kind::replay ? c.source.replay_path.c_str() : c.source.kind == source_kind::serial ? c.source.serial_device.c_str() : "usb",
-                c.listen.address.c_str(), c.listen.port, c.spool.directory.empty() ? "off" : c.spool.directory.c_str());
-    return 0;
+void print_config(const config& c) {
+  std::printf("configuration ok: source %s, listen %s:%u, spool %s\n",
+              c.source.kind == source_kind::replay ? c.source.replay_path.c_str() : c.source.kind == source_kind::serial ? c.source.serial_device.c_str() : "usb",
+              c.listen.address.c_str(), c.listen.port, c.spool.directory.empty() ? "off" : c.spool.directory.c_str());
+}
+
+// SIGTERM/SIGINT stop; SIGHUP reopens the log file (logrotate). Lives as long as the loop runs.
+class signal_handler {
+ public:
+  signal_handler(asio::io_context& io, const config& c, std::shared_ptr<spdlog::logger> log, std::function<void(const char*)> stop)
+      : signals_(io, SIGTERM, SIGINT, SIGHUP), cfg_(c), log_(std::move(log)), stop_(std::move(stop)) {
+    wait();
   }
 
+ private:
+  void wait() {
+    signals_.async_wait([this](const boost::system::error_code& ec, int sig) {
+      if (ec) return;
+      if (sig != SIGHUP) {
+        stop_(sig == SIGTERM ? "SIGTERM" : "SIGINT");
+        return;
+      }
+      // spdlog's file sink reopens by being replaced.
+      if (!cfg_.log.file.empty()) log_->sinks() = make_logger(cfg_)->sinks();
+      log_->info("SIGHUP: logs reopened");
+      wait();
+    });
+  }
+  asio::signal_set signals_;
+  const config& cfg_;
+  std::shared_ptr<spdlog::logger> log_;
+  std::function<void(const char*)> stop_;
+};
+
+// Watchdog pings and STATUS= from a timer on the loop: a ping proves the loop runs.
+class watchdog {
+ public:
+  watchdog(asio::io_context& io, notifier& n, const server& srv, spdlog::logger& log, const bool& stopping)
+      : timer_(io), notify_(n), srv_(srv), log_(log), stopping_(stopping),
+        interval_(n.watchdog_interval() ? *n.watchdog_interval() / 2 : std::chrono::microseconds(5'000'000)) {
+    timer_.expires_after(std::chrono::milliseconds(1));
+    wait();
+  }
+
+ private:
+  void wait() {
+    timer_.async_wait([this](const boost::system::error_code& ec) {
+      if (ec || stopping_) return;
+      std::string msg;
+      if (notify_.watchdog_interval()) msg = "WATCHDOG=1\n";
+      const auto status = srv_.status_line();
+      if (status != last_status_) msg += "STATUS=" + status;
+      last_status_ = status;
+      if (!msg.empty() && !notify_.send(msg) && notify_.dropped() == 1) {
+        log_.warn("the service manager does not read its notification socket ($NOTIFY_SOCKET): messages are dropped");
+      }
+      timer_.expires_after(interval_);
+      wait();
+    });
+  }
+  asio::steady_timer timer_;
+  notifier& notify_;
+  const server& srv_;
+  spdlog::logger& log_;
+  const bool& stopping_;
+  std::chrono::microseconds interval_;
+  std::string last_status_;
+};
+
+// The daemon proper: the server on one io_context, the source feeding it, until a signal (or,
+// with --exit-when-done, the end of a replay).
+int serve(const config& c, bool exit_when_done) {
   auto log = make_logger(c);
   std::vector<std::uint8_t> token;
   if (!c.auth.token_file.empty()) token = read_token_file(c.auth.token_file);
@@ -203,7 +230,6 @@ int run(int argc, char** argv) {
   for (const auto& w : source->warnings()) log->warn("source: {}", w);
   notify.send("READY=1\nSTATUS=" + srv.status_line());
 
-  int exit_code = 0;
   bool stopping = false;
   const auto stop = [&](const char* why) {
     if (stopping) return;
@@ -216,48 +242,25 @@ int run(int argc, char** argv) {
     source->stop();
   };
   if (exit_when_done) srv.on_source_finished([&] { stop("the source ended"); });
-
-  asio::signal_set signals(io, SIGTERM, SIGINT, SIGHUP);
-  std::function<void(const boost::system::error_code&, int)> on_signal = [&](const boost::system::error_code& ec, int sig) {
-    if (ec) return;
-    if (sig == SIGHUP) {
-      // Reopen the log file (logrotate); spdlog's file sink reopens by being replaced.
-      if (!c.log.file.empty()) {
-        auto fresh = make_logger(c);
-        log->sinks() = fresh->sinks();
-      }
-      log->info("SIGHUP: logs reopened");
-      signals.async_wait(on_signal);
-      return;
-    }
-    stop(sig == SIGTERM ? "SIGTERM" : "SIGINT");
-  };
-  signals.async_wait(on_signal);
-
-  // Watchdog and STATUS= from a timer on the loop: a ping proves the loop runs.
-  asio::steady_timer pet(io);
-  const auto interval = notify.watchdog_interval() ? *notify.watchdog_interval() / 2 : std::chrono::microseconds(5'000'000);
-  std::string last_status;
-  std::function<void(const boost::system::error_code&)> on_pet = [&](const boost::system::error_code& ec) {
-    if (ec || stopping) return;
-    std::string msg;
-    if (notify.watchdog_interval()) msg = "WATCHDOG=1\n";
-    const auto status = srv.status_line();
-    if (status != last_status) msg += "STATUS=" + status;
-    last_status = status;
-    if (!msg.empty() && !notify.send(msg) && notify.dropped() == 1) {
-      log->warn("the service manager does not read its notification socket ($NOTIFY_SOCKET): messages are dropped");
-    }
-    pet.expires_after(interval);
-    pet.async_wait(on_pet);
-  };
-  pet.expires_after(std::chrono::milliseconds(1));
-  pet.async_wait(on_pet);
+  signal_handler signals(io, c, log, stop);
+  watchdog pet(io, notify, srv, *log, stopping);
 
   io.run();
   source->stop();
   log->info("knotstreamd stopped");
-  return exit_code;
+  return 0;
+}
+
+int run(int argc, char** argv) {
+  auto parsed = parse_command_line(argc, argv);
+  if (const int* exit_code = std::get_if<int>(&parsed)) return *exit_code;
+  const auto& cl = std::get<command_line>(parsed);
+  const config c = load_config(cl);
+  if (cl.check_only) {
+    print_config(c);
+    return 0;
+  }
+  return serve(c, cl.exit_when_done);
 }
 
 }  // namespace

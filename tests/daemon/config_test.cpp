@@ -3,7 +3,9 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <set>
 #include <sstream>
+#include <vector>
 
 namespace knotstream::daemon {
 namespace {
@@ -105,6 +107,82 @@ INSTANTIATE_TEST_SUITE_P(
                     bad_case{"[log]\nlevel = \"loud\"", "log.level"},
                     bad_case{"[codec\nerror_bound = 1", "bad.toml:1"},
                     bad_case{"[a.b]\nc = 1", "a.b"}));
+
+// One list of keys: each has its own flag and help, and the shipped example file documents it
+// (set or commented out, under its section).
+TEST(Config, EveryKeyHasAFlagAndIsDocumentedInTheExampleFile) {
+  const std::string text = read_text(KNOTSTREAM_EXAMPLE_CONFIG);
+  std::set<std::string> documented;
+  std::istringstream lines(text);
+  std::string line, section;
+  while (std::getline(lines, line)) {
+    if (line.rfind("[", 0) == 0) {
+      section = line.substr(1, line.find(']') - 1);
+      continue;
+    }
+    std::string_view l = line;
+    if (l.rfind("# ", 0) == 0) l.remove_prefix(2);
+    const auto eq = l.find(" = ");
+    if (eq == std::string_view::npos || l.substr(0, eq).find(' ') != std::string_view::npos) continue;
+    documented.insert(section + "." + std::string(l.substr(0, eq)));
+  }
+  std::set<std::string_view> flags, keys;
+  ASSERT_GE(config_keys().size(), 31u);
+  for (const auto& k : config_keys()) {
+    EXPECT_TRUE(keys.insert(k.key).second) << k.key;
+    EXPECT_EQ(k.flag.rfind("--", 0), 0u) << k.key;
+    EXPECT_TRUE(flags.insert(k.flag).second) << k.flag << " is the flag of two keys";
+    EXPECT_FALSE(k.help.empty()) << k.key;
+    EXPECT_TRUE(documented.count(std::string(k.key))) << k.key << " is not in systemd/knotstreamd.toml";
+    // The reader accepts every listed key (and only those: see ConfigErrors).
+    const auto dot = k.key.find('.');
+    const std::string probe = "[" + std::string(k.key.substr(0, dot)) + "]\n" + std::string(k.key.substr(dot + 1)) + " = []\n";
+    auto c = parse_config(probe, "probe.toml");
+    ASSERT_FALSE(c.ok()) << k.key;
+    EXPECT_EQ(c.err().message.find("unknown setting"), std::string::npos) << c.err().message;
+  }
+  for (const char* k : {"delivery.handshake_timeout", "delivery.retention_max_bytes"}) EXPECT_TRUE(keys.count(k)) << k;
+  EXPECT_EQ(documented.size(), keys.size()) << "systemd/knotstreamd.toml documents a key the daemon does not know";
+}
+
+TEST(Config, OverridesGoThroughTheParserAndNameTheKey) {
+  auto base = parse_config("[source]\nkind = \"serial\"\ndevice = \"/dev/ttyUSB0\"", "f.toml");
+  ASSERT_TRUE(base.ok());
+  const std::vector<key_override> o{{"delivery.handshake_timeout", "2s"},
+                                    {"delivery.retention_max_bytes", "8MiB"},
+                                    {"listen.port", "0"},
+                                    {"source.paced", "false"},
+                                    {"source.rate_hz", "240"},
+                                    {"spool.directory", "/tmp/with \"quotes\" and \\"}};
+  auto c = apply_overrides(*base, o);
+  ASSERT_TRUE(c.ok()) << c.err().describe();
+  EXPECT_EQ(c->delivery.handshake_timeout, std::chrono::seconds(2));
+  EXPECT_EQ(c->delivery.retention_max_bytes, 8ull << 20);
+  EXPECT_EQ(c->listen.port, 0);
+  EXPECT_FALSE(c->source.replay_paced);
+  EXPECT_DOUBLE_EQ(c->source.replay_rate_hz, 240);
+  EXPECT_EQ(c->spool.directory, "/tmp/with \"quotes\" and \\");
+  EXPECT_EQ(c->source.kind, source_kind::serial);  // from the file: no flag implied another
+  EXPECT_EQ(c->source.serial_device, "/dev/ttyUSB0");
+
+  // A replay path implies a replay source, unless the kind is given too.
+  auto r = apply_overrides(*base, std::vector<key_override>{{"source.path", "walk.c3d"}});
+  ASSERT_TRUE(r.ok());
+  EXPECT_EQ(r->source.kind, source_kind::replay);
+  auto u = apply_overrides(*base, std::vector<key_override>{{"source.usb_id", "1d50:6188"}, {"source.kind", "serial"}});
+  ASSERT_TRUE(u.ok());
+  EXPECT_EQ(u->source.kind, source_kind::serial);
+
+  auto bad = apply_overrides(*base, std::vector<key_override>{{"codec.error_bound", "5parsecs"}});
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.err().message.find("command line: codec.error_bound"), std::string::npos) << bad.err().message;
+  auto port = apply_overrides(*base, std::vector<key_override>{{"listen.port", "70000"}});
+  ASSERT_FALSE(port.ok());
+  EXPECT_NE(port.err().message.find("listen.port: must be between 0 and 65535"), std::string::npos) << port.err().message;
+  auto unknown = apply_overrides(*base, std::vector<key_override>{{"listen.prot", "1"}});
+  ASSERT_FALSE(unknown.ok());
+  EXPECT_NE(unknown.err().message.find("listen.prot: unknown setting"), std::string::npos);
+}
 
 TEST(Config, CrossFieldRules) {
   auto c = parse_config("[source]\nkind = \"serial\"", "t.toml");

@@ -1,13 +1,16 @@
 #pragma once
 /// \file
 /// knotstreamd's configuration: the TOML file (see systemd/knotstreamd.toml for every key with
-/// its default) and the command-line flags that override it.
+/// its default) and the command-line flags that override it. Both are made from one list of keys,
+/// config_keys(): the TOML reader, the flags and their --help.
 
 #include <chrono>
 #include <cstdint>
 #include <filesystem>
+#include <span>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "knotstream/core/result.hpp"
 #include "knotstream/session/session_pipeline.hpp"
@@ -88,6 +91,40 @@ struct config {
   auth_config auth;
   log_config log;
 };
+
+/// How a command-line flag's value is read before it becomes the key's TOML value.
+enum class flag_value : std::uint8_t {
+  text = 0,     ///< a string: quoted into TOML (paths, durations, sizes, names)
+  boolean = 1,  ///< true or false
+  integer = 2,
+  real = 3,
+};
+
+/// One configuration key. The list of them (config_keys()) is the one place a key is named: the
+/// TOML reader accepts exactly these, and knotstreamd makes one flag of each, with its --help.
+struct config_key {
+  std::string_view key;             ///< "section.name", as in the TOML file
+  std::string_view flag;            ///< the command-line flag that sets it ("--error-bound")
+  flag_value value = flag_value::text;
+  std::string_view help;            ///< --help text (the key is shown in front of it)
+  std::string_view implies_source;  ///< non-empty: the flag also selects source.kind (unless --source is given)
+};
+
+/// Every configuration key, in the order of systemd/knotstreamd.toml and --help.
+[[nodiscard]] std::span<const config_key> config_keys();
+
+/// A key set on the command line, its value as text: a string as given, a boolean "true" or
+/// "false", a number in decimal.
+struct key_override {
+  std::string key;
+  std::string value;
+};
+
+/// The configuration `base` with the command-line values applied, through the same validated
+/// parser as the file (origin "command line"), so a bad flag is reported with its key exactly
+/// like a bad line in the file. A key whose config_key::implies_source is set also sets
+/// source.kind, unless source.kind is among the overrides. Unknown keys are errors.
+result<config> apply_overrides(const config& base, std::span<const key_override> overrides);
 
 /// Parse TOML text into a config, starting from the defaults. Unknown keys and values of the
 /// wrong type or out of range are errors naming the key (e.g. "codec.error_bound_mm: must be > 0").
