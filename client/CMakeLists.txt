@@ -14,7 +14,7 @@ target_include_directories(knotstream_client PUBLIC
   $<INSTALL_INTERFACE:include>)
 target_link_libraries(knotstream_client
   PUBLIC knotstream::protocol Boost::headers Threads::Threads
-  PRIVATE OpenSSL::Crypto)
+  PRIVATE OpenSSL::Crypto)  # RAND_bytes for nonces; the proofs are knotstream::protocol's
 target_compile_features(knotstream_client PUBLIC cxx_std_20)
 set_target_properties(knotstream_client PROPERTIES EXPORT_NAME client)
 knotstream_target_defaults(knotstream_client)

@@ -1,6 +1,10 @@
 # knotstream::protocol — the wire protocol and recording format (docs/protocol.md). Pure: no
 # sockets, threads, clocks or files; encoders append to caller buffers, decoders take bytes.
+# The handshake's HMAC (src/auth.cpp) is OpenSSL's libcrypto: one implementation for daemon and client.
+find_package(OpenSSL REQUIRED)
+
 add_library(knotstream_protocol
+  src/auth.cpp
   src/body_parser.cpp
   src/crc32c.cpp
   src/encoder.cpp
@@ -14,7 +18,7 @@ add_library(knotstream::protocol ALIAS knotstream_protocol)
 target_include_directories(knotstream_protocol PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:include>)
-target_link_libraries(knotstream_protocol PUBLIC knotstream::core)
+target_link_libraries(knotstream_protocol PUBLIC knotstream::core PRIVATE OpenSSL::Crypto)
 target_compile_features(knotstream_protocol PUBLIC cxx_std_20)
 set_target_properties(knotstream_protocol PROPERTIES EXPORT_NAME protocol)
 knotstream_target_defaults(knotstream_protocol)

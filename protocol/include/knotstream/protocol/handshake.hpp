@@ -1,8 +1,7 @@
 #pragma once
 /// \file
 /// Pure helpers of the handshake (spec §5): version negotiation and the exact bytes that the
-/// authentication proofs are HMAC-SHA256 of. The HMAC itself lives in the shells (client,
-/// daemon), which link a crypto library; this library only carries nonces and proofs.
+/// authentication proofs are HMAC-SHA256 of (the HMAC itself: auth.hpp).
 
 #include <cstdint>
 #include <optional>
