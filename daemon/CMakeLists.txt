@@ -1,14 +1,18 @@
 # knotstreamd — the capture-side daemon.
-#   knotstream_daemon         the pure core: configuration, retention log, per-client delivery
-#                             policy, globs. No sockets, threads, clocks, files-as-I/O or logging.
+#   knotstream_daemon         the pure core: configuration (one key table), retention log,
+#                             per-client delivery policy, the client-protocol state machine, globs.
+#                             No sockets, threads, clocks, files-as-I/O or logging.
 #                             (The session pipeline, frames -> numbered records, is knotstream::session.)
-#   knotstream_daemon_shell   the imperative shell: Asio server, spool files, the drivers' frame
-#                             sources, handshake crypto (OpenSSL), systemd notification.
+#   knotstream_daemon_shell   the imperative shell: the Asio server (server, source_bridge,
+#                             session_state, connection, connection_manager, metrics_http, and the
+#                             counter table they render), spool files, the drivers' frame sources,
+#                             random nonces (OpenSSL), systemd notification.
 #   knotstreamd               main: config file + flags, logging, signals, watchdog.
 find_package(OpenSSL REQUIRED)
 find_package(Threads REQUIRED)
 
 add_library(knotstream_daemon
+  src/client_protocol.cpp
   src/config.cpp
   src/delivery.cpp
   src/glob.cpp
@@ -22,8 +26,15 @@ knotstream_target_defaults(knotstream_daemon)
 
 add_library(knotstream_daemon_shell
   src/auth.cpp
+  src/connection.cpp
+  src/connection_manager.cpp
+  src/counters.cpp
+  src/metrics_http.cpp
+  src/net.cpp
   src/notify.cpp
   src/server.cpp
+  src/session_state.cpp
+  src/source_bridge.cpp
   src/sources.cpp
   src/spool.cpp
 )

@@ -46,6 +46,4 @@ std::optional<session::source_identity> identity_of(const drivers::frame_source&
   return out;
 }
 
-bool replay_finished(const drivers::frame_source& s) { return s.played_through(); }
-
 }  // namespace knotstream::daemon

@@ -1,14 +1,15 @@
 knotstream_add_test(daemon_tests
-  SOURCES config_test.cpp delivery_test.cpp glob_test.cpp latency_histogram_test.cpp
+  SOURCES client_protocol_test.cpp config_test.cpp delivery_test.cpp glob_test.cpp latency_histogram_test.cpp
   LIBS knotstream::daemon knotstream::protocol)
 target_compile_definitions(daemon_tests PRIVATE
   KNOTSTREAM_EXAMPLE_CONFIG="${PROJECT_SOURCE_DIR}/systemd/knotstreamd.toml")
 
 # Integration tests: the server on 127.0.0.1 port 0, the replay of the bundled recording.
 knotstream_add_test(daemon_server_tests
-  SOURCES server_test.cpp spool_test.cpp
+  SOURCES counters_test.cpp server_test.cpp spool_test.cpp
   LIBS knotstream::daemon_shell knotstream::formats knotstream::codec knotstream::protocol
   PROPERTIES TIMEOUT 120)
+target_compile_definitions(daemon_server_tests PRIVATE KNOTSTREAM_DOCS_DIR="${PROJECT_SOURCE_DIR}/docs")
 
 # knotstreamd as a process: notify socket, signals, kill -9, --help.
 knotstream_add_test(daemon_process_tests

@@ -27,10 +27,5 @@ inline protocol::bytes client_proof(std::span<const std::uint8_t> token, const p
                                     const protocol::nonce& client_nonce, protocol::role r, const std::string& name) {
   return protocol::client_proof(token, c.server_nonce, client_nonce, c.session, r, name);
 }
-/// The server's proof for a HELLO (protocol::server_proof with the challenge's nonce and session).
-inline protocol::bytes server_proof(std::span<const std::uint8_t> token, const protocol::challenge& c,
-                                    const protocol::nonce& client_nonce, protocol::role r) {
-  return protocol::server_proof(token, c.server_nonce, client_nonce, c.session, r);
-}
 
 }  // namespace knotstream::daemon

@@ -86,9 +86,8 @@ class server {
   /// Prometheus text exposition of every counter (io_context thread only).
   [[nodiscard]] std::string metrics_text() const;
 
-  struct impl;  ///< implementation detail (public so the connection type in server.cpp can name it)
-
  private:
+  struct impl;
   std::shared_ptr<impl> impl_;
 };
 

@@ -1,8 +1,8 @@
 #pragma once
 /// \file
 /// The daemon's frame sources are the drivers' (drivers::device_source over a serial or USB
-/// link, drivers::replay_source): these two functions build one from the configuration and say
-/// what a connected one is, for the session's DESCRIPTOR.
+/// link, drivers::replay_source): these functions build one from the configuration and say
+/// what a connected one is (drivers::frame_source::identity()), for the session's DESCRIPTOR.
 
 #include <memory>
 #include <optional>
@@ -23,10 +23,5 @@ namespace knotstream::daemon {
 /// "replay"). nullopt before a device has identified itself. Thread-safe (called on the source's
 /// thread).
 [[nodiscard]] std::optional<session::source_identity> identity_of(const drivers::frame_source& s);
-
-/// True when `s` is a replay that has played its whole recording at least once
-/// (drivers::frame_source::played_through()): for a replay that does not loop, its
-/// "disconnected" is then the end of the source, not a stop. Thread-safe.
-[[nodiscard]] bool replay_finished(const drivers::frame_source& s);
 
 }  // namespace knotstream::daemon
