@@ -7,7 +7,10 @@
 /// device (only an unpaced replay is held back until the loop has caught up).
 ///
 /// Decisions are delegated to the pure core: session_pipeline (what records the session has),
-/// delivery_cursor (what each client gets next), retention_log (what is kept).
+/// client_protocol (what a client's record means), delivery_cursor (what each client gets next),
+/// retention_log (what is kept). The counters are counters.hpp's table. The parts of the shell
+/// are private (daemon/src: source_bridge, session_state, connection, connection_manager,
+/// metrics_http).
 
 #include <boost/asio/io_context.hpp>
 
