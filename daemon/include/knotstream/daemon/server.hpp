@@ -7,7 +7,10 @@
 /// device (only an unpaced replay is held back until the loop has caught up).
 ///
 /// Decisions are delegated to the pure core: session_pipeline (what records the session has),
-/// delivery_cursor (what each client gets next), retention_log (what is kept).
+/// client_protocol (what a client's record means), delivery_cursor (what each client gets next),
+/// retention_log (what is kept). The counters are counters.hpp's table. The parts of the shell
+/// are private (daemon/src: source_bridge, session_state, connection, connection_manager,
+/// metrics_http).
 
 #include <boost/asio/io_context.hpp>
 
@@ -86,9 +89,8 @@ class server {
   /// Prometheus text exposition of every counter (io_context thread only).
   [[nodiscard]] std::string metrics_text() const;
 
-  struct impl;  ///< implementation detail (public so the connection type in server.cpp can name it)
-
  private:
+  struct impl;
   std::shared_ptr<impl> impl_;
 };
 
