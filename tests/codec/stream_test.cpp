@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <random>
 
@@ -251,23 +252,76 @@ TEST(Stream, ResamplesContinuouslyBetweenFrames) {
   EXPECT_FALSE(dec->evaluate(0, 99.5).has_value());
 }
 
-TEST(Stream, DecoderRejectsGarbageWithoutCrashing) {
-  codec_descriptor d;
-  d.error_bound_mm = 1;
-  d.position_step_mm = 0.9;
-  d.rate_hz = 100;
-  d.channel_count = 4;
-  d.max_latency_frames = 10;
-  d.batch_frames = 10;
+// Garbage where a sync point or a batch belongs, fed to a decoder half-way through a real stream:
+// random bytes, and real sync points cut short or with a byte appended. A sync point is checked
+// whole before it changes anything, so each of those is refused and leaves every sample as it was.
+// A batch carries no check of its own (the record's CRC guards it on the wire) and random bytes
+// may decode; a refused one never moves decoded_through(). Either way the decoder stays usable:
+// the next real sync point and the batches after it decode to the end of the stream.
+TEST(Stream, DecoderRefusesGarbageAndRecoversAtTheNextSyncPoint) {
+  const auto t = random_trajectory(13, 300, 5, 500);
+  const auto s = encode(t, 0.5, 100'000, 40);
+  std::vector<std::size_t> syncs;
+  for (std::size_t i = 0; i < s.records.size(); ++i)
+    if (s.records[i].type == stream_record::kind::sync) syncs.push_back(i);
+  ASSERT_GE(syncs.size(), 3u);
+  const std::size_t cut = syncs[syncs.size() / 2];  // garbage arrives just before this sync point
+  const std::vector<std::uint8_t>& real_sync = s.records[cut].bytes;
+
+  // Every sample of every channel the decoder holds up to `through` (nullopt where it has none).
+  const auto samples_of = [&](const stream_decoder& d) {
+    std::vector<std::optional<vec3>> out;
+    for (std::size_t m = 0; m < t.marker_count(); ++m)
+      for (std::int64_t f = 0; f <= d.decoded_through(); ++f) out.push_back(d.sample(m, f));
+    return out;
+  };
   std::mt19937 g(1);
-  for (int i = 0; i < 2000; ++i) {
-    auto dec = stream_decoder::create(d);
-    ASSERT_TRUE(dec.ok());
+  std::vector<std::vector<std::uint8_t>> garbage;
+  for (int i = 0; i < 400; ++i) {
     std::vector<std::uint8_t> junk(std::size_t(g() % 64));
     for (auto& b : junk) b = std::uint8_t(g());
-    (void)dec->decode_batch(junk);
-    (void)dec->apply_sync(junk);
+    garbage.push_back(std::move(junk));
   }
+  for (std::size_t n = 0; n < real_sync.size(); ++n) garbage.emplace_back(real_sync.begin(), real_sync.begin() + std::ptrdiff_t(n));
+  for (std::uint8_t extra : {0x00, 0x01, 0x7f, 0xff}) {
+    garbage.push_back(real_sync);
+    garbage.back().push_back(extra);
+  }
+
+  std::size_t batches_accepted = 0;
+  for (const auto& junk : garbage) {
+    auto dec = stream_decoder::create(s.descriptor);
+    ASSERT_TRUE(dec.ok());
+    for (std::size_t i = 0; i < cut; ++i)
+      if (s.records[i].type == stream_record::kind::batch) {
+        ASSERT_TRUE(dec->decode_batch(s.records[i].bytes).ok());
+      }
+    const auto through = dec->decoded_through();
+    const auto before = samples_of(*dec);
+    ASSERT_FALSE(dec->apply_sync(junk).ok()) << junk.size() << " bytes of garbage taken as a sync point";
+    ASSERT_EQ(dec->decoded_through(), through);
+    ASSERT_TRUE(samples_of(*dec) == before) << "a refused sync point changed the samples";
+    const bool accepted = dec->decode_batch(junk).ok();
+    batches_accepted += accepted;
+    if (!accepted) {
+      ASSERT_EQ(dec->decoded_through(), through) << "a refused batch moved decoded_through()";
+    }
+    ASSERT_TRUE(dec->apply_sync(real_sync).ok());
+    for (std::size_t i = cut + 1; i < s.records.size(); ++i)
+      if (s.records[i].type == stream_record::kind::batch) {
+        ASSERT_TRUE(dec->decode_batch(s.records[i].bytes).ok()) << "record " << i << " after the garbage";
+      }
+    // To the stream's last frame (beyond it only when garbage decoded as a batch of later frames).
+    if (accepted) {
+      ASSERT_GE(dec->decoded_through(), std::int64_t(t.frames) - 1);
+    } else {
+      ASSERT_EQ(dec->decoded_through(), std::int64_t(t.frames) - 1);
+    }
+  }
+  std::printf("garbage: %zu inputs, every one refused as a sync point; %zu decoded as a batch\n", garbage.size(),
+              batches_accepted);
+  // Mostly refused: random bytes rarely make a well-formed batch header and events.
+  EXPECT_LT(batches_accepted, garbage.size() / 2);
 }
 
 TEST(Stream, SkippedFrameIndicesDecodeAsMissing) {
