@@ -3,6 +3,7 @@
 # logging. knotstreamd serves its records; `knotstream compress` writes them to a file.
 add_library(knotstream_session
   src/session_pipeline.cpp
+  src/compress_to_recording.cpp
 )
 add_library(knotstream::session ALIAS knotstream_session)
 target_include_directories(knotstream_session PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

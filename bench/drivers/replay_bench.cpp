@@ -9,7 +9,7 @@
 #include "knotstream/drivers/replay_file.hpp"
 #include "knotstream/formats/load.hpp"
 #include "knotstream/protocol/recording.hpp"
-#include "knotstream/session/session_pipeline.hpp"
+#include "knotstream/session/compress_to_recording.hpp"
 
 namespace {
 

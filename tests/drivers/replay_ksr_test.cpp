@@ -15,7 +15,7 @@
 
 #include "knotstream/client/sample_decoder.hpp"
 #include "knotstream/codec/compress.hpp"
-#include "knotstream/session/session_pipeline.hpp"
+#include "knotstream/session/compress_to_recording.hpp"
 #include "knotstream/drivers/replay_file.hpp"
 #include "knotstream/drivers/replay_source.hpp"
 #include "knotstream/drivers/source_spec.hpp"

@@ -19,7 +19,7 @@
 #include "knotstream/client/sample_decoder.hpp"
 #include "knotstream/codec/compress.hpp"
 #include "knotstream/core/units.hpp"
-#include "knotstream/session/session_pipeline.hpp"
+#include "knotstream/session/compress_to_recording.hpp"
 #include "knotstream/formats/load.hpp"
 #include "knotstream/protocol/recording.hpp"
 #include "recording_io.hpp"

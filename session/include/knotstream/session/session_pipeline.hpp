@@ -110,14 +110,4 @@ class session_pipeline {
   std::unique_ptr<impl> impl_;
 };
 
-/// A whole recording file made from a trajectory: the file header, then the records of one
-/// session of every row of `t` (frame counters from t.first_frame, device times from the rate),
-/// ended as source_ended. What `knotstream compress` writes in stream mode.
-struct recording_file {
-  std::vector<std::uint8_t> bytes;
-  session_counters counters;
-};
-[[nodiscard]] result<recording_file> compress_to_recording(const trajectory& t, const pipeline_config& config,
-                                                           const source_identity& id);
-
 }  // namespace knotstream::session
