@@ -4,11 +4,11 @@
 
 #include <filesystem>
 #include <fstream>
-#include <iterator>
 
 #include "knotstream/client/backoff.hpp"
 #include "knotstream/client/recording_file.hpp"
 #include "knotstream/protocol/encoder.hpp"
+#include "knotstream/test/files.hpp"
 
 namespace knotstream::client {
 namespace {
@@ -37,10 +37,7 @@ std::vector<proto::message> small_session() {
   return s;
 }
 
-std::vector<std::uint8_t> slurp(const std::filesystem::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
+using test::read_bytes;
 
 struct temp_dir {
   std::filesystem::path path = std::filesystem::temp_directory_path() /
@@ -83,7 +80,7 @@ TEST(RecordingFile, ContinuingAfterACrashAtEveryOffsetGivesTheSameFile) {
     for (const auto& m : session) ASSERT_TRUE(w.append(m).ok());
     ASSERT_TRUE(w.close(false).ok());
   }
-  const auto expected = slurp(reference);
+  const auto expected = read_bytes(reference);
   for (std::size_t cut = 0; cut <= expected.size(); cut += 7) {
     const auto file = dir.path / "cut.ksr";
     {
@@ -102,7 +99,7 @@ TEST(RecordingFile, ContinuingAfterACrashAtEveryOffsetGivesTheSameFile) {
       }
     }
     ASSERT_TRUE(w.close(false).ok());
-    ASSERT_EQ(slurp(file), expected) << "cut " << cut;
+    ASSERT_EQ(read_bytes(file), expected) << "cut " << cut;
   }
 }
 
@@ -115,7 +112,7 @@ TEST(RecordingFile, CorruptFileIsNotContinued) {
     for (const auto& m : small_session()) ASSERT_TRUE(w.append(m).ok());
     ASSERT_TRUE(w.close().ok());
   }
-  auto bytes = slurp(file);
+  auto bytes = read_bytes(file);
   bytes[100] ^= 0x01;
   std::ofstream(file, std::ios::binary | std::ios::trunc).write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
   recording_file_writer w;

@@ -2,18 +2,12 @@
 
 #include <gtest/gtest.h>
 
-#include <fstream>
-#include <sstream>
+#include "knotstream/test/files.hpp"
 
 namespace knotstream::daemon {
 namespace {
 
-std::string read_text(const char* path) {
-  std::ifstream in(path);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using test::read_text;
 
 TEST(Config, DefaultsAreLoopbackReplayWithHundredMillisecondLatency) {
   auto c = parse_config("", "empty.toml");

@@ -12,7 +12,6 @@
 
 #include <algorithm>
 #include <filesystem>
-#include <fstream>
 #include <future>
 #include <map>
 #include <set>
@@ -26,8 +25,10 @@
 #include "knotstream/protocol/records.hpp"
 #include "knotstream/test/corpus.hpp"
 #include "knotstream/test/daemon_process.hpp"
+#include "knotstream/test/files.hpp"
 #include "knotstream/test/process.hpp"
 #include "knotstream/test/test_client.hpp"
+#include "knotstream/test/wait.hpp"
 
 namespace knotstream {
 namespace {
@@ -37,20 +38,8 @@ using namespace std::chrono_literals;
 constexpr double k_bound_mm = 1.0;
 constexpr std::uint64_t k_lost_in_flight = 64;  // frames a pty may still hold when it is pulled
 
-std::string read_text(const std::filesystem::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
-
-template <class F>
-bool eventually(F f, std::chrono::milliseconds limit, std::chrono::milliseconds every = 20ms) {
-  const auto t0 = std::chrono::steady_clock::now();
-  while (std::chrono::steady_clock::now() - t0 < limit) {
-    if (f()) return true;
-    std::this_thread::sleep_for(every);
-  }
-  return f();
-}
+using test::eventually;
+using test::read_text;
 
 // One STATS record from the daemon, as name -> value (empty when none came).
 std::map<std::string, double> query_stats(std::uint16_t port, protocol::session_id* session = nullptr) {

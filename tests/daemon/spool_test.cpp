@@ -5,10 +5,10 @@
 #include <sys/resource.h>
 
 #include <filesystem>
-#include <fstream>
 
 #include "knotstream/protocol/encoder.hpp"
 #include "knotstream/protocol/recording.hpp"
+#include "knotstream/test/files.hpp"
 
 namespace knotstream::daemon {
 namespace {
@@ -50,9 +50,7 @@ std::filesystem::path temp_dir(const std::string& name) {
 }
 
 protocol::recording_contents read_file(const std::filesystem::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  return protocol::read_recording(bytes);
+  return protocol::read_recording(test::read_bytes(p));
 }
 
 TEST(Spool, RotatesAtSyncPointsAndEveryFileReadsOnItsOwn) {

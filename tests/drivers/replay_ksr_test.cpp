@@ -20,6 +20,7 @@
 #include "knotstream/drivers/replay_source.hpp"
 #include "knotstream/drivers/source_spec.hpp"
 #include "knotstream/protocol/recording.hpp"
+#include "knotstream/test/files.hpp"
 #include "test_sink.hpp"
 
 namespace kd = knotstream::drivers;
@@ -464,8 +465,7 @@ TEST(ReplayKsr, FilesAreRecognisedByContent) {
             kd::recording_kind::trc);
   EXPECT_EQ(kd::sniff_recording(junk), kd::recording_kind::unknown);
   // The bundled C3D under another name still plays.
-  std::ifstream in(knotstream::test::bundled_recording(), std::ios::binary);
-  std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const auto bytes = knotstream::test::read_bytes(knotstream::test::bundled_recording());
   temp_file renamed("bundled.dat", bytes);
   auto t = kd::load_replay_recording(renamed.path);
   ASSERT_TRUE(t.ok()) << t.err().describe();

@@ -9,8 +9,6 @@
 #include <atomic>
 #include <chrono>
 #include <filesystem>
-#include <fstream>
-#include <iterator>
 #include <map>
 #include <mutex>
 #include <optional>
@@ -24,22 +22,23 @@
 #include "knotstream/protocol/recording.hpp"
 #include "knotstream/test/corpus.hpp"
 #include "knotstream/test/daemon_process.hpp"
+#include "knotstream/test/files.hpp"
 #include "knotstream/test/process.hpp"
 #include "knotstream/test/test_client.hpp"
 #include "knotstream/test/session_check.hpp"
+#include "knotstream/test/wait.hpp"
 
 namespace knotstream::faults {
 
 using namespace std::chrono_literals;
 using test::child_process;
+using test::eventually;
 using test::notify_socket;
+using test::read_bytes;
 using test::read_text;
 using test::temp_dir;
+using test::wait_until;
 
-inline std::vector<std::uint8_t> read_bytes(const std::filesystem::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
 
 /// A recording file's session records (and SKIPs), in file order; adds a failure when the file
 /// does not read back cleanly.
@@ -143,17 +142,6 @@ inline std::optional<double> metric_value(const std::string& text, const std::st
     at += name.size();
   }
   return std::nullopt;
-}
-
-/// Poll until `done()` or `limit`; returns done()'s last value.
-template <class F>
-bool eventually(F done, std::chrono::milliseconds limit, std::chrono::milliseconds step = 100ms) {
-  const auto t0 = std::chrono::steady_clock::now();
-  while (!done()) {
-    if (std::chrono::steady_clock::now() - t0 >= limit) return false;
-    std::this_thread::sleep_for(step);
-  }
-  return true;
 }
 
 /// What a recorded session says it lost, and what the accounting found.

@@ -1,15 +1,14 @@
 #pragma once
-// Test-only helpers: whole-file reads and the reference folder.
+// Test-only helpers of the format tests: corpus files by name, test names from paths. (Whole-file
+// reads, read_bytes, are tests/support's.)
 
-#include <cstdint>
 #include <filesystem>
 #include <string>
-#include <vector>
+
+#include "knotstream/test/files.hpp"
 
 namespace knotstream::test {
 
-/// The bytes of a file (empty vector and a GoogleTest failure when it cannot be read).
-std::vector<std::uint8_t> read_bytes(const std::filesystem::path& path);
 /// A corpus file by name.
 std::filesystem::path corpus_file(const std::string& name);
 /// A name usable as a GoogleTest parameter name (letters and digits only).

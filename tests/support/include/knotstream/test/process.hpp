@@ -17,14 +17,13 @@
 
 #include <atomic>
 #include <cctype>
+#include <cerrno>
 #include <chrono>
 #include <condition_variable>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
-#include <iterator>
 #include <mutex>
 #include <optional>
 #include <stdexcept>
@@ -32,30 +31,10 @@
 #include <thread>
 #include <vector>
 
+#include "knotstream/test/files.hpp"  // temp_dir, read_text: every process test needs them
+#include "knotstream/test/wait.hpp"
+
 namespace knotstream::test {
-
-/// A fresh directory under the temp dir (knotstream-<name>-<pid>), removed at the end.
-struct temp_dir {
-  std::filesystem::path path;
-  explicit temp_dir(const std::string& name)
-      : path(std::filesystem::temp_directory_path() / ("knotstream-" + name + "-" + std::to_string(::getpid()))) {
-    std::filesystem::remove_all(path);
-    std::filesystem::create_directories(path);
-  }
-  ~temp_dir() {
-    std::error_code ec;
-    std::filesystem::remove_all(path, ec);
-  }
-  temp_dir(const temp_dir&) = delete;
-  temp_dir& operator=(const temp_dir&) = delete;
-  [[nodiscard]] std::string operator/(const std::string& leaf) const { return (path / leaf).string(); }
-};
-
-/// A whole file as text ("" when it cannot be read).
-inline std::string read_text(const std::filesystem::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
 
 /// A program in a child process. SIGKILLed (and reaped) by the destructor if still running, and
 /// also when the test process dies (PR_SET_PDEATHSIG), so no child outlives a crashed test.
@@ -122,11 +101,7 @@ class child_process {
   }
   /// The exit code (128 + signal when killed), or -1 if it is still running after `limit`.
   int wait_exit(std::chrono::milliseconds limit) {
-    const auto t0 = std::chrono::steady_clock::now();
-    while (running()) {
-      if (std::chrono::steady_clock::now() - t0 >= limit) return -1;
-      std::this_thread::sleep_for(std::chrono::milliseconds(10));
-    }
+    if (!eventually([this] { return !running(); }, limit, std::chrono::milliseconds(10))) return -1;
     return status_;
   }
 
@@ -169,6 +144,20 @@ class notify_socket {
     const ssize_t n = ::recv(fd_, buf, sizeof buf, 0);
     if (n <= 0) return std::nullopt;
     return std::string(buf, static_cast<std::size_t>(n));
+  }
+  /// True when the socket's queue is full, so that a sender would block (net.unix.max_dgram_qlen
+  /// datagrams unread). Probed with a non-blocking datagram "PROBE=1" from another socket, which
+  /// joins the queue when there is room.
+  [[nodiscard]] bool queue_full() const {
+    const int probe = ::socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+    if (probe < 0) throw std::runtime_error("socket");
+    sockaddr_un a{};
+    a.sun_family = AF_UNIX;
+    std::strncpy(a.sun_path, path_.c_str(), sizeof a.sun_path - 1);
+    const ssize_t n = ::sendto(probe, "PROBE=1", 7, MSG_DONTWAIT, reinterpret_cast<sockaddr*>(&a), sizeof a);
+    const int e = errno;
+    ::close(probe);
+    return n < 0 && (e == EAGAIN || e == EWOULDBLOCK);
   }
   /// Datagrams until one contains `what` (returned) or `limit` passes (nullopt).
   std::optional<std::string> wait_for(const std::string& what, std::chrono::milliseconds limit) {

@@ -8,6 +8,7 @@
 #include <boost/asio/write.hpp>
 
 #include <chrono>
+#include <iterator>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -109,6 +110,26 @@ class test_client {
     return out;
   }
 
+  /// PING, then records until its PONG: the server handles a connection's records in order, so
+  /// once the PONG is here it has handled everything sent before (a SUBSCRIBE has taken effect).
+  /// Other records read meanwhile stay queued for next(). False when no PONG came.
+  bool round_trip() {
+    const std::uint64_t id = ++pings_;
+    send(protocol::ping{id, 0});
+    std::vector<protocol::record> meanwhile;
+    bool answered = false;
+    while (auto r = next()) {
+      if (const auto* p = std::get_if<protocol::pong>(&r->body); p != nullptr && p->id == id) {
+        answered = true;
+        break;
+      }
+      meanwhile.push_back(std::move(*r));
+    }
+    pending_.insert(pending_.begin(), std::make_move_iterator(meanwhile.begin()),
+                    std::make_move_iterator(meanwhile.end()));
+    return answered;
+  }
+
   void close() {
     boost::system::error_code ec;
     sock_.shutdown(boost::asio::ip::tcp::socket::shutdown_both, ec);
@@ -126,6 +147,7 @@ class test_client {
   boost::asio::ip::tcp::socket sock_;
   protocol::stream_decoder decoder_{protocol::decoder_options{true, protocol::k_max_body_length, false}};
   std::vector<protocol::record> pending_;
+  std::uint64_t pings_ = 0;
 };
 
 }  // namespace knotstream::test
