@@ -22,6 +22,7 @@
 #include "knotstream/protocol/encoder.hpp"
 #include "knotstream/protocol/handshake.hpp"
 #include "knotstream/protocol/stream_decoder.hpp"
+#include "knotstream/test/wait.hpp"
 
 namespace knotstream::client {
 namespace {
@@ -439,16 +440,15 @@ TEST(Connection, StopWhileWaitingToReconnect) {
   connection client(ioc.get_executor(), opts, obs.handler());
   io_runner io(ioc);
   client.start();
-  // Wait until at least one failed attempt, then stop.
-  for (int i = 0; i < 2000; ++i) {
-    {
-      std::lock_guard l(obs.m);
-      bool waited = false;
-      for (const auto& [s, why] : obs.states) waited |= s == connection_state::waiting;
-      if (waited) break;
-    }
-    std::this_thread::sleep_for(5ms);
-  }
+  // At least one failed attempt, then stop.
+  ASSERT_TRUE(knotstream::test::wait_until(
+      [&] {
+        std::lock_guard l(obs.m);
+        for (const auto& [s, why] : obs.states)
+          if (s == connection_state::waiting) return true;
+        return false;
+      },
+      k_test_bound, "a failed attempt (state waiting)"));
   client.stop();
   auto stopped = obs.stopped.get_future();
   ASSERT_EQ(stopped.wait_for(k_test_bound), std::future_status::ready);

@@ -9,13 +9,14 @@
 #include <algorithm>
 #include <chrono>
 #include <filesystem>
-#include <fstream>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include "knotstream/protocol/recording.hpp"
 #include "knotstream/test/corpus.hpp"
+#include "knotstream/test/daemon_process.hpp"
+#include "knotstream/test/files.hpp"
 #include "knotstream/test/process.hpp"
 #include "knotstream/test/test_client.hpp"
 
@@ -26,13 +27,26 @@ using namespace std::chrono_literals;
 using knotstream::test::listen_endpoint;
 using knotstream::test::notify_socket;
 
-// knotstreamd (or, with exe_override, another program) in a child process.
-struct daemon_process : knotstream::test::child_process {
-  static inline std::string exe_override;  // run another program (the knotstream tool)
-  daemon_process(std::vector<std::string> args, std::vector<std::string> env)
-      : child_process(exe_override.empty() ? std::string(KNOTSTREAMD_PATH) : exe_override, std::move(args),
-                      std::move(env)) {}
+using knotstream::test::child_process;
+using knotstream::test::wait_until;
+
+// The spool directory's file count (0 while it does not exist yet), and whether its newest file
+// (session-<id>-NNNN: the greatest name) has been flushed at least once.
+struct spool_progress {
+  std::size_t files = 0;
+  bool newest_flushed = false;
 };
+spool_progress spool_progress_of(const std::filesystem::path& dir) {
+  spool_progress p;
+  std::error_code ec;
+  std::filesystem::path newest;
+  for (auto it = std::filesystem::directory_iterator(dir, ec); !ec && it != std::filesystem::directory_iterator(); ++it) {
+    ++p.files;
+    if (it->path().filename() > newest.filename()) newest = it->path();
+  }
+  p.newest_flushed = p.files > 0 && std::filesystem::file_size(newest, ec) > 0 && !ec;
+  return p;
+}
 
 std::vector<std::string> replay_args() {
   return {"--replay", knotstream::test::bundled_recording().string(), "--paced", "true", "--rate", "1000",
@@ -41,7 +55,7 @@ std::vector<std::string> replay_args() {
 
 TEST(Process, NotifySocketSeesReadyAfterTheListenerIsBoundThenWatchdogPings) {
   notify_socket ns;
-  daemon_process d(replay_args(), {"NOTIFY_SOCKET=" + ns.path(), "WATCHDOG_USEC=200000"});
+  child_process d(KNOTSTREAMD_PATH, replay_args(), {"NOTIFY_SOCKET=" + ns.path(), "WATCHDOG_USEC=200000"});
   std::optional<std::string> ready;
   int watchdogs = 0;
   const auto t0 = std::chrono::steady_clock::now();
@@ -78,7 +92,7 @@ TEST(Process, NotifySocketSeesReadyAfterTheListenerIsBoundThenWatchdogPings) {
 TEST(Process, AnUnreadNotifySocketNeverStallsTheLoop) {
   const knotstream::test::watchdog guard(20s, "AnUnreadNotifySocketNeverStallsTheLoop (the loop stalled)");
   notify_socket ns;
-  daemon_process d(replay_args(), {"NOTIFY_SOCKET=" + ns.path(), "WATCHDOG_USEC=10000"});
+  child_process d(KNOTSTREAMD_PATH, replay_args(), {"NOTIFY_SOCKET=" + ns.path(), "WATCHDOG_USEC=10000"});
   std::optional<std::string> ready;
   for (int i = 0; i < 25 && !ready; ++i) {
     if (auto m = ns.receive(); m && m->find("READY=1") != std::string::npos) ready = *m;
@@ -86,7 +100,8 @@ TEST(Process, AnUnreadNotifySocketNeverStallsTheLoop) {
   ASSERT_TRUE(ready.has_value());
   const auto endpoint = listen_endpoint(*ready);
   ASSERT_FALSE(endpoint.empty()) << *ready;
-  std::this_thread::sleep_for(500ms);  // about 100 pings unread
+  // Unread, the queue fills within about 55 ms; from then on every ping meets a full socket.
+  ASSERT_TRUE(wait_until([&] { return ns.queue_full(); }, 10s, "the unread notify socket to fill"));
   knotstream::test::test_client c(static_cast<std::uint16_t>(std::stoi(endpoint.substr(10))));
   c.set_timeout(5s);
   ASSERT_NO_THROW(c.handshake());
@@ -100,27 +115,28 @@ TEST(Process, AnUnreadNotifySocketNeverStallsTheLoop) {
 }
 
 TEST(Process, KillNineLeavesASpoolThatReadsBackUpToItsLastFlush) {
-  const auto dir = std::filesystem::temp_directory_path() / ("knotstreamd-kill9-" + std::to_string(::getpid()));
-  std::filesystem::remove_all(dir);
-  notify_socket ns;
+  const knotstream::test::temp_dir scratch("kill9");
+  const auto dir = scratch.path / "spool";
   auto args = replay_args();
   args.insert(args.end(), {"--spool", dir.string(), "--flush-interval", "50ms", "--rotate-bytes", "4KiB", "--sync-interval", "100ms"});
-  daemon_process d(args, {"NOTIFY_SOCKET=" + ns.path()});
-  for (int i = 0; i < 25; ++i) {
-    auto m = ns.receive();
-    if (m && m->find("READY=1") != std::string::npos) break;
-  }
-  std::this_thread::sleep_for(1500ms);
-  ::kill(d.pid(), SIGKILL);
-  EXPECT_EQ(d.wait_exit(5s), 128 + SIGKILL);
+  knotstream::test::daemon_process d(KNOTSTREAMD_PATH, args, scratch / "daemon.log");
+  ASSERT_TRUE(d.ready()) << knotstream::test::read_text(scratch / "daemon.log");
+  // Two files rotated at 4 KiB and a third begun and flushed once: the kill falls mid-session,
+  // mid-file (not into a new file's first 50 ms, before its first flush).
+  ASSERT_TRUE(wait_until(
+      [&] {
+        const auto p = spool_progress_of(dir);
+        return p.files >= 3 && p.newest_flushed;
+      },
+      30s, "the spool to rotate twice"));
+  d.process().signal(SIGKILL);
+  EXPECT_EQ(d.process().wait_exit(5s), 128 + SIGKILL);
   std::vector<std::filesystem::path> paths;
   for (const auto& f : std::filesystem::directory_iterator(dir)) paths.push_back(f.path());
   std::sort(paths.begin(), paths.end());  // session-<id>-NNNN: in the order they were opened
   std::size_t files = 0, records = 0;
   for (const auto& p : paths) {
-    std::ifstream in(p, std::ios::binary);
-    std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    auto rec = knotstream::protocol::read_recording(bytes);
+    auto rec = knotstream::protocol::read_recording(knotstream::test::read_bytes(p));
     EXPECT_FALSE(rec.failure.has_value()) << p << ": " << rec.failure->describe();
     EXPECT_EQ(rec.discarded_bytes, 0u) << p;  // whole records only, at every flush
     ++files;
@@ -132,14 +148,11 @@ TEST(Process, KillNineLeavesASpoolThatReadsBackUpToItsLastFlush) {
   }
   EXPECT_GE(files, 2u);  // rotated at 4 KiB
   EXPECT_GT(records, 30u);
-  std::filesystem::remove_all(dir);
 }
 
 #ifdef KNOTSTREAM_TOOL_PATH
 std::vector<knotstream::protocol::record> session_records_of(const std::filesystem::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  auto c = knotstream::protocol::read_recording(bytes);
+  auto c = knotstream::protocol::read_recording(knotstream::test::read_bytes(p));
   EXPECT_FALSE(c.failure.has_value()) << p << ": " << c.failure->describe();
   std::vector<knotstream::protocol::record> out;
   for (auto& r : c.records) {
@@ -149,38 +162,37 @@ std::vector<knotstream::protocol::record> session_records_of(const std::filesyst
 }
 
 TEST(Process, RecorderKilledAndRestartedWritesTheSameSessionAsAnUninterruptedOne) {
-  const auto dir = std::filesystem::temp_directory_path() / ("knotstream-rec-" + std::to_string(::getpid()));
-  std::filesystem::remove_all(dir);
-  std::filesystem::create_directories(dir);
-  notify_socket ns;
-  daemon_process d({"--replay", knotstream::test::bundled_recording().string(), "--paced", "true", "--rate", "400",
-                    "--port", "0", "--log-level", "warn"},
-                   {"NOTIFY_SOCKET=" + ns.path()});
-  std::string ready;
-  for (int i = 0; i < 25 && ready.empty(); ++i) {
-    auto m = ns.receive();
-    if (m && m->find("READY=1") != std::string::npos) ready = *m;
-  }
-  const std::string ep = listen_endpoint(ready);
-  ASSERT_FALSE(ep.empty()) << ready;
+  const knotstream::test::temp_dir dir("rec");
+  knotstream::test::daemon_process d(KNOTSTREAMD_PATH,
+                                     {"--replay", knotstream::test::bundled_recording().string(), "--paced", "true",
+                                      "--rate", "400", "--port", "0", "--log-level", "warn"},
+                                     dir / "daemon.log");
+  ASSERT_TRUE(d.ready()) << knotstream::test::read_text(dir / "daemon.log");
+  const std::string ep = d.endpoint;
   const std::string tool = KNOTSTREAM_TOOL_PATH;
-  const auto whole = dir / "whole.knrec", cut = dir / "cut.knrec";
-  daemon_process::exe_override = tool;
-  daemon_process a({"record", ep, "-o", whole.string(), "-q"}, {});
-  daemon_process b({"record", ep, "-o", cut.string(), "-q"}, {});
-  std::this_thread::sleep_for(800ms);  // mid-session (1.65 s at 400 Hz)
-  ::kill(b.pid(), SIGKILL);              // the recorder dies
-  EXPECT_EQ(b.wait_exit(5s), 128 + SIGKILL);
-  daemon_process b2({"record", ep, "-o", cut.string(), "--append", "-q"}, {});
-  daemon_process::exe_override.clear();
+  const auto whole = dir.path / "whole.knrec", cut = dir.path / "cut.knrec";
+  child_process a(tool, {"record", ep, "-o", whole.string(), "-q"});
+  auto b = std::make_unique<child_process>(tool, std::vector<std::string>{"record", ep, "-o", cut.string(), "-q"});
+  // Mid-session (1.65 s at 400 Hz): the recorder's first flush (every 500 ms) put records in
+  // its file after the 16-byte header.
+  ASSERT_TRUE(wait_until(
+      [&] {
+        std::error_code ec;
+        const auto n = std::filesystem::file_size(cut, ec);
+        return !ec && n > knotstream::protocol::k_file_header_size;
+      },
+      10s, "the recorder to write records"));
+  b->signal(SIGKILL);  // the recorder dies
+  EXPECT_EQ(b->wait_exit(5s), 128 + SIGKILL);
+  b = std::make_unique<child_process>(tool,
+                                      std::vector<std::string>{"record", ep, "-o", cut.string(), "--append", "-q"});
   EXPECT_EQ(a.wait_exit(15s), 0);
-  EXPECT_EQ(b2.wait_exit(15s), 0);
+  EXPECT_EQ(b->wait_exit(15s), 0);
   const auto ra = session_records_of(whole), rb = session_records_of(cut);
   ASSERT_FALSE(ra.empty());
   EXPECT_TRUE(std::holds_alternative<knotstream::protocol::end>(ra.back().body));
   EXPECT_EQ(ra.size(), rb.size());
   EXPECT_TRUE(ra == rb) << "the resumed recording differs";
-  std::filesystem::remove_all(dir);
 }
 #endif
 
@@ -188,16 +200,14 @@ TEST(Process, HelpExplainsEveryOptionAndBadConfigNamesTheKey) {
   const auto out = std::filesystem::temp_directory_path() / ("knotstreamd-help-" + std::to_string(::getpid()));
   const std::string exe = KNOTSTREAMD_PATH;
   ASSERT_EQ(std::system((exe + " --help > " + out.string() + " 2>&1").c_str()), 0);
-  std::ifstream in(out);
-  std::string help((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::string help = knotstream::test::read_text(out);
   for (const char* opt : {"--config", "--replay", "--device", "--usb-id", "--error-bound", "--max-latency", "--listen", "--port",
                           "--metrics-port", "--retention", "--spool", "--max-clients", "--token-file", "--log-level"}) {
     EXPECT_NE(help.find(opt), std::string::npos) << opt;
   }
   const int rc = std::system((exe + " --replay x.c3d --error-bound 5parsecs > " + out.string() + " 2>&1").c_str());
   EXPECT_NE(rc, 0);
-  std::ifstream in2(out);
-  std::string err((std::istreambuf_iterator<char>(in2)), std::istreambuf_iterator<char>());
+  const std::string err = knotstream::test::read_text(out);
   EXPECT_NE(err.find("codec.error_bound"), std::string::npos) << err;
   std::filesystem::remove(out);
 }

@@ -12,7 +12,6 @@
 #include <boost/asio/post.hpp>
 
 #include <filesystem>
-#include <fstream>
 #include <future>
 #include <sstream>
 #include <thread>
@@ -20,8 +19,10 @@
 #include "knotstream/formats/load.hpp"
 #include "knotstream/protocol/recording.hpp"
 #include "knotstream/test/corpus.hpp"
+#include "knotstream/test/files.hpp"
 #include "knotstream/test/session_check.hpp"
 #include "knotstream/test/test_client.hpp"
+#include "knotstream/test/wait.hpp"
 
 namespace knotstream::daemon {
 namespace {
@@ -38,13 +39,6 @@ config test_config() {
   c.delivery.handshake_timeout = 1s;
   c.delivery.stall_timeout = 1s;
   return c;
-}
-
-std::filesystem::path temp_dir(const std::string& name) {
-  auto d = std::filesystem::temp_directory_path() / ("knotstreamd-test-" + name + "-" + std::to_string(::getpid()));
-  std::filesystem::remove_all(d);
-  std::filesystem::create_directories(d);
-  return d;
 }
 
 // The daemon in-process: server + replay source, the io_context on its own thread. The
@@ -93,6 +87,16 @@ struct daemon_fixture {
     log->flush();
     return log_text.str();
   }
+  /// Waits (bounded) until the replay has played through and the session's END is out.
+  ::testing::AssertionResult session_ended() {
+    return test::wait_until([&] { return on_loop([&] { return srv->totals().session_ended; }); }, 20s,
+                            "the session's END");
+  }
+  /// Waits (bounded) until `n` clients are connected.
+  ::testing::AssertionResult clients_connected(std::uint64_t n) {
+    return test::wait_until([&] { return on_loop([&] { return srv->totals().clients; }) == n; }, 10s,
+                            std::to_string(n) + " clients connected");
+  }
 };
 
 std::vector<std::uint8_t> session_bytes(const std::vector<protocol::record>& recs) {
@@ -112,7 +116,7 @@ TEST(Server, TwoRecordersEachDecodeTheWholeSessionWithinTheBound) {
   b.handshake();
   a.send(protocol::subscribe{protocol::delivery::record, {}});
   b.send(protocol::subscribe{protocol::delivery::record, {"*"}});
-  std::this_thread::sleep_for(50ms);  // both subscribed before the first frame
+  ASSERT_TRUE(a.round_trip() && b.round_trip());  // both subscribed before the first frame
   d.start();
   auto ra = a.read_session();
   auto rb = b.read_session();
@@ -146,7 +150,7 @@ TEST(Server, SlowRecorderBehindATinyBufferGetsTheSameBytesAsAFastOne) {
   ::setsockopt(slow.socket().native_handle(), SOL_SOCKET, SO_RCVBUF, std::array<int, 1>{4096}.data(), sizeof(int));
   fast.send(protocol::subscribe{protocol::delivery::record, {}});
   slow.send(protocol::subscribe{protocol::delivery::record, {}});
-  std::this_thread::sleep_for(50ms);  // both subscribed before the first frame
+  ASSERT_TRUE(fast.round_trip() && slow.round_trip());  // both subscribed before the first frame
   d.start();
   auto rf = fast.read_session();
   std::vector<protocol::record> rs;
@@ -156,7 +160,7 @@ TEST(Server, SlowRecorderBehindATinyBufferGetsTheSameBytesAsAFastOne) {
     if (part.empty()) break;
     rs.insert(rs.end(), part.begin(), part.end());
     if (std::holds_alternative<protocol::end>(rs.back().body)) break;
-    std::this_thread::sleep_for(2ms);
+    std::this_thread::sleep_for(2ms);  // the slow reader is the behaviour under test
   }
   ASSERT_FALSE(rs.empty());
   ASSERT_TRUE(std::holds_alternative<protocol::end>(rs.back().body)) << d.logs();
@@ -169,8 +173,8 @@ TEST(Server, SlowRecorderBehindATinyBufferGetsTheSameBytesAsAFastOne) {
 
 TEST(Server, LateRecorderGetsTheWholeSessionFromRetention) {
   daemon_fixture d(test_config());
-  // Wait for the replay to end, then join: everything is still retained (60 s).
-  for (int i = 0; i < 500 && !d.on_loop([&] { return d.srv->totals().session_ended; }); ++i) std::this_thread::sleep_for(10ms);
+  // The replay ends, then the recorder joins: everything is still retained (60 s).
+  ASSERT_TRUE(d.session_ended()) << d.logs();
   test::test_client a(d.port);
   a.handshake();
   a.send(protocol::subscribe{protocol::delivery::record, {}});
@@ -181,7 +185,7 @@ TEST(Server, LateRecorderGetsTheWholeSessionFromRetention) {
 
 TEST(Server, ResumeAfterTheEndIsToldTheSessionIsOver) {
   daemon_fixture d(test_config());
-  for (int i = 0; i < 500 && !d.on_loop([&] { return d.srv->totals().session_ended; }); ++i) std::this_thread::sleep_for(10ms);
+  ASSERT_TRUE(d.session_ended()) << d.logs();
   test::test_client a(d.port);
   const auto w = a.handshake();
   a.send(protocol::subscribe{protocol::delivery::record, {}});
@@ -208,13 +212,13 @@ TEST(Server, InterruptedRecorderResumesToAnIdenticalRecording) {
   cut.handshake();
   whole.send(protocol::subscribe{protocol::delivery::record, {}});
   cut.send(protocol::subscribe{protocol::delivery::record, {}});
-  std::this_thread::sleep_for(50ms);
+  ASSERT_TRUE(whole.round_trip() && cut.round_trip());  // both subscribed before the first frame
   d.start();
   auto first = cut.read_session(12);
   ASSERT_GE(first.size(), 12u) << d.logs() << cut.failure;
   cut.close();  // a network cut: the socket just goes
   const auto last_seq = *protocol::session_seq(first.back().body);
-  std::this_thread::sleep_for(100ms);
+  ASSERT_TRUE(d.clients_connected(1)) << d.logs();  // the server saw the cut; the session goes on
   test::test_client again(d.port);
   auto w = again.handshake();
   again.send(protocol::resume{w.session, last_seq, protocol::delivery::record, {}});
@@ -234,10 +238,10 @@ TEST(Server, ResumeBeyondRetentionIsServedFromTheSpool) {
   auto cfg = test_config();
   cfg.delivery.retention = 1s;
   cfg.delivery.retention_max_bytes = 4096;  // keeps little more than the newest SYNC on
-  const auto dir = temp_dir("spool-resume");
-  cfg.spool.directory = dir;
+  const test::temp_dir dir("server-spool-resume");
+  cfg.spool.directory = dir.path;
   daemon_fixture d(cfg);
-  for (int i = 0; i < 500 && !d.on_loop([&] { return d.srv->totals().session_ended; }); ++i) std::this_thread::sleep_for(10ms);
+  ASSERT_TRUE(d.session_ended()) << d.logs();
   test::test_client a(d.port);
   auto w = a.handshake();
   // As if it had received only the DESCRIPTOR and the first SYNC before a long outage.
@@ -247,7 +251,6 @@ TEST(Server, ResumeBeyondRetentionIsServedFromTheSpool) {
   EXPECT_EQ(*protocol::session_seq(rest.front().body), 2u);  // no SKIP: the spool had it all
   for (const auto& r : rest) EXPECT_FALSE(std::holds_alternative<protocol::skip>(r.body));
   EXPECT_TRUE(std::holds_alternative<protocol::end>(rest.back().body));
-  std::filesystem::remove_all(dir);
 }
 
 TEST(Server, ResumeBeyondRetentionWithoutSpoolIsAnExplicitSkip) {
@@ -255,7 +258,7 @@ TEST(Server, ResumeBeyondRetentionWithoutSpoolIsAnExplicitSkip) {
   cfg.delivery.retention = 1s;
   cfg.delivery.retention_max_bytes = 4096;
   daemon_fixture d(cfg);
-  for (int i = 0; i < 500 && !d.on_loop([&] { return d.srv->totals().session_ended; }); ++i) std::this_thread::sleep_for(10ms);
+  ASSERT_TRUE(d.session_ended()) << d.logs();
   test::test_client a(d.port);
   auto w = a.handshake();
   a.send(protocol::resume{w.session, 1, protocol::delivery::record, {}});
@@ -278,7 +281,7 @@ TEST(Server, AClientThatStopsReadingDelaysNobodyAndIsDisconnected) {
   ::setsockopt(stalled.socket().native_handle(), SOL_SOCKET, SO_RCVBUF, std::array<int, 1>{4096}.data(), sizeof(int));
   stalled.send(protocol::subscribe{protocol::delivery::record, {}});
   reader.send(protocol::subscribe{protocol::delivery::record, {}});
-  std::this_thread::sleep_for(50ms);
+  ASSERT_TRUE(stalled.round_trip() && reader.round_trip());  // both subscribed before the first frame
   d.start();
   // The reader keeps receiving the session while the stalled client reads nothing.
   const auto t0 = std::chrono::steady_clock::now();
@@ -417,7 +420,7 @@ TEST(Server, MalformedClientsAreRejectedAndOthersKeepBeingServed) {
     auto b = *protocol::encode_record(protocol::hello{});
     for (std::size_t i = 0; i < 3; ++i) {
       c.send_bytes({b[i]});
-      std::this_thread::sleep_for(200ms);
+      std::this_thread::sleep_for(200ms);  // the slowness is the attack under test
     }
   }, protocol::error_code::timeout);
 
@@ -433,7 +436,7 @@ TEST(Server, MalformedClientsAreRejectedAndOthersKeepBeingServed) {
 
 TEST(Server, StatsPingAndHeartbeat) {
   daemon_fixture d(test_config());
-  for (int i = 0; i < 500 && !d.on_loop([&] { return d.srv->totals().session_ended; }); ++i) std::this_thread::sleep_for(10ms);
+  ASSERT_TRUE(d.session_ended()) << d.logs();
   test::test_client c(d.port);
   c.handshake(protocol::role::viewer);
   c.send(protocol::stats_request{});
@@ -481,7 +484,7 @@ TEST(Server, PrometheusEndpointServesTheCounters) {
   auto cfg = test_config();
   cfg.listen.metrics_enabled = true;  // any free port
   daemon_fixture d(cfg);
-  for (int i = 0; i < 500 && !d.on_loop([&] { return d.srv->totals().session_ended; }); ++i) std::this_thread::sleep_for(10ms);
+  ASSERT_TRUE(d.session_ended()) << d.logs();
   boost::asio::io_context io;
   boost::asio::ip::tcp::socket s(io);
   s.connect({boost::asio::ip::make_address("127.0.0.1"), d.srv->metrics_port()});
@@ -509,15 +512,17 @@ TEST(Server, ShutdownSendsEndToEveryClientAndClosesTheSpool) {
   cfg.source.replay_loop = true;
   cfg.source.replay_paced = true;
   cfg.source.replay_rate_hz = 1000;
-  const auto dir = temp_dir("spool-end");
-  cfg.spool.directory = dir;
+  const test::temp_dir dir("server-spool-end");
+  cfg.spool.directory = dir.path;
   auto d = std::make_unique<daemon_fixture>(cfg, std::vector<std::uint8_t>{}, false);
   test::test_client c(d->port);
   c.handshake();
   c.send(protocol::subscribe{protocol::delivery::record, {}});
   d->start();
   auto reading = std::async(std::launch::async, [&] { return c.read_session(); });
-  std::this_thread::sleep_for(300ms);
+  // Mid-session: KNOTS have gone out (the replay loops: the session never ends by itself).
+  ASSERT_TRUE(test::wait_until([&] { return d->on_loop([&] { return d->srv->totals().knots; }) > 0; }, 10s,
+                               "the first KNOTS"));
   d.reset();  // shutdown: END to the client, spool closed
   auto rest = reading.get();
   ASSERT_FALSE(rest.empty());
@@ -525,10 +530,8 @@ TEST(Server, ShutdownSendsEndToEveryClientAndClosesTheSpool) {
   EXPECT_EQ(std::get<protocol::end>(rest.back().body).reason, protocol::end_reason::shutdown);
   // The spool reads back whole, ending with the same END.
   std::size_t files = 0;
-  for (const auto& f : std::filesystem::directory_iterator(dir)) {
-    std::ifstream in(f.path(), std::ios::binary);
-    std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    auto rec = protocol::read_recording(bytes);
+  for (const auto& f : std::filesystem::directory_iterator(dir.path)) {
+    auto rec = protocol::read_recording(test::read_bytes(f.path()));
     EXPECT_FALSE(rec.failure.has_value()) << rec.failure->describe();
     EXPECT_EQ(rec.discarded_bytes, 0u);
     ASSERT_FALSE(rec.records.empty());
@@ -536,7 +539,6 @@ TEST(Server, ShutdownSendsEndToEveryClientAndClosesTheSpool) {
     ++files;
   }
   EXPECT_EQ(files, 1u);
-  std::filesystem::remove_all(dir);
 }
 
 }  // namespace

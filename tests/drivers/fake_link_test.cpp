@@ -11,6 +11,7 @@
 #include "knotstream/drivers/device_source.hpp"
 #include "knotstream/packets/link_budget.hpp"
 #include "knotstream/sim/device_model.hpp"
+#include "knotstream/test/wait.hpp"
 #include "test_sink.hpp"
 
 namespace kd = knotstream::drivers;
@@ -363,6 +364,8 @@ TEST(FakeUsbHotplug, AnArrivalNoticeTriggersTheReconnect) {
   src.start(sink);
   EXPECT_TRUE(src.hotplug());
   ASSERT_TRUE(sink.wait_for([&] { return sink.count(kd::source_event_kind::disconnected) == 1; }));
+  // A window in which nothing may happen (an absence cannot be waited for): 200 ms is 40 of
+  // fast_options()' 5 ms polls.
   std::this_thread::sleep_for(std::chrono::milliseconds(200));
   {
     std::lock_guard lock(dev->mutex);
@@ -399,6 +402,7 @@ TEST(FakeUsbHotplug, PollsOnlySlowlyBetweenNoticesAndRetriesQuicklyAfterOne) {
   kd::device_source src(std::make_unique<fake_link>(dev), opts);
   src.start(sink);
   ASSERT_TRUE(sink.wait_for([&] { return sink.count(kd::source_event_kind::disconnected) == 1; }));
+  // The behaviour under test is a rate: open attempts counted over a window of 1.5 s.
   std::this_thread::sleep_for(std::chrono::milliseconds(1500));
   int absent_opens = 0;
   {
@@ -432,13 +436,13 @@ TEST(FakeUsbHotplug, WithoutHotplugTheSourceFallsBackToPolling) {
   src.start(sink);
   EXPECT_FALSE(src.hotplug());
   ASSERT_TRUE(sink.wait_for([&] { return sink.count(kd::source_event_kind::disconnected) == 1; }));
-  bool polled = false;  // it polls: no sink event marks a repeated failure, so look at the fake
-  for (int i = 0; i < 1000 && !polled; ++i) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
-    std::lock_guard lock(dev->mutex);
-    polled = dev->opens_while_absent >= 3;
-  }
-  ASSERT_TRUE(polled);
+  // It polls: no sink event marks a repeated failure, so look at the fake.
+  ASSERT_TRUE(knotstream::test::wait_until(
+      [&] {
+        std::lock_guard lock(dev->mutex);
+        return dev->opens_while_absent >= 3;
+      },
+      std::chrono::seconds(10), "three open attempts while the device is away"));
   dev->arrive(false);
   const bool back = sink.wait_for([&] {
     return sink.count(kd::source_event_kind::connected) == 2 && sink.frames.size() > 100;

@@ -426,7 +426,8 @@ TEST(UsbUmockdev, UnplugIsSurvivedByPolling) {
   ASSERT_TRUE(sink.wait_for([&] { return sink.frames.size() >= 200; }));
   emu.unplug(50);
   ASSERT_TRUE(sink.wait_for([&] { return sink.count(kd::source_event_kind::disconnected) >= 1; }));
-  std::this_thread::sleep_for(std::chrono::milliseconds(150));  // reopen attempts fail meanwhile
+  // A reopen attempt has failed (one error event per distinct problem) before the device is back.
+  ASSERT_TRUE(sink.wait_for([&] { return sink.count(kd::source_event_kind::error) >= 1; }));
   emu.replug();
   std::size_t before = 0;
   {
@@ -473,7 +474,8 @@ TEST(UsbUmockdev, ReplugIsFoundThroughHotplug) {
   emu.unplug(50);
   bed.remove_device();
   ASSERT_TRUE(sink.wait_for([&] { return sink.count(kd::source_event_kind::disconnected) >= 1; }));
-  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  // At once: the source now waits out its minute-long backoff, and an arrival at any moment after
+  // its last open() ends that wait.
   emu.replug();
   bed.plug_in(3, true);
   std::size_t before = 0;

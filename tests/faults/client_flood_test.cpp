@@ -67,7 +67,9 @@ TEST(ClientFlood, HundredsOfConnectionsComingAndGoingLeaveTheRecordingComplete) 
                    dir / "daemon.log");
   ASSERT_TRUE(d.ready()) << read_text(dir / "daemon.log");
   auto rec = start_recorder(d.endpoint, dir / "rec.knrec");
-  std::this_thread::sleep_for(200ms);
+  // The recorder holds its place before the flood (the STATS client is the other one).
+  ASSERT_TRUE(wait_until([&] { return query_stats(d.port)["clients"] >= 2.0; }, 10s,
+                         "the recorder to connect", 100ms));
   flood_counts n;
   constexpr int k_threads = 4, k_per_thread = 100;
   std::vector<std::thread> flood;

@@ -34,6 +34,29 @@ std::map<std::string, std::vector<std::uint8_t>> spool_files(const std::filesyst
   return out;
 }
 
+// Records in the spool so far (every file's whole records; the one being written may end torn).
+std::size_t spooled_records(const std::filesystem::path& dir) {
+  std::size_t n = 0;
+  for (const auto& file : spool_files(dir)) n += protocol::read_recording(file.second).records.size();
+  return n;
+}
+
+// Session records in the recorder's file from the first DESCRIPTOR of a session other than the
+// file's first one on (0 while there is none, or the file is not there yet).
+std::size_t records_of_the_next_session(const std::string& path) {
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) return 0;
+  const auto c = protocol::read_recording(read_bytes(path));
+  std::optional<protocol::session_id> first;
+  std::size_t n = 0;
+  for (const auto& r : c.records) {
+    const auto* d = std::get_if<protocol::descriptor>(&r.body);
+    if (d && !first) first = d->session;
+    if (n > 0 || (d && d->session != *first)) n += protocol::session_seq(r.body).has_value();
+  }
+  return n;
+}
+
 TEST(DaemonKill, SigkillAndRestartOnTheSameSpoolLosesOnlyWhatIsReported) {
   test::watchdog w(100s, "DaemonKill.SigkillAndRestartOnTheSameSpool...");
   temp_dir dir("daemon-kill");
@@ -45,19 +68,30 @@ TEST(DaemonKill, SigkillAndRestartOnTheSameSpoolLosesOnlyWhatIsReported) {
       std::make_unique<daemon_process>(KNOTSTREAMD_PATH, daemon_args(port, spool.string()), dir / "daemon1.log");
   ASSERT_TRUE(first->ready()) << read_text(dir / "daemon1.log");
   auto rec = start_recorder(first->endpoint, rec_path);
-  std::this_thread::sleep_for(2s);
+  // Mid-session and mid-file: the spool rotated twice, holds more than 45 records, and its newest
+  // file has been flushed once (a rotation also flushes the file it closes: without this the kill
+  // would follow the rotation that made the count, into the new file's first 50 ms).
+  ASSERT_TRUE(wait_until(
+      [&] {
+        const auto files = spool_files(spool);
+        return files.size() >= 3 && !files.rbegin()->second.empty() && spooled_records(spool) > 45;
+      },
+      30s, "the spool to fill three files", 200ms))
+      << read_text(dir / "daemon1.log");
   first->process().signal(SIGKILL);
   ASSERT_EQ(first->process().wait_exit(5s), 128 + SIGKILL);
   first.reset();
   const auto dead = spool_files(spool);
-  std::printf("injected: SIGKILL of knotstreamd after 2 s at 240 Hz; %zu spool files left\n",
+  std::printf("injected: SIGKILL of knotstreamd mid-session at 240 Hz; %zu spool files left\n",
               dead.size());
   ASSERT_GE(dead.size(), 2u);
 
   daemon_process second(KNOTSTREAMD_PATH, daemon_args(port, spool.string()), dir / "daemon2.log");
   ASSERT_TRUE(second.ready()) << read_text(dir / "daemon2.log");
-  // The recorder reconnects by itself; let it record the new session a while, then end it.
-  std::this_thread::sleep_for(2s);
+  // The recorder reconnects by itself; once it has recorded the new session a while, end it.
+  ASSERT_TRUE(wait_until([&] { return records_of_the_next_session(rec_path) >= 20; }, 30s,
+                         "the recorder to record 20 records of the restarted session", 200ms))
+      << read_text(dir / "daemon2.log");
   second.process().signal(SIGTERM);
   EXPECT_EQ(second.process().wait_exit(10s), 0);
   EXPECT_EQ(rec->wait_exit(15s), 0);
@@ -138,7 +172,9 @@ TEST(DaemonKill, SigkillAndRestartOnTheSameSpoolLosesOnlyWhatIsReported) {
     std::optional<drivers::recording_cut> cut;
     auto t = drivers::decode_knotstream_recording(bytes, &cut);
     if (!t) {
-      // A file killed right after it was opened: no frame was final in it yet.
+      // A file killed right after it was opened: no frame was final in it yet. (Killed before
+      // its first flush, 50 ms at most, it is empty: the header is written with the records.)
+      if (bytes.empty()) continue;
       EXPECT_NE(t.err().message.find("cut short at byte " + std::to_string(bytes.size()) +
                                      ": the session has no END record"),
                 std::string::npos)

@@ -74,9 +74,14 @@ TEST(DiskFull, CaptureContinuesAndTheSpoolReportsExactlyWhatItLost) {
                       << read_text(dir / "daemon.log");
   std::printf("injected: a 128 KiB tmpfs under the spool; full after %.0f frames\n",
               at_failure["frames_in"]);
-  std::this_thread::sleep_for(1s);  // capture goes on with the disk full
-  st = query_stats(d.port);
-  EXPECT_GT(st["frames_in"], at_failure["frames_in"] + 50) << "capture stalled on the full disk";
+  // Capture goes on with the disk full (100 Hz: half a second of frames).
+  EXPECT_TRUE(wait_until(
+      [&] {
+        st = query_stats(d.port);
+        return st["frames_in"] > at_failure["frames_in"] + 50;
+      },
+      10s, "capture to go on with the disk full", 100ms))
+      << "capture stalled on the full disk at " << st["frames_in"] << " frames";
   // (spool.healthy may already be 1 here: a small SYNC can still fit in the last bytes of the
   // full tmpfs, and the spool takes up writing at the next SYNC that fits.)
   // Room again: the spool writes again at the next SYNC.
@@ -88,7 +93,15 @@ TEST(DiskFull, CaptureContinuesAndTheSpoolReportsExactlyWhatItLost) {
       },
       10s))
       << "the spool did not recover after the disk got room";
-  std::this_thread::sleep_for(500ms);
+  // It writes again: its files grow.
+  const auto spool_bytes = [&] {
+    std::uintmax_t n = 0;
+    std::error_code ec;
+    for (const auto& f : std::filesystem::directory_iterator(fs.dir, ec)) n += f.file_size(ec);
+    return n;
+  };
+  const auto at_recovery = spool_bytes();
+  EXPECT_TRUE(wait_until([&] { return spool_bytes() > at_recovery; }, 10s, "the recovered spool to write"));
   const auto metrics = http_get(metrics_port, "/metrics");
   const auto lost = metric_value(metrics, "knotstream_spool_records_lost_total");
   const auto errors = metric_value(metrics, "knotstream_spool_write_errors_total");

@@ -148,6 +148,7 @@ TEST(NetworkCut, ConnectionsClosedAtRandomTimesTheRecorderResumesToTheSameRecord
   const auto t0 = std::chrono::steady_clock::now();
   int cuts = 0;
   while (std::chrono::steady_clock::now() - t0 < 5500ms) {
+    // The fault: a cut at a random (seeded) moment of the session, not a wait for anything.
     std::this_thread::sleep_for(std::chrono::milliseconds(pause_ms(rng)));
     proxy.cut();
     ++cuts;

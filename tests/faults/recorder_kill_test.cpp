@@ -29,6 +29,7 @@ TEST(RecorderKill, KilledSixTimesTheRecordingStillEqualsAnUninterruptedOne) {
   std::uniform_int_distribution<int> pause_ms(250, 700);
   int kills = 0;
   for (; kills < 6; ++kills) {
+    // The fault: a kill at a random (seeded) moment of the session, not a wait for anything.
     std::this_thread::sleep_for(std::chrono::milliseconds(pause_ms(rng)));
     b->signal(SIGKILL);
     ASSERT_EQ(b->wait_exit(5s), 128 + SIGKILL);

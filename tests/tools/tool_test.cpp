@@ -21,6 +21,7 @@
 #include "knotstream/test/corpus.hpp"
 #include "knotstream/test/daemon_process.hpp"
 #include "knotstream/test/process.hpp"
+#include "knotstream/test/wait.hpp"
 
 namespace {
 
@@ -34,6 +35,7 @@ const std::string k_daemon = KNOTSTREAMD_PATH;
 
 using knotstream::test::read_text;
 using knotstream::test::temp_dir;
+using knotstream::test::wait_until;
 
 struct run_result {
   int exit_code = -1;  // -1: still running after the limit (then killed)
@@ -416,10 +418,14 @@ TEST(Live, TailShowsEveryMarkerAndStopsOnItsBound) {
 
   // stats on a live session: the counters grow.
   auto a = parse_json(run_tool(dir, {"stats", d.endpoint, "--json"}, 30s));
-  std::this_thread::sleep_for(500ms);
-  auto b = parse_json(run_tool(dir, {"stats", d.endpoint, "--json"}, 30s));
+  json b;
+  EXPECT_TRUE(wait_until(
+      [&] {
+        b = parse_json(run_tool(dir, {"stats", d.endpoint, "--json"}, 30s));
+        return b.value("frames_in", 0.0) > a.value("frames_in", 0.0);
+      },
+      20s, "a later stats to count more frames", 200ms));
   EXPECT_GT(a["frames_in"].get<double>(), 0.0);
-  EXPECT_GT(b["frames_in"].get<double>(), a["frames_in"].get<double>());
   EXPECT_GE(b["knots_out"].get<double>(), a["knots_out"].get<double>());
   EXPECT_GT(b["knots_out"].get<double>(), 0.0);
 }
