@@ -145,7 +145,7 @@ TEST(DaemonKill, SigkillAndRestartOnTheSameSpoolLosesOnlyWhatIsReported) {
   std::size_t common = 0;
   for (const auto& [s, r] : old_seq) {
     if (!spooled.count(s)) continue;
-    EXPECT_TRUE(spooled.at(s) == r) << "seq " << s << " differs between the recorder and the spool";
+    EXPECT_TRUE(test::same_record_or_bare(spooled.at(s), r)) << "seq " << s << " differs between the recorder and the spool";
     ++common;
   }
   std::printf(

@@ -129,7 +129,7 @@ TEST(DiskFull, CaptureContinuesAndTheSpoolReportsExactlyWhatItLost) {
     for (const auto& r : c.records) {
       if (auto s = protocol::session_seq(r.body)) {
         spooled.insert(*s);
-        EXPECT_TRUE(all.count(*s) && all.at(*s) == r)
+        EXPECT_TRUE(all.count(*s) && test::same_record_or_bare(all.at(*s), r))
             << "spooled seq " << *s << " differs from the recording";
       }
     }

@@ -27,7 +27,19 @@ struct decoded_session {
   std::string error;
 };
 
-/// Validate (docs/protocol.md §6) and decode records in order. Starts decoding at the first SYNC.
+/// `a` is `b`, or a version 2 file's bare SYNC of `b` (docs/protocol.md §9.3: the same seq,
+/// epoch and frame, its state left out), whichever of the two was read from a file.
+inline bool same_record_or_bare(const protocol::record& a, const protocol::record& b) {
+  const auto* x = std::get_if<protocol::sync>(&a.body);
+  const auto* y = std::get_if<protocol::sync>(&b.body);
+  if (x != nullptr && y != nullptr && (x->state.empty() || y->state.empty())) {
+    return a.flags == b.flags && x->seq == y->seq && x->epoch == y->epoch && x->frame == y->frame;
+  }
+  return a == b;
+}
+
+/// Validate (docs/protocol.md §6) and decode records in order: from the DESCRIPTOR (a session's
+/// start), or after a SKIP from the next SYNC with a state.
 inline decoded_session decode_session(const std::vector<protocol::record>& records) {
   decoded_session d;
   protocol::session_validator v;
@@ -46,10 +58,17 @@ inline decoded_session decode_session(const std::vector<protocol::record>& recor
         }
         d.decoder.emplace(std::move(*dec));
         d.first_frame = desc->first_frame;
+        // A fresh decoder matches a fresh encoder: in step from the session's start.
+        synced = true;
       }
+    } else if (std::holds_alternative<protocol::skip>(r.body)) {
+      synced = false;  // records are missing: wait for a SYNC with a state
     } else if (const auto* s = std::get_if<protocol::sync>(&r.body)) {
       d.syncs += 1;
       if (!d.decoder) continue;
+      // A bare SYNC (a version 2 file: docs/protocol.md §9.3) changes nothing for a decoder in
+      // step and cannot start one that is not.
+      if (s->state.empty()) continue;
       if (auto ok = d.decoder->apply_sync(s->state); !ok) {
         d.error = "sync: " + ok.err().message;
         return d;
