@@ -34,7 +34,6 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(LIBUSB REQUIRED IMPORTED_TARGET libusb-1.0)
 pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
 pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
-pkg_check_modules(SYSTEMD IMPORTED_TARGET libsystemd)
 
 if(KNOTSTREAM_BUILD_TESTS)
   enable_testing()

@@ -1,6 +1,13 @@
 #pragma once
 /// \file
 /// systemd notification (sd_notify(3)) without libsystemd: one datagram to $NOTIFY_SOCKET.
+///
+/// Not libsystemd's sd_notify: in Debian 12's libsystemd (252) it sends on a blocking socket, so
+/// once a receiver stops reading (its queue holds net.unix.max_dgram_qlen datagrams, 10 by
+/// default) the next call waits for it (measured: the 12th sd_notify(0, "WATCHDOG=1") to an
+/// unread socket was still blocked 3 s later). This runs on the capture loop, which must never wait
+/// (tests/daemon/process_test.cpp, AnUnreadNotifySocketNeverStallsTheLoop), so the datagram is
+/// sent here with MSG_DONTWAIT and a full queue costs one message, counted in dropped().
 
 #include <chrono>
 #include <cstdint>
