@@ -24,7 +24,6 @@ set(KNOTSTREAM_CORPUS_DIR "${PROJECT_SOURCE_DIR}/../shared/data/mocap"
 include(cmake/knotstream_warnings.cmake)
 
 # Dependencies: Debian packages only, found here once for every folder.
-find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(Boost 1.81 REQUIRED CONFIG)
 find_package(fmt REQUIRED)
 find_package(spdlog REQUIRED)
@@ -38,6 +37,8 @@ pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
 if(KNOTSTREAM_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
+  # Only the codec tests' independent reference solve (tests/codec/reference_greedy.hpp) uses it.
+  find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 endif()
 if(KNOTSTREAM_BUILD_BENCH)
   find_package(benchmark REQUIRED)

@@ -13,5 +13,5 @@ add_library(knotstream::codec ALIAS knotstream_codec)
 target_include_directories(knotstream_codec PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:include>)
-target_link_libraries(knotstream_codec PUBLIC knotstream::core PRIVATE Eigen3::Eigen)
+target_link_libraries(knotstream_codec PUBLIC knotstream::core)
 knotstream_target_defaults(knotstream_codec)
