@@ -9,7 +9,5 @@ function(knotstream_add_bench name)
 endfunction()
 
 foreach(_dir formats codec protocol drivers e2e)
-  if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/${_dir}/CMakeLists.txt" AND NOT _dir IN_LIST KNOTSTREAM_SKIP_MODULES)
-    add_subdirectory(${_dir})
-  endif()
+  add_subdirectory(${_dir})
 endforeach()

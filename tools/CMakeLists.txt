@@ -5,10 +5,7 @@ add_executable(knotstream main.cpp recording_io.cpp client_session.cpp ${_comman
 knotstream_target_defaults(knotstream)
 target_include_directories(knotstream PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(knotstream PRIVATE KNOTSTREAM_VERSION="${PROJECT_VERSION}")
-target_link_libraries(knotstream PRIVATE CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt)
-foreach(_lib formats codec protocol client client_samples session)
-  if(TARGET knotstream_${_lib})
-    target_link_libraries(knotstream PRIVATE knotstream::${_lib})
-  endif()
-endforeach()
+target_link_libraries(knotstream PRIVATE
+  knotstream::formats knotstream::codec knotstream::protocol knotstream::client knotstream::client_samples
+  knotstream::session CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt)
 install(TARGETS knotstream RUNTIME DESTINATION bin)

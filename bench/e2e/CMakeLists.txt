@@ -1,10 +1,6 @@
 # e2e_bench: the whole product under load (docs/performance.md). Not a Google Benchmark program:
 # it starts knotstreamd as a process, replays a recording built from the corpus, connects N
 # in-process clients over loopback and writes a JSON result and SVG plots. run_e2e.sh drives it.
-if(NOT (TARGET knotstreamd AND TARGET knotstream_client_samples AND TARGET knotstream_formats))
-  return()
-endif()
-
 add_library(e2e_report OBJECT report.cpp)
 knotstream_target_defaults(e2e_report)
 target_link_libraries(e2e_report PUBLIC nlohmann_json::nlohmann_json)

@@ -31,8 +31,6 @@ add_test(NAME package.find_package_consumer
 set_tests_properties(package.find_package_consumer PROPERTIES TIMEOUT 300)
 
 # Frames reconstructed through the codec: needs the codec (and, for the real session, formats).
-if(TARGET knotstream::client_samples AND TARGET knotstream::formats)
-  knotstream_add_test(client_samples_tests
-    SOURCES sample_decoder_test.cpp real_session_test.cpp
-    LIBS knotstream::client_samples knotstream::client knotstream::codec knotstream::formats)
-endif()
+knotstream_add_test(client_samples_tests
+  SOURCES sample_decoder_test.cpp real_session_test.cpp
+  LIBS knotstream::client_samples knotstream::client knotstream::codec knotstream::formats)

@@ -3,7 +3,5 @@ knotstream_add_test(codec_tests
   LIBS knotstream::codec Eigen3::Eigen)
 # format_internals_test.cpp reaches the grammar's private header.
 target_include_directories(codec_tests PRIVATE ${PROJECT_SOURCE_DIR}/codec/src)
-if(TARGET knotstream_formats)
-  knotstream_add_test(codec_corpus_tests SOURCES corpus_test.cpp batch_test.cpp run_sampler_test.cpp LIBS knotstream::codec knotstream::formats Eigen3::Eigen
-                      PROPERTIES TIMEOUT 1200)
-endif()
+knotstream_add_test(codec_corpus_tests SOURCES corpus_test.cpp batch_test.cpp run_sampler_test.cpp LIBS knotstream::codec knotstream::formats Eigen3::Eigen
+                    PROPERTIES TIMEOUT 1200)

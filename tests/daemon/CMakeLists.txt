@@ -17,23 +17,19 @@ knotstream_add_test(daemon_process_tests
   PROPERTIES TIMEOUT 120)
 target_compile_definitions(daemon_process_tests PRIVATE KNOTSTREAMD_PATH="$<TARGET_FILE:knotstreamd>")
 add_dependencies(daemon_process_tests knotstreamd)
-if(TARGET knotstream)
-  # The recorder of the command-line tool against the daemon.
-  target_compile_definitions(daemon_process_tests PRIVATE KNOTSTREAM_TOOL_PATH="$<TARGET_FILE:knotstream>")
-  add_dependencies(daemon_process_tests knotstream)
-endif()
+# The recorder of the command-line tool against the daemon.
+target_compile_definitions(daemon_process_tests PRIVATE KNOTSTREAM_TOOL_PATH="$<TARGET_FILE:knotstream>")
+add_dependencies(daemon_process_tests knotstream)
 
 # Device unplug/replug through the emulator: knotstream-sim on a pty -> knotstreamd's serial
 # source -> a recorder. Processes, so bounded by ctest's TIMEOUT (and a watchdog inside).
-if(TARGET knotstream-sim)
-  knotstream_add_test(daemon_device_tests
-    SOURCES device_unplug_test.cpp
-    LIBS knotstream::daemon_shell knotstream::protocol knotstream::codec knotstream::formats
-    PROPERTIES TIMEOUT 120)
-  target_compile_definitions(daemon_device_tests PRIVATE KNOTSTREAMD_PATH="$<TARGET_FILE:knotstreamd>"
-                             KNOTSTREAM_SIM_PATH="$<TARGET_FILE:knotstream-sim>")
-  add_dependencies(daemon_device_tests knotstreamd knotstream-sim)
-endif()
+knotstream_add_test(daemon_device_tests
+  SOURCES device_unplug_test.cpp
+  LIBS knotstream::daemon_shell knotstream::protocol knotstream::codec knotstream::formats
+  PROPERTIES TIMEOUT 120)
+target_compile_definitions(daemon_device_tests PRIVATE KNOTSTREAMD_PATH="$<TARGET_FILE:knotstreamd>"
+                           KNOTSTREAM_SIM_PATH="$<TARGET_FILE:knotstream-sim>")
+add_dependencies(daemon_device_tests knotstreamd knotstream-sim)
 
 # The shipped unit passes systemd-analyze verify (and the check fails on a bad unit: see
 # tests/daemon/bad.service).

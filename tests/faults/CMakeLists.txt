@@ -2,10 +2,6 @@
 # faults injected from outside (device faults, SIGKILL, cut sockets, a full disk, a client flood).
 # Each test states what it injected and checks that what was lost equals what was reported lost.
 # Bounded twice: ctest's TIMEOUT, and a watchdog inside each test that names the one that hung.
-if(NOT TARGET knotstreamd OR NOT TARGET knotstream OR NOT TARGET knotstream-sim)
-  message(STATUS "tests/faults: needs knotstreamd, knotstream and knotstream-sim; skipped")
-  return()
-endif()
 knotstream_add_test(fault_tests
   SOURCES emulator_faults_test.cpp recorder_kill_test.cpp network_cut_test.cpp daemon_kill_test.cpp
           disk_full_test.cpp client_flood_test.cpp

@@ -5,13 +5,11 @@ add_test(NAME tools.compress_decode_every_corpus_recording_within_bound
 
 # `info`, `record`, `stats` and `tail` as processes: on recordings `compress` made from the corpus
 # (and damaged copies), and against knotstreamd on loopback replaying a corpus recording.
-if(TARGET knotstream AND TARGET knotstreamd)
-  knotstream_add_test(tools_tests
-    SOURCES tool_test.cpp
-    LIBS nlohmann_json::nlohmann_json
-    PROPERTIES TIMEOUT 300 LABELS tools)
-  target_compile_definitions(tools_tests PRIVATE
-    KNOTSTREAM_TOOL_PATH="$<TARGET_FILE:knotstream>"
-    KNOTSTREAMD_PATH="$<TARGET_FILE:knotstreamd>")
-  add_dependencies(tools_tests knotstream knotstreamd)
-endif()
+knotstream_add_test(tools_tests
+  SOURCES tool_test.cpp
+  LIBS nlohmann_json::nlohmann_json
+  PROPERTIES TIMEOUT 300 LABELS tools)
+target_compile_definitions(tools_tests PRIVATE
+  KNOTSTREAM_TOOL_PATH="$<TARGET_FILE:knotstream>"
+  KNOTSTREAMD_PATH="$<TARGET_FILE:knotstreamd>")
+add_dependencies(tools_tests knotstream knotstreamd)
