@@ -20,12 +20,3 @@ set_target_properties(knotstream_client PROPERTIES EXPORT_NAME client)
 knotstream_target_defaults(knotstream_client)
 
 include(${PROJECT_SOURCE_DIR}/cmake/knotstream_package.cmake)
-
-# knotstream::client_samples — reconstructed frames from session records, through the codec's
-# stream decoder. Separate so that knotstream::client (and its package) does not need the codec.
-add_library(knotstream_client_samples src/sample_decoder.cpp)
-add_library(knotstream::client_samples ALIAS knotstream_client_samples)
-target_include_directories(knotstream_client_samples PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
-target_link_libraries(knotstream_client_samples PUBLIC knotstream::protocol PRIVATE knotstream::codec)
-knotstream_target_defaults(knotstream_client_samples)

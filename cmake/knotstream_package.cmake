@@ -15,10 +15,8 @@ install(TARGETS knotstream_core knotstream_protocol knotstream_client
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT knotstream_dev
         INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 foreach(_ks_module core protocol client)
-  # sample_decoder.hpp belongs to knotstream::client_samples (needs the codec): not packaged yet.
   install(DIRECTORY ${PROJECT_SOURCE_DIR}/${_ks_module}/include/
-          DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} COMPONENT knotstream_dev
-          PATTERN "sample_decoder.hpp" EXCLUDE)
+          DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} COMPONENT knotstream_dev)
 endforeach()
 install(EXPORT knotstreamTargets NAMESPACE knotstream:: DESTINATION ${_ks_cmake_dir}
         COMPONENT knotstream_dev)

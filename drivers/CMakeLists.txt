@@ -16,7 +16,7 @@ knotstream_target_defaults(knotstream_packets)
 
 # knotstream::drivers — the frame sources the daemon consumes: device_source over a byte_link
 # (serial tty, USB bulk), and the replay source (C3D, TRC, and knotstream recordings decoded
-# through knotstream::client_samples). Shell code: threads, descriptors, libusb.
+# by knotstream::session's sample decoder). Shell code: threads, descriptors, libusb.
 find_package(Threads REQUIRED)
 add_library(knotstream_drivers
   src/device_source.cpp
@@ -33,5 +33,5 @@ target_include_directories(knotstream_drivers PUBLIC
   $<INSTALL_INTERFACE:include>)
 target_link_libraries(knotstream_drivers
   PUBLIC knotstream::packets knotstream::core
-  PRIVATE knotstream::formats knotstream::protocol knotstream::client_samples PkgConfig::LIBUSB Threads::Threads)
+  PRIVATE knotstream::formats knotstream::protocol knotstream::session PkgConfig::LIBUSB Threads::Threads)
 knotstream_target_defaults(knotstream_drivers)

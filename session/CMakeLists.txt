@@ -1,7 +1,10 @@
 # knotstream::session — the session pipeline: frames and source events in, numbered, encoded
-# protocol records out (the codec per marker inside). Pure: no sockets, threads, clocks, files or
-# logging. knotstreamd serves its records; `knotstream compress` writes them to a file.
+# protocol records out (the codec per marker inside), and its inverse, the sample decoder: records
+# in, reconstructed frames out. Pure: no sockets, threads, clocks, files or logging. knotstreamd
+# serves the pipeline's records, `knotstream compress` writes them to a file; subscribers and the
+# replay of .ksr files decode them with the sample decoder.
 add_library(knotstream_session
+  src/sample_decoder.cpp
   src/session_pipeline.cpp
 )
 add_library(knotstream::session ALIAS knotstream_session)

@@ -8,7 +8,7 @@
 
 #include "command.hpp"
 #include "knotstream/client/recording_file.hpp"
-#include "knotstream/client/sample_decoder.hpp"
+#include "knotstream/session/sample_decoder.hpp"
 #include "knotstream/core/frame.hpp"
 #include "knotstream/protocol/recording.hpp"
 
@@ -16,7 +16,7 @@ namespace knotstream::tools {
 namespace {
 
 // Fill the trajectory of the first epoch from the decoded frames.
-void build_trajectory(const protocol::descriptor& desc, const std::vector<client::decoded_frame>& frames,
+void build_trajectory(const protocol::descriptor& desc, const std::vector<session::decoded_frame>& frames,
                       knotstream::trajectory& t) {
   t.labels = desc.labels;
   t.rate_hz = desc.rate_hz;
@@ -39,8 +39,8 @@ void build_trajectory(const protocol::descriptor& desc, const std::vector<client
 
 recording_scan scan_recording(const std::filesystem::path& path) {
   recording_scan out;
-  client::sample_decoder decoder;
-  std::vector<client::decoded_frame> frames;
+  session::sample_decoder decoder;
+  std::vector<session::decoded_frame> frames;
   auto summary = client::read_recording_file(path, [&](const protocol::record& r) {
     const auto& m = r.body;
     ++out.records_by_type[protocol::type_of(m)];

@@ -12,7 +12,7 @@ add_executable(e2e_bench
 )
 knotstream_target_defaults(e2e_bench)
 target_link_libraries(e2e_bench PRIVATE
-  e2e_report e2e_tiles knotstream::client knotstream::client_samples knotstream::codec knotstream::formats
+  e2e_report e2e_tiles knotstream::client knotstream::session knotstream::codec knotstream::formats
   CLI11::CLI11 nlohmann_json::nlohmann_json Boost::headers)
 target_compile_definitions(e2e_bench PRIVATE
   KNOTSTREAM_DEFAULT_CORPUS_DIR="${KNOTSTREAM_CORPUS_DIR}"
@@ -27,7 +27,7 @@ target_link_libraries(e2e_tiles PUBLIC knotstream::core)
 add_executable(live_decode_count live_decode_count.cpp)
 knotstream_target_defaults(live_decode_count)
 target_link_libraries(live_decode_count PRIVATE
-  e2e_tiles knotstream::client_samples knotstream::daemon knotstream::formats)
+  e2e_tiles knotstream::session knotstream::daemon knotstream::formats)
 target_compile_definitions(live_decode_count PRIVATE
   KNOTSTREAM_DEFAULT_CORPUS_DIR="${KNOTSTREAM_CORPUS_DIR}")
 

@@ -1,7 +1,7 @@
 #pragma once
 /// \file
 /// e2e_client: one benchmark client. A knotstream::client::connection on the caller's
-/// io_context, every record through knotstream::client_samples' sample_decoder, every decoded
+/// io_context, every record through knotstream::session's sample_decoder, every decoded
 /// sample checked against the reference recording, and for every KNOTS record the instants it
 /// was received and decoded (CLOCK_MONOTONIC), for the latency figures (docs/performance.md).
 
@@ -19,7 +19,7 @@
 #include <vector>
 
 #include "knotstream/client/connection.hpp"
-#include "knotstream/client/sample_decoder.hpp"
+#include "knotstream/session/sample_decoder.hpp"
 #include "knotstream/core/trajectory.hpp"
 
 namespace knotstream::bench {
@@ -126,7 +126,7 @@ class e2e_client {
   [[nodiscard]] const std::vector<std::pair<std::string, double>>& last_stats() const {
     return last_stats_;
   }
-  [[nodiscard]] const client::sample_decoder_stats& decoder_stats() const {
+  [[nodiscard]] const session::sample_decoder_stats& decoder_stats() const {
     return decoder_.stats();
   }
   [[nodiscard]] std::uint64_t connects() const { return conn_.counters().connects; }
@@ -141,8 +141,8 @@ class e2e_client {
   reference ref_;
   decode_worker& worker_;
   client::connection conn_;
-  client::sample_decoder decoder_;
-  std::vector<client::decoded_frame> out_;
+  session::sample_decoder decoder_;
+  std::vector<session::decoded_frame> out_;
   std::vector<batch_observation> batches_;
   std::vector<time_observation> times_;
   check_totals check_;

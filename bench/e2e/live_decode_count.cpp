@@ -1,7 +1,7 @@
 // live_decode_count: what one live client's decoding costs on the stress scenario's stream
 // (docs/performance.md, "Client decoding"). Builds the stress recording (1000 Hz × 200 markers
 // tiled from the corpus, as e2e_bench does), runs it through session_pipeline with the daemon's
-// defaults at 5 mm (KNOTS every 10 frames), then decodes the records with client::sample_decoder,
+// defaults at 5 mm (KNOTS every 10 frames), then decodes the records with session::sample_decoder,
 // every frame of every channel, as e2e_bench's clients do. Not a Google Benchmark: the decoding
 // is in `decode_all`, so callgrind can count its instructions alone (load-independent):
 //
@@ -18,7 +18,7 @@
 #include <string>
 #include <vector>
 
-#include "knotstream/client/sample_decoder.hpp"
+#include "knotstream/session/sample_decoder.hpp"
 #include "knotstream/daemon/config.hpp"
 #include "knotstream/formats/load.hpp"
 #include "knotstream/protocol/stream_decoder.hpp"
@@ -82,8 +82,8 @@ struct totals {
 };
 
 [[gnu::noinline]] totals decode_all(const std::vector<protocol::record>& records) {
-  client::sample_decoder d;
-  std::vector<client::decoded_frame> out;
+  session::sample_decoder d;
+  std::vector<session::decoded_frame> out;
   totals n;
   for (const auto& r : records) {
     out.clear();

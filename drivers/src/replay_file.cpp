@@ -7,7 +7,7 @@
 #include <variant>
 #include <vector>
 
-#include "knotstream/client/sample_decoder.hpp"
+#include "knotstream/session/sample_decoder.hpp"
 #include "knotstream/formats/c3d.hpp"
 #include "knotstream/formats/load.hpp"
 #include "knotstream/formats/trc.hpp"
@@ -152,8 +152,8 @@ result<trajectory> decode_knotstream_recording(std::span<const std::uint8_t> fil
                         complete);
   }
 
-  client::sample_decoder decoder;
-  std::vector<client::decoded_frame> frames;
+  session::sample_decoder decoder;
+  std::vector<session::decoded_frame> frames;
   std::optional<protocol::descriptor> desc;
   bool ended = false;  // the last session in the file has its END
   for (const auto& r : contents.records) {

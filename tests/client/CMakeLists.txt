@@ -1,5 +1,4 @@
-# One translation unit per public header (each compiles on its own); sample_decoder.hpp is
-# checked by client_samples_tests below.
+# One translation unit per public header (each compiles on its own).
 file(GLOB _ks_client_headers RELATIVE ${PROJECT_SOURCE_DIR}/client/include
      ${PROJECT_SOURCE_DIR}/client/include/knotstream/client/*.hpp)
 set(_ks_client_header_tus "")
@@ -30,7 +29,8 @@ add_test(NAME package.find_package_consumer
                  -P ${PROJECT_SOURCE_DIR}/tests/consumer/run_consumer_test.cmake)
 set_tests_properties(package.find_package_consumer PROPERTIES TIMEOUT 300)
 
-# Frames reconstructed through the codec: needs the codec (and, for the real session, formats).
-knotstream_add_test(client_samples_tests
-  SOURCES sample_decoder_test.cpp real_session_test.cpp
-  LIBS knotstream::client_samples knotstream::client knotstream::codec knotstream::formats)
+# A real session through a recording file on disk and back to frames: the client's file, the
+# session's sample decoder, the codec and the bundled recording.
+knotstream_add_test(client_session_tests
+  SOURCES real_session_test.cpp
+  LIBS knotstream::client knotstream::session knotstream::codec knotstream::formats)

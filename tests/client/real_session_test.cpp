@@ -7,7 +7,7 @@
 #include <filesystem>
 
 #include "knotstream/client/recording_file.hpp"
-#include "knotstream/client/sample_decoder.hpp"
+#include "knotstream/session/sample_decoder.hpp"
 #include "knotstream/codec/stream_encoder.hpp"
 #include "knotstream/formats/load.hpp"
 #include "knotstream/protocol/encoder.hpp"
@@ -106,8 +106,8 @@ TEST(RealSession, BundledRecordingThroughFileAndStream) {
   for (std::size_t i = 0; i < session.size(); ++i) ASSERT_TRUE(from_stream[i].body == session[i]) << i;
 
   // Decode the frames and compare with the source.
-  sample_decoder sd;
-  std::vector<decoded_frame> frames;
+  session::sample_decoder sd;
+  std::vector<session::decoded_frame> frames;
   for (const auto& r : from_file) ASSERT_TRUE(sd.on_record(r, frames).ok());
   sd.finish(frames);
   ASSERT_EQ(frames.size(), t->frames);

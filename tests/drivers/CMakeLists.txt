@@ -5,10 +5,10 @@ knotstream_add_test(packets_tests
 # The drivers are tested against the emulator's device model (a fake link around it) and the
 # emulator's pty shell, so this binary links the sim core as a test peer; the replay of
 # knotstream recordings makes its .ksr files with the pure session pipeline (as
-# `knotstream compress` does) and checks them with the subscriber's sample decoder.
+# `knotstream compress` does) and checks them with the session's sample decoder.
 knotstream_add_test(drivers_tests
   SOURCES replay_test.cpp replay_ksr_test.cpp fake_link_test.cpp serial_pty_test.cpp source_spec_test.cpp
-  LIBS knotstream::drivers knotstream::sim_core knotstream::formats knotstream::session knotstream::client_samples
+  LIBS knotstream::drivers knotstream::sim_core knotstream::formats knotstream::session
        knotstream::codec knotstream::protocol
   PROPERTIES TIMEOUT 120)
 

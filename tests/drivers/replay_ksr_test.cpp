@@ -13,7 +13,7 @@
 
 #include <unistd.h>
 
-#include "knotstream/client/sample_decoder.hpp"
+#include "knotstream/session/sample_decoder.hpp"
 #include "knotstream/codec/compress.hpp"
 #include "knotstream/session/session_pipeline.hpp"
 #include "knotstream/drivers/replay_file.hpp"
@@ -48,11 +48,11 @@ std::vector<std::uint8_t> compress_to_recording(const trajectory& t, double boun
 
 /// What a subscriber reconstructs from the file, frame by frame (independently of the
 /// trajectory the replay builds).
-std::vector<knotstream::client::decoded_frame> subscriber_frames(const std::vector<std::uint8_t>& file) {
+std::vector<knotstream::session::decoded_frame> subscriber_frames(const std::vector<std::uint8_t>& file) {
   const auto contents = knotstream::protocol::read_recording(file);
   EXPECT_FALSE(contents.failure.has_value());
-  knotstream::client::sample_decoder decoder;
-  std::vector<knotstream::client::decoded_frame> frames;
+  knotstream::session::sample_decoder decoder;
+  std::vector<knotstream::session::decoded_frame> frames;
   for (const auto& r : contents.records) EXPECT_TRUE(decoder.on_record(r, frames).ok());
   decoder.finish(frames);
   return frames;

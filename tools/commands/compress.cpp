@@ -16,7 +16,7 @@
 
 #include "command.hpp"
 #include "knotstream/client/recording_file.hpp"
-#include "knotstream/client/sample_decoder.hpp"
+#include "knotstream/session/sample_decoder.hpp"
 #include "knotstream/codec/compress.hpp"
 #include "knotstream/core/units.hpp"
 #include "knotstream/session/session_pipeline.hpp"

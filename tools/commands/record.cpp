@@ -13,7 +13,7 @@
 #include "client_session.hpp"
 #include "command.hpp"
 #include "knotstream/client/recording_file.hpp"
-#include "knotstream/client/sample_decoder.hpp"
+#include "knotstream/session/sample_decoder.hpp"
 #include "recording_io.hpp"
 
 namespace {
@@ -45,8 +45,8 @@ struct progress {
   std::optional<protocol::end> end;
   bool have_descriptor = false;
   // The knot count is inside the codec's batches: decoding them also proves they decode.
-  client::sample_decoder decoder;
-  std::vector<client::decoded_frame> scratch;
+  session::sample_decoder decoder;
+  std::vector<session::decoded_frame> scratch;
   std::optional<error> decode_error;
 
   [[nodiscard]] std::uint64_t frames() const { return frames_end - std::min(frames_end, first_frame); }

@@ -10,7 +10,7 @@
 
 #include "client_session.hpp"
 #include "command.hpp"
-#include "knotstream/client/sample_decoder.hpp"
+#include "knotstream/session/sample_decoder.hpp"
 
 namespace {
 
@@ -36,8 +36,8 @@ void run_tail(const tail_args& a) {
   o.channels = a.channels;
   tools::client_session session(o);
   tools::server_counters server;
-  client::sample_decoder decoder;
-  std::vector<client::decoded_frame> frames;
+  session::sample_decoder decoder;
+  std::vector<session::decoded_frame> frames;
   std::vector<std::string> labels;
   std::vector<std::optional<last_seen>> last;
   std::optional<std::uint64_t> newest_frame;

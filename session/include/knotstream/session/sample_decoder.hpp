@@ -1,9 +1,10 @@
 #pragma once
 /// \file
 /// sample_decoder: turns the records of a session (from a connection or a recording file) into
-/// reconstructed frames, through the codec's stream decoder. Pure (no I/O); lives in the
-/// separate target knotstream::client_samples so that knotstream::client itself does not depend
-/// on the codec.
+/// reconstructed frames, through the codec's stream decoder: the inverse of session_pipeline.
+/// Pure (no I/O). Subscribers (`knotstream record`, `tail`), the replay of .ksr files in
+/// knotstream::drivers and the benchmarks all decode with it; knotstream::client (the Asio
+/// connection) does not depend on it or on the codec.
 
 #include <cstdint>
 #include <memory>
@@ -14,7 +15,7 @@
 #include "knotstream/core/vec3.hpp"
 #include "knotstream/protocol/records.hpp"
 
-namespace knotstream::client {
+namespace knotstream::session {
 
 /// One reconstructed frame: every channel's position, with validity.
 struct decoded_frame {
@@ -57,4 +58,4 @@ class sample_decoder {
   std::unique_ptr<impl> impl_;
 };
 
-}  // namespace knotstream::client
+}  // namespace knotstream::session

@@ -5,12 +5,12 @@
 
 #include <cmath>
 
-#include "knotstream/client/sample_decoder.hpp"
+#include "knotstream/session/sample_decoder.hpp"
 #include "knotstream/codec/stream_encoder.hpp"
 #include "knotstream/protocol/encoder.hpp"
 #include "knotstream/protocol/stream_decoder.hpp"
 
-namespace knotstream::client {
+namespace knotstream::session {
 namespace {
 
 namespace proto = knotstream::protocol;
@@ -147,4 +147,4 @@ TEST(SampleDecoder, LateJoinAtASyncPointDecodesTheSameFrames) {
 }
 
 }  // namespace
-}  // namespace knotstream::client
+}  // namespace knotstream::session

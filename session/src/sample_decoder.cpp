@@ -1,11 +1,11 @@
-#include "knotstream/client/sample_decoder.hpp"
+#include "knotstream/session/sample_decoder.hpp"
 
 #include <optional>
 
 #include "knotstream/codec/run_sampler.hpp"
 #include "knotstream/codec/stream_decoder.hpp"
 
-namespace knotstream::client {
+namespace knotstream::session {
 
 namespace proto = knotstream::protocol;
 
@@ -135,4 +135,4 @@ result<void> sample_decoder::on_record(const proto::record& r, std::vector<decod
   return {};
 }
 
-}  // namespace knotstream::client
+}  // namespace knotstream::session
