@@ -3,12 +3,12 @@ knotstream_add_test(packets_tests
   LIBS knotstream::packets)
 
 # The drivers are tested against the emulator's device model (a fake link around it) and the
-# emulator's pty shell, so this binary links the sim core as a test peer; the replay of
-# knotstream recordings makes its .ksr files with the pure session pipeline (as
-# `knotstream compress` does) and checks them with the session's sample decoder.
+# emulator's pty shell, so this binary links knotstream::sim_pty (and so the device model) as a
+# test peer; the replay of knotstream recordings makes its .ksr files with the pure session
+# pipeline (as `knotstream compress` does) and checks them with the session's sample decoder.
 knotstream_add_test(drivers_tests
   SOURCES replay_test.cpp replay_ksr_test.cpp fake_link_test.cpp serial_pty_test.cpp source_spec_test.cpp
-  LIBS knotstream::drivers knotstream::sim_core knotstream::formats knotstream::session
+  LIBS knotstream::drivers knotstream::sim_pty knotstream::formats knotstream::session
        knotstream::codec knotstream::protocol
   PROPERTIES TIMEOUT 120)
 
@@ -19,7 +19,7 @@ find_program(UMOCKDEV_WRAPPER umockdev-wrapper)
 if(UMOCKDEV_FOUND AND UMOCKDEV_WRAPPER)
   add_executable(usb_umockdev_tests usb_umockdev_test.cpp)
   knotstream_target_defaults(usb_umockdev_tests)
-  target_link_libraries(usb_umockdev_tests PRIVATE knotstream::drivers knotstream::sim_core knotstream::formats
+  target_link_libraries(usb_umockdev_tests PRIVATE knotstream::drivers knotstream::sim_device knotstream::formats
                         knotstream::test_support PkgConfig::UMOCKDEV GTest::gtest GTest::gtest_main)
   add_test(NAME drivers.usb_umockdev COMMAND ${UMOCKDEV_WRAPPER} $<TARGET_FILE:usb_umockdev_tests>)
   # The preload library comes before the sanitizer runtime in the asan preset.
@@ -33,7 +33,8 @@ endif()
 file(GLOB _ks_headers CONFIGURE_DEPENDS
   ${PROJECT_SOURCE_DIR}/drivers/packets/include/knotstream/packets/*.hpp
   ${PROJECT_SOURCE_DIR}/drivers/include/knotstream/drivers/*.hpp
-  ${PROJECT_SOURCE_DIR}/sim/include/knotstream/sim/*.hpp)
+  ${PROJECT_SOURCE_DIR}/sim/include/knotstream/sim/*.hpp
+  ${PROJECT_SOURCE_DIR}/sim/device/include/knotstream/sim/*.hpp)
 set(_ks_header_sources)
 foreach(_h ${_ks_headers})
   get_filename_component(_n ${_h} NAME_WE)
@@ -42,5 +43,5 @@ foreach(_h ${_ks_headers})
   list(APPEND _ks_header_sources ${_f})
 endforeach()
 add_library(drivers_header_check OBJECT ${_ks_header_sources})
-target_link_libraries(drivers_header_check PRIVATE knotstream::drivers knotstream::sim_core)
+target_link_libraries(drivers_header_check PRIVATE knotstream::drivers knotstream::sim_pty)
 knotstream_target_defaults(drivers_header_check)
