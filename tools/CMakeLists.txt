@@ -6,6 +6,6 @@ knotstream_target_defaults(knotstream)
 target_include_directories(knotstream PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(knotstream PRIVATE KNOTSTREAM_VERSION="${PROJECT_VERSION}")
 target_link_libraries(knotstream PRIVATE
-  knotstream::formats knotstream::codec knotstream::protocol
+  knotstream::formats knotstream::codec knotstream::codec_reference knotstream::protocol
   knotstream::session knotstream::client CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt)
 install(TARGETS knotstream RUNTIME DESTINATION bin)

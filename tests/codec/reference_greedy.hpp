@@ -3,7 +3,7 @@
 // every insertion the natural cubic spline is solved again from scratch as a dense system with
 // Eigen (one row per knot, natural end conditions as rows M_0 = 0 and M_K = 0), the whole curve is
 // evaluated again, and the worst sample (earliest on ties) becomes a knot. It shares no code with
-// codec/src/offline.cpp.
+// codec/reference/src/offline.cpp.
 #include <Eigen/Dense>
 
 #include <algorithm>

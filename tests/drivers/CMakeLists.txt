@@ -9,7 +9,7 @@ knotstream_add_test(packets_tests
 knotstream_add_test(drivers_tests
   SOURCES replay_test.cpp replay_ksr_test.cpp fake_link_test.cpp serial_pty_test.cpp source_spec_test.cpp
   LIBS knotstream::drivers knotstream::sim_pty knotstream::formats knotstream::session
-       knotstream::codec knotstream::protocol
+       knotstream::codec knotstream::codec_reference knotstream::protocol
   PROPERTIES TIMEOUT 120)
 
 # The real libusb code against an emulated device (umockdev): its own binary, run under
