@@ -15,10 +15,12 @@ endif()
 option(KNOTSTREAM_BUILD_TESTS "Build the test suite" ${_ks_top})
 option(KNOTSTREAM_BUILD_BENCH "Build the Google Benchmark programs" ${_ks_top})
 option(KNOTSTREAM_BUILD_FUZZ "Build libFuzzer targets (clang) or corpus replayers (other compilers)" ${_ks_top})
+option(KNOTSTREAM_INSTALL "Install the programs, the systemd files and the CMake package" ${_ks_top})
 option(KNOTSTREAM_WERROR "Treat warnings as errors" OFF)
 set(KNOTSTREAM_CORPUS_DIR "${PROJECT_SOURCE_DIR}/../shared/data/mocap"
     CACHE PATH "Folder of real recordings the tests and benchmarks read")
 
+include(GNUInstallDirs)
 include(cmake/knotstream_warnings.cmake)
 
 # Dependencies: Debian packages only, found here once for every folder.
@@ -63,4 +65,29 @@ if(KNOTSTREAM_BUILD_BENCH)
 endif()
 if(KNOTSTREAM_BUILD_FUZZ)
   add_subdirectory(fuzz)
+endif()
+
+# The CMake package other teams link (spdlog's layout): knotstream::core, knotstream::protocol and
+# knotstream::client with their headers, in the install component "knotstream_dev":
+#   find_package(knotstream 0.1 REQUIRED)  +  target_link_libraries(app PRIVATE knotstream::client)
+# against an install prefix (`cmake --install <build> --component knotstream_dev`), or against
+# this build tree (knotstream_DIR=<build>). tests/consumer builds a project both ways.
+if(KNOTSTREAM_INSTALL)
+  include(CMakePackageConfigHelpers)
+  set(_ks_cmake_dir ${CMAKE_INSTALL_LIBDIR}/cmake/knotstream)
+  install(TARGETS knotstream_core knotstream_protocol knotstream_client
+          EXPORT knotstreamTargets
+          ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT knotstream_dev
+          LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT knotstream_dev)
+  install(DIRECTORY core/include/ protocol/include/ client/include/
+          DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} COMPONENT knotstream_dev)
+  install(EXPORT knotstreamTargets NAMESPACE knotstream:: DESTINATION ${_ks_cmake_dir}
+          COMPONENT knotstream_dev)
+  export(EXPORT knotstreamTargets NAMESPACE knotstream:: FILE ${PROJECT_BINARY_DIR}/knotstreamTargets.cmake)
+  configure_package_config_file(cmake/knotstreamConfig.cmake.in ${PROJECT_BINARY_DIR}/knotstreamConfig.cmake
+                                INSTALL_DESTINATION ${_ks_cmake_dir})
+  write_basic_package_version_file(${PROJECT_BINARY_DIR}/knotstreamConfigVersion.cmake
+                                   VERSION ${PROJECT_VERSION} COMPATIBILITY SameMinorVersion)
+  install(FILES ${PROJECT_BINARY_DIR}/knotstreamConfig.cmake ${PROJECT_BINARY_DIR}/knotstreamConfigVersion.cmake
+          DESTINATION ${_ks_cmake_dir} COMPONENT knotstream_dev)
 endif()

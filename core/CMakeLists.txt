@@ -6,6 +6,7 @@ add_library(knotstream_core
 add_library(knotstream::core ALIAS knotstream_core)
 target_include_directories(knotstream_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
-  $<INSTALL_INTERFACE:include>)
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_compile_features(knotstream_core PUBLIC cxx_std_20)
+set_target_properties(knotstream_core PROPERTIES EXPORT_NAME core)
 knotstream_target_defaults(knotstream_core)

@@ -37,19 +37,24 @@ add_executable(knotstreamd src/main.cpp)
 target_link_libraries(knotstreamd PRIVATE knotstream::daemon_shell CLI11::CLI11)
 knotstream_target_defaults(knotstreamd)
 
-include(GNUInstallDirs)
-install(TARGETS knotstreamd RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})  # the unit runs /usr/bin/knotstreamd
-# The unit goes where systemd looks for packaged units (pkg-config systemd, else the usual path).
-set(KNOTSTREAM_SYSTEMD_UNIT_DIR "" CACHE PATH "Where to install knotstreamd.service (default: from pkg-config systemd)")
-if(NOT KNOTSTREAM_SYSTEMD_UNIT_DIR)
-  pkg_get_variable(_unitdir systemd systemdsystemunitdir)
-  if(NOT _unitdir)
-    set(_unitdir "${CMAKE_INSTALL_PREFIX}/lib/systemd/system")
+if(KNOTSTREAM_INSTALL)
+  # Relative destinations are under CMAKE_INSTALL_PREFIX. systemd, udev and sysusers read
+  # <prefix>/lib/... (not the multiarch libdir); a package for the root file system passes e.g.
+  # -DKNOTSTREAM_SYSTEMD_UNIT_DIR=$(pkg-config --variable=systemdsystemunitdir systemd).
+  set(KNOTSTREAM_SYSTEMD_UNIT_DIR "lib/systemd/system" CACHE PATH
+      "Where knotstreamd.service is installed (relative: under CMAKE_INSTALL_PREFIX)")
+  set(KNOTSTREAM_UDEV_RULES_DIR "lib/udev/rules.d" CACHE PATH
+      "Where 99-knotstream.rules is installed (relative: under CMAKE_INSTALL_PREFIX)")
+  set(KNOTSTREAM_SYSUSERS_DIR "lib/sysusers.d" CACHE PATH
+      "Where knotstream.conf (sysusers.d) is installed (relative: under CMAKE_INSTALL_PREFIX)")
+  set(_ks_unit_dir "${KNOTSTREAM_SYSTEMD_UNIT_DIR}")
+  if(NOT _ks_unit_dir)  # a build directory configured before the default was a path
+    set(_ks_unit_dir "lib/systemd/system")
   endif()
-  set(KNOTSTREAM_SYSTEMD_UNIT_DIR "${_unitdir}")
+  install(TARGETS knotstreamd RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})  # the unit runs /usr/bin/knotstreamd
+  install(FILES ${PROJECT_SOURCE_DIR}/systemd/knotstreamd.service DESTINATION ${_ks_unit_dir})
+  install(FILES ${PROJECT_SOURCE_DIR}/systemd/99-knotstream.rules DESTINATION ${KNOTSTREAM_UDEV_RULES_DIR})
+  install(FILES ${PROJECT_SOURCE_DIR}/systemd/knotstream.sysusers DESTINATION ${KNOTSTREAM_SYSUSERS_DIR}
+          RENAME knotstream.conf)
+  install(FILES ${PROJECT_SOURCE_DIR}/systemd/knotstreamd.toml DESTINATION ${CMAKE_INSTALL_SYSCONFDIR}/knotstream)
 endif()
-install(FILES ${PROJECT_SOURCE_DIR}/systemd/knotstreamd.service DESTINATION ${KNOTSTREAM_SYSTEMD_UNIT_DIR})
-install(FILES ${PROJECT_SOURCE_DIR}/systemd/99-knotstream.rules DESTINATION ${CMAKE_INSTALL_PREFIX}/lib/udev/rules.d)
-install(FILES ${PROJECT_SOURCE_DIR}/systemd/knotstream.sysusers DESTINATION ${CMAKE_INSTALL_PREFIX}/lib/sysusers.d
-        RENAME knotstream.conf)
-install(FILES ${PROJECT_SOURCE_DIR}/systemd/knotstreamd.toml DESTINATION ${CMAKE_INSTALL_SYSCONFDIR}/knotstream)

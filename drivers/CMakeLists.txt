@@ -9,8 +9,7 @@ add_library(knotstream_packets
 )
 add_library(knotstream::packets ALIAS knotstream_packets)
 target_include_directories(knotstream_packets PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/packets/include>
-  $<INSTALL_INTERFACE:include>)
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/packets/include>)
 target_link_libraries(knotstream_packets PUBLIC knotstream::core)
 knotstream_target_defaults(knotstream_packets)
 
@@ -29,8 +28,7 @@ add_library(knotstream_drivers
 )
 add_library(knotstream::drivers ALIAS knotstream_drivers)
 target_include_directories(knotstream_drivers PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
-  $<INSTALL_INTERFACE:include>)
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(knotstream_drivers
   PUBLIC knotstream::packets knotstream::core
   PRIVATE knotstream::formats knotstream::protocol knotstream::session PkgConfig::LIBUSB Threads::Threads)

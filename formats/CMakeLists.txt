@@ -11,7 +11,7 @@ add_library(knotstream_formats
 )
 add_library(knotstream::formats ALIAS knotstream_formats)
 target_include_directories(knotstream_formats
-  PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>
+  PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(knotstream_formats PUBLIC knotstream::core)
 knotstream_target_defaults(knotstream_formats)

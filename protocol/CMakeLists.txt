@@ -13,7 +13,7 @@ add_library(knotstream_protocol
 add_library(knotstream::protocol ALIAS knotstream_protocol)
 target_include_directories(knotstream_protocol PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
-  $<INSTALL_INTERFACE:include>)
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(knotstream_protocol PUBLIC knotstream::core)
 target_compile_features(knotstream_protocol PUBLIC cxx_std_20)
 set_target_properties(knotstream_protocol PROPERTIES EXPORT_NAME protocol)

@@ -8,6 +8,6 @@ add_library(knotstream_session
   src/session_pipeline.cpp
 )
 add_library(knotstream::session ALIAS knotstream_session)
-target_include_directories(knotstream_session PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_include_directories(knotstream_session PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(knotstream_session PUBLIC knotstream::core knotstream::codec knotstream::protocol)
 knotstream_target_defaults(knotstream_session)

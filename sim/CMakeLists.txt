@@ -24,4 +24,6 @@ knotstream_target_defaults(knotstream-sim)
 target_compile_definitions(knotstream-sim PRIVATE
   KNOTSTREAM_SIM_DEFAULT_RECORDING="${CMAKE_CURRENT_SOURCE_DIR}/data/Capture0002.c3d")
 target_link_libraries(knotstream-sim PRIVATE knotstream::sim_pty knotstream::drivers CLI11::CLI11)
-install(TARGETS knotstream-sim RUNTIME DESTINATION bin)
+if(KNOTSTREAM_INSTALL)
+  install(TARGETS knotstream-sim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+endif()

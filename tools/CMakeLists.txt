@@ -8,4 +8,6 @@ target_compile_definitions(knotstream PRIVATE KNOTSTREAM_VERSION="${PROJECT_VERS
 target_link_libraries(knotstream PRIVATE
   knotstream::formats knotstream::codec knotstream::codec_reference knotstream::protocol
   knotstream::session knotstream::client CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt)
-install(TARGETS knotstream RUNTIME DESTINATION bin)
+if(KNOTSTREAM_INSTALL)
+  install(TARGETS knotstream RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+endif()

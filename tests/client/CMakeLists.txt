@@ -13,22 +13,6 @@ knotstream_add_test(client_tests
   SOURCES connection_test.cpp recording_file_test.cpp ${_ks_client_header_tus}
   LIBS knotstream::client)
 
-# The CMake package: stage an install of core/protocol/client and build a consumer project
-# against it with find_package(knotstream).
-add_test(NAME package.find_package_consumer
-         COMMAND ${CMAKE_COMMAND}
-                 -DBUILD_DIR=${PROJECT_BINARY_DIR}
-                 -DSTAGE=${CMAKE_CURRENT_BINARY_DIR}/package_stage
-                 -DCONSUMER_SOURCE=${PROJECT_SOURCE_DIR}/tests/consumer
-                 -DCONSUMER_BUILD=${CMAKE_CURRENT_BINARY_DIR}/package_consumer
-                 -DCXX=${CMAKE_CXX_COMPILER}
-                 "-DCXX_FLAGS=${CMAKE_CXX_FLAGS}"
-                 "-DLINKER_FLAGS=${CMAKE_EXE_LINKER_FLAGS}"
-                 -DBUILD_TYPE=${CMAKE_BUILD_TYPE}
-                 -DGENERATOR=${CMAKE_GENERATOR}
-                 -P ${PROJECT_SOURCE_DIR}/tests/consumer/run_consumer_test.cmake)
-set_tests_properties(package.find_package_consumer PROPERTIES TIMEOUT 300)
-
 # A real session through a recording file on disk and back to frames: the client's file, the
 # session's sample decoder, the codec and the bundled recording.
 knotstream_add_test(client_session_tests

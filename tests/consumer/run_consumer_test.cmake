@@ -1,6 +1,8 @@
-# ctest driver: stage the knotstream_dev install component, then configure, build and run
-# tests/consumer against it. Arguments: BUILD_DIR STAGE CONSUMER_SOURCE CONSUMER_BUILD CXX
-# CXX_FLAGS LINKER_FLAGS BUILD_TYPE GENERATOR.
+# ctest driver: configure, build and run tests/consumer against the knotstream package.
+# MODE=install     stage the knotstream_dev install component under STAGE and find it there
+# MODE=build_tree  find it in the build tree itself (export(), knotstream_DIR=BUILD_DIR)
+# Other arguments: BUILD_DIR STAGE CONSUMER_SOURCE CONSUMER_BUILD CXX CXX_FLAGS LINKER_FLAGS
+# BUILD_TYPE GENERATOR.
 function(run)
   execute_process(COMMAND ${ARGV} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
   if(NOT rc EQUAL 0)
@@ -8,16 +10,32 @@ function(run)
   endif()
 endfunction()
 
-file(REMOVE_RECURSE "${STAGE}" "${CONSUMER_BUILD}")
-run(${CMAKE_COMMAND} --install "${BUILD_DIR}" --prefix "${STAGE}" --component knotstream_dev)
-if(NOT EXISTS "${STAGE}/lib/cmake/knotstream/knotstreamConfig.cmake"
-   AND NOT EXISTS "${STAGE}/lib64/cmake/knotstream/knotstreamConfig.cmake"
-   AND NOT EXISTS "${STAGE}/lib/x86_64-linux-gnu/cmake/knotstream/knotstreamConfig.cmake")
-  message(FATAL_ERROR "knotstreamConfig.cmake was not installed under ${STAGE}")
+file(REMOVE_RECURSE "${CONSUMER_BUILD}")
+if(MODE STREQUAL "install")
+  file(REMOVE_RECURSE "${STAGE}")
+  run(${CMAKE_COMMAND} --install "${BUILD_DIR}" --prefix "${STAGE}" --component knotstream_dev)
+  file(GLOB _configs "${STAGE}/lib*/cmake/knotstream/knotstreamConfig.cmake"
+       "${STAGE}/lib/*/cmake/knotstream/knotstreamConfig.cmake")
+  if(NOT _configs)
+    message(FATAL_ERROR "knotstreamConfig.cmake was not installed under ${STAGE}")
+  endif()
+  # Only the package: no program, systemd file or test binary in the knotstream_dev component.
+  file(GLOB_RECURSE _staged RELATIVE "${STAGE}" "${STAGE}/*")
+  foreach(_f IN LISTS _staged)
+    if(NOT _f MATCHES "^(include/knotstream/(core|protocol|client)/[a-z_0-9]+\\.hpp|lib[^/]*/(.*/)?(libknotstream_(core|protocol|client)\\.(a|so[.0-9]*)|cmake/knotstream/knotstream[A-Za-z-]*\\.cmake))$")
+      message(FATAL_ERROR "unexpected file in the knotstream_dev component: ${_f}")
+    endif()
+  endforeach()
+  set(_find "-DCMAKE_PREFIX_PATH=${STAGE}")
+elseif(MODE STREQUAL "build_tree")
+  set(_find "-Dknotstream_DIR=${BUILD_DIR}")
+else()
+  message(FATAL_ERROR "MODE must be install or build_tree, not '${MODE}'")
 endif()
-run(${CMAKE_COMMAND} -S "${CONSUMER_SOURCE}" -B "${CONSUMER_BUILD}" -G "${GENERATOR}"
-    "-DCMAKE_PREFIX_PATH=${STAGE}" "-DCMAKE_CXX_COMPILER=${CXX}" "-DCMAKE_BUILD_TYPE=${BUILD_TYPE}"
+run(${CMAKE_COMMAND} -S "${CONSUMER_SOURCE}" -B "${CONSUMER_BUILD}" -G "${GENERATOR}" "${_find}"
+    "-DCMAKE_FIND_PACKAGE_NO_PACKAGE_REGISTRY=ON"
+    "-DCMAKE_CXX_COMPILER=${CXX}" "-DCMAKE_BUILD_TYPE=${BUILD_TYPE}"
     "-DCMAKE_CXX_FLAGS=${CXX_FLAGS}" "-DCMAKE_EXE_LINKER_FLAGS=${LINKER_FLAGS}")
 run(${CMAKE_COMMAND} --build "${CONSUMER_BUILD}")
 run("${CONSUMER_BUILD}/consumer")
-message(STATUS "consumer built against ${STAGE} and ran")
+message(STATUS "consumer built against the package (${MODE}) and ran")
