@@ -9,14 +9,13 @@ add_library(knotstream_packets
 )
 add_library(knotstream::packets ALIAS knotstream_packets)
 target_include_directories(knotstream_packets PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/packets/include>
-  $<INSTALL_INTERFACE:include>)
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/packets/include>)
 target_link_libraries(knotstream_packets PUBLIC knotstream::core)
 knotstream_target_defaults(knotstream_packets)
 
 # knotstream::drivers — the frame sources the daemon consumes: device_source over a byte_link
 # (serial tty, USB bulk), and the replay source (C3D, TRC, and knotstream recordings decoded
-# through knotstream::client_samples). Shell code: threads, descriptors, libusb.
+# by knotstream::session's sample decoder). Shell code: threads, descriptors, libusb.
 find_package(Threads REQUIRED)
 add_library(knotstream_drivers
   src/device_source.cpp
@@ -29,9 +28,8 @@ add_library(knotstream_drivers
 )
 add_library(knotstream::drivers ALIAS knotstream_drivers)
 target_include_directories(knotstream_drivers PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
-  $<INSTALL_INTERFACE:include>)
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(knotstream_drivers
   PUBLIC knotstream::packets knotstream::core
-  PRIVATE knotstream::formats knotstream::protocol knotstream::client_samples PkgConfig::LIBUSB Threads::Threads)
+  PRIVATE knotstream::formats knotstream::protocol knotstream::session PkgConfig::LIBUSB Threads::Threads)
 knotstream_target_defaults(knotstream_drivers)

@@ -18,7 +18,7 @@ add_library(knotstream_protocol
 add_library(knotstream::protocol ALIAS knotstream_protocol)
 target_include_directories(knotstream_protocol PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
-  $<INSTALL_INTERFACE:include>)
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 # libzstd compresses a version 2 recording's label list (docs/protocol.md §9.4).
 target_link_libraries(knotstream_protocol PUBLIC knotstream::core PRIVATE OpenSSL::Crypto PkgConfig::ZSTD)
 target_compile_features(knotstream_protocol PUBLIC cxx_std_20)

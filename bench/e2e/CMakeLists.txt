@@ -1,10 +1,6 @@
 # e2e_bench: the whole product under load (docs/performance.md). Not a Google Benchmark program:
 # it starts knotstreamd as a process, replays a recording built from the corpus, connects N
 # in-process clients over loopback and writes a JSON result and SVG plots. run_e2e.sh drives it.
-if(NOT (TARGET knotstreamd AND TARGET knotstream_client_samples AND TARGET knotstream_formats))
-  return()
-endif()
-
 add_library(e2e_report OBJECT report.cpp)
 knotstream_target_defaults(e2e_report)
 target_link_libraries(e2e_report PUBLIC nlohmann_json::nlohmann_json)
@@ -17,7 +13,7 @@ add_executable(e2e_bench
 )
 knotstream_target_defaults(e2e_bench)
 target_link_libraries(e2e_bench PRIVATE
-  e2e_report e2e_tiles knotstream::client knotstream::client_samples knotstream::codec knotstream::formats
+  e2e_report e2e_tiles knotstream::client knotstream::session knotstream::codec knotstream::formats
   CLI11::CLI11 nlohmann_json::nlohmann_json Boost::headers)
 target_compile_definitions(e2e_bench PRIVATE
   KNOTSTREAM_DEFAULT_CORPUS_DIR="${KNOTSTREAM_CORPUS_DIR}"
@@ -32,7 +28,7 @@ target_link_libraries(e2e_tiles PUBLIC knotstream::core)
 add_executable(live_decode_count live_decode_count.cpp)
 knotstream_target_defaults(live_decode_count)
 target_link_libraries(live_decode_count PRIVATE
-  e2e_tiles knotstream::client_samples knotstream::daemon knotstream::formats)
+  e2e_tiles knotstream::session knotstream::daemon knotstream::formats)
 target_compile_definitions(live_decode_count PRIVATE
   KNOTSTREAM_DEFAULT_CORPUS_DIR="${KNOTSTREAM_CORPUS_DIR}")
 

@@ -3,7 +3,7 @@
 /// run_sampler: one channel's samples over consecutive frames, walking its decoded runs and their
 /// segments once. Gives, bit for bit, what stream_decoder::sample gives frame by frame (the same
 /// evaluation), without its two binary searches per sample: a live client reconstructing every
-/// channel of every frame (client::sample_decoder) spends most of its time there otherwise.
+/// channel of every frame (session::sample_decoder) spends most of its time there otherwise.
 
 #include <cstddef>
 #include <cstdint>

@@ -2,7 +2,7 @@
 /// \file
 /// The files a replay_source plays, recognised by their content: C3D and TRC (through
 /// knotstream::formats) and knotstream recordings (.ksr, docs/protocol.md §7), decoded to the
-/// frames a subscriber would reconstruct (client::sample_decoder).
+/// frames a subscriber would reconstruct (session::sample_decoder).
 
 #include <cstdint>
 #include <filesystem>
