@@ -7,6 +7,7 @@
 #include <array>
 
 #include "knotstream/daemon/auth.hpp"
+#include "knotstream/protocol/compact.hpp"
 #include "knotstream/protocol/encoder.hpp"
 #include "net.hpp"
 
@@ -63,8 +64,56 @@ void connection::start() {
   asio::co_spawn(env_.io, reader(self), asio::detached);
 }
 
+session::shared_bytes connection::encode_for_client(const protocol::message& m, bool bare_sync) const {
+  if (version_ < 2) return encode_shared(m);
+  std::vector<std::uint8_t> b;
+  if (!protocol::encode_compact_record(m, b, 0, bare_sync)) return nullptr;
+  return std::make_shared<const std::vector<std::uint8_t>>(std::move(b));
+}
+
+session::shared_bytes connection::record_for_client(const session::logged_record& r) {
+  if (version_ < 2) return r.bytes;
+  switch (r.kind) {
+    case session::record_kind::descriptor: in_step_ = true; break;
+    case session::record_kind::sync:
+      if (in_step_ && !r.seek_point && r.compact_bare) return r.compact_bare;
+      in_step_ = true;
+      break;
+    case session::record_kind::data: break;
+  }
+  if (r.compact) return r.compact;
+  // Not made in version 2 by the pipeline: encode it now.
+  protocol::stream_decoder d(protocol::decoder_options{.expect_preamble = false, .validate_session = false});
+  std::vector<protocol::record> one;
+  (void)d.feed(*r.bytes, one);
+  return one.size() == 1 ? encode_for_client(one[0].body) : nullptr;
+}
+
+// Version 1 records read from the spool, for this client: as they are, or (version 2) each
+// re-framed as a version 2 record, a SYNC bare while the client is in step and not at a seek
+// point (the spool does not mark seek points: a SYNC from the spool keeps its state).
+void connection::append_spool_records(std::span<const std::uint8_t> v1, std::vector<session::shared_bytes>& hold,
+                                      std::uint64_t& n) {
+  if (version_ < 2) {
+    n += v1.size();
+    hold.push_back(std::make_shared<const std::vector<std::uint8_t>>(v1.begin(), v1.end()));
+    return;
+  }
+  protocol::stream_decoder d(protocol::decoder_options{.expect_preamble = false, .validate_session = false});
+  std::vector<protocol::record> records;
+  (void)d.feed(v1, records);
+  auto out = std::make_shared<std::vector<std::uint8_t>>();
+  for (const auto& r : records) {
+    if (std::holds_alternative<protocol::descriptor>(r.body)) in_step_ = true;
+    if (std::holds_alternative<protocol::sync>(r.body)) in_step_ = true;
+    (void)protocol::encode_compact_record(r.body, *out, r.flags);
+  }
+  n += out->size();
+  hold.push_back(std::move(out));
+}
+
 void connection::queue_control(const protocol::message& m) {
-  auto b = encode_shared(m);
+  auto b = encode_for_client(m);
   if (!b) return;
   control_bytes_ += b->size();
   control_.push_back(std::move(b));
@@ -141,8 +190,10 @@ void connection::fill(std::vector<session::shared_bytes>& hold, std::uint64_t& n
     if (auto* r = std::get_if<send_record>(&a)) {
       if (r->record == nullptr) break;
       if (oldest_in_write_ == clock_type::time_point{}) oldest_in_write_ = r->record->logged_at;
-      hold.push_back(r->record->bytes);
-      n += r->record->size();
+      if (auto b = record_for_client(*r->record)) {
+        n += b->size();
+        hold.push_back(std::move(b));
+      }
       cursor_->done(*r);
       continue;
     }
@@ -155,7 +206,8 @@ void connection::fill(std::vector<session::shared_bytes>& hold, std::uint64_t& n
         env_.log.debug("{}: SKIP records {}..{} ({})", who(), s->seq_begin, s->seq_end,
                        s->cause == skip_cause::expired ? "expired" : "live policy");
       }
-      auto b = encode_shared(k);
+      in_step_ = false;  // the records skipped leave the client's decoder behind
+      auto b = encode_for_client(k);
       if (b) {
         n += b->size();
         hold.push_back(std::move(b));
@@ -182,8 +234,7 @@ void connection::serve_from_spool(const read_spool& sp, std::vector<session::sha
     if (next > sp.seq) {
       spool_records_ += next - sp.seq;
       cursor_->served_from_spool(next, buf->size());
-      n += buf->size();
-      hold.push_back(std::move(buf));
+      append_spool_records(*buf, hold, n);
       return;
     }
   }
@@ -191,7 +242,8 @@ void connection::serve_from_spool(const read_spool& sp, std::vector<session::sha
   env_.log.warn("{}: records {}..{} are no longer available (behind retention{}): SKIP", who(), s.seq_begin, s.seq_end,
                 spool != nullptr ? " and the spool" : ", no spool");
   protocol::skip k{s.seq_begin, s.seq_end, protocol::skip_reason::expired};
-  if (auto b = encode_shared(k)) {
+  in_step_ = false;
+  if (auto b = encode_for_client(k)) {
     n += b->size();
     hold.push_back(std::move(b));
   }
@@ -306,13 +358,21 @@ void connection::carry_out(const std::vector<client_action>& actions) {
   for (const auto& action : actions) {
     if (!open()) return;
     std::visit(overloaded{
-                   [&](const send_message& m) { queue_control(m.message); },
+                   [&](const send_message& m) {
+                     queue_control(m.message);
+                     // After a WELCOME of version 2, both sides frame their records in it.
+                     if (const auto* w = std::get_if<protocol::welcome>(&m.message); w && w->version >= 2) {
+                       version_ = w->version;
+                       decoder_.set_record_version(version_);
+                     }
+                   },
                    [&](const send_stats&) { queue_control(env_.stats(*this)); },
                    [&](const request_sync&) { env_.session.request_sync(); },
                    [&](const start_delivery& d) {
                      const auto& log = env_.session.retention();
                      cursor_ = d.resume_after ? delivery_cursor::resume(d.cls, *d.resume_after, log)
                                               : delivery_cursor::join(d.cls, log);
+                     in_step_ = false;  // its first SYNC goes with the state
                      wake_.cancel();
                    },
                    [&](const fail_client& f) { fail(f.code, f.message, f.warn); },

@@ -101,6 +101,12 @@ class connection : public std::enable_shared_from_this<connection> {
                         std::uint64_t batch_max);
   void carry_out(const std::vector<client_action>& actions);
   [[nodiscard]] client_facts facts() const;
+  /// `m` framed in the client's protocol version.
+  [[nodiscard]] session::shared_bytes encode_for_client(const protocol::message& m, bool bare_sync = false) const;
+  /// A logged record's bytes in the client's version: version 2 sends a SYNC bare to a client in
+  /// step unless it is a seek point, and keeps track of whether the client is in step.
+  [[nodiscard]] session::shared_bytes record_for_client(const session::logged_record& r);
+  void append_spool_records(std::span<const std::uint8_t> v1, std::vector<session::shared_bytes>& hold, std::uint64_t& n);
 
   connection_env& env_;
   boost::asio::ip::tcp::socket sock_;
@@ -128,6 +134,12 @@ class connection : public std::enable_shared_from_this<connection> {
   std::size_t carry_offset_ = 0;
   std::vector<session::shared_bytes> now_hold_;  // write_now's scratch
   protocol::stream_decoder decoder_;
+  // The protocol version negotiated in the WELCOME: its framing for everything after it.
+  std::uint16_t version_ = 1;
+  // Version 2: the client has every session record since its DESCRIPTOR or its last SYNC with a
+  // state, so a SYNC can go to it bare (docs/protocol.md §9.3). A SKIP, and a (re)subscription,
+  // end that until the next SYNC, which then goes with its state.
+  bool in_step_ = false;
 };
 
 }  // namespace knotstream::daemon

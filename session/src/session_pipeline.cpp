@@ -6,6 +6,7 @@
 #include <optional>
 
 #include "knotstream/codec/stream_encoder.hpp"
+#include "knotstream/protocol/compact.hpp"
 #include "knotstream/protocol/encoder.hpp"
 
 namespace knotstream::session {
@@ -37,6 +38,8 @@ struct session_pipeline::impl {
   std::uint64_t last_sync_frame = 0;
   std::uint64_t last_time_frame = 0;
   std::uint64_t sync_every = 1;        // frames
+  std::uint64_t seek_every = 1;        // frames
+  std::optional<std::uint64_t> last_seek_frame;
   std::uint64_t time_every = 1;        // frames
   std::uint64_t max_jump = 1;          // frames; a longer forward jump is a device restart
 
@@ -50,11 +53,12 @@ struct session_pipeline::impl {
       return std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::llround(double(d.count()) * id.rate_hz / 1000.0)));
     };
     sync_every = frames_of(cfg.sync_interval);
+    seek_every = frames_of(cfg.seek_interval);
     time_every = frames_of(cfg.time_interval);
     max_jump = std::max<std::uint64_t>(1, static_cast<std::uint64_t>(id.rate_hz * 600.0));
   }
 
-  void emit(const protocol::message& m, record_kind kind, std::vector<logged_record>& out) {
+  void emit(const protocol::message& m, record_kind kind, std::vector<logged_record>& out, bool seek_point = false) {
     auto bytes = protocol::encode_record(m);
     // Every field is bounded where it is made (labels clipped, ranges ordered): a failure here
     // is a bug, not bad input.
@@ -62,8 +66,20 @@ struct session_pipeline::impl {
     if (!bytes.ok()) return;
     counters.records += 1;
     counters.record_bytes += bytes->size();
-    out.push_back(logged_record{seq, kind, {}, 0,
-                                std::make_shared<const std::vector<std::uint8_t>>(std::move(*bytes))});
+    logged_record r;
+    r.seq = seq;
+    r.kind = kind;
+    r.bytes = std::make_shared<const std::vector<std::uint8_t>>(std::move(*bytes));
+    // The same record in version 2, once for every version 2 client (and a SYNC also bare).
+    std::vector<std::uint8_t> compact;
+    if (protocol::encode_compact_record(m, compact)) r.compact = std::make_shared<const std::vector<std::uint8_t>>(std::move(compact));
+    if (kind == record_kind::sync) {
+      std::vector<std::uint8_t> bare;
+      if (protocol::encode_compact_record(m, bare, 0, true))
+        r.compact_bare = std::make_shared<const std::vector<std::uint8_t>>(std::move(bare));
+      r.seek_point = seek_point;
+    }
+    out.push_back(std::move(r));
     ++seq;
   }
 
@@ -91,7 +107,11 @@ struct session_pipeline::impl {
     counters.syncs += 1;
     last_sync_frame = next_frame;
     sync_requested = false;
-    emit(s, record_kind::sync, out);
+    // A seek point once a seek interval has passed since the last (the session's first SYNC,
+    // at its DESCRIPTOR, is where a fresh decoder starts: no state needed).
+    const bool seek = !last_seek_frame || next_frame >= *last_seek_frame + seek_every;
+    if (seek) last_seek_frame = next_frame;
+    emit(s, record_kind::sync, out, seek && counters.syncs > 1);
   }
 
   void emit_batches(bool final_flush, std::vector<logged_record>& out) {

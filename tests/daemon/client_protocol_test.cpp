@@ -79,6 +79,18 @@ TEST(ClientProtocol, GreetingIsThePreambleAndTheChallenge) {
   }
 }
 
+TEST(ClientProtocol, TheWelcomeNamesTheHighestVersionBothSpeak) {
+  for (const std::uint16_t offer : {1, 2, 7}) {
+    client_protocol p(k_session, k_server_nonce, {});
+    auto h = hello_as(proto::role::recorder, "rec");
+    h.max_version = offer;
+    const auto a = p.on_record(rec(h), facts_now());
+    ASSERT_FALSE(a.empty());
+    const auto& w = std::get<proto::welcome>(std::get<send_message>(a[0]).message);
+    EXPECT_EQ(w.version, std::min<std::uint16_t>(offer, proto::k_protocol_version)) << offer;
+  }
+}
+
 TEST(ClientProtocol, HelloWithoutTokenIsWelcomedWithTheServersFacts) {
   client_protocol p(k_session, k_server_nonce, {});
   auto f = facts_now();
@@ -86,7 +98,7 @@ TEST(ClientProtocol, HelloWithoutTokenIsWelcomedWithTheServersFacts) {
   const auto a = p.on_record(rec(hello_as(proto::role::recorder, "rec-1")), f);
   ASSERT_EQ(a.size(), 2u);
   const auto& w = std::get<proto::welcome>(std::get<send_message>(a[0]).message);
-  EXPECT_EQ(w.version, proto::k_protocol_version);
+  EXPECT_EQ(w.version, 1);  // the HELLO offers 1-1 (a knotstream 0.1 client): version 1 it is
   EXPECT_EQ(w.capabilities, proto::k_cap_all);  // only what the server knows
   EXPECT_EQ(w.session, k_session);
   EXPECT_EQ(w.descriptor_epoch, 1u);

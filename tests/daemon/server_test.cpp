@@ -133,6 +133,34 @@ TEST(Server, TwoRecordersEachDecodeTheWholeSessionWithinTheBound) {
   EXPECT_EQ(session_bytes(ra), session_bytes(rb));
 }
 
+// A client that offers protocol version 2 gets the same session in version 2's compact records
+// (docs/protocol.md §9.7): every record a version 1 client gets, a SYNC bare while it is in step,
+// in far fewer bytes; a version 1 client beside it is served as before.
+TEST(Server, AVersion2ClientGetsTheSameSessionInFewerBytes) {
+  daemon_fixture d(test_config(), {}, false);
+  test::test_client v1(d.port), v2(d.port);
+  v2.offer_version = 2;
+  EXPECT_EQ(v1.handshake().version, 1);
+  EXPECT_EQ(v2.handshake().version, 2);
+  v1.send(protocol::subscribe{protocol::delivery::record, {}});
+  v2.send(protocol::subscribe{protocol::delivery::record, {}});
+  ASSERT_TRUE(v1.round_trip() && v2.round_trip());
+  d.start();
+  const auto r1 = v1.read_session();
+  const auto r2 = v2.read_session();
+  ASSERT_EQ(r1.size(), r2.size());
+  std::size_t bare = 0;
+  for (std::size_t i = 0; i < r1.size(); ++i) {
+    EXPECT_TRUE(test::same_record_or_bare(r2[i], r1[i])) << i;
+    if (const auto* y = std::get_if<protocol::sync>(&r2[i].body); y && y->state.empty()) ++bare;
+  }
+  EXPECT_GT(bare, 0u);
+  const auto s2 = test::decode_session(r2);
+  ASSERT_TRUE(s2.ended) << s2.error;
+  EXPECT_GT(test::expect_matches(s2, d.source_trajectory, d.cfg.codec.error_bound_mm), 0u);
+  EXPECT_LT(v2.bytes_received * 10, v1.bytes_received * 8) << v2.bytes_received << " vs " << v1.bytes_received;
+}
+
 // The loop writes a waiting client's records straight onto its socket and leaves what the socket
 // did not take to the client's writer. A recorder reading slowly through a tiny receive buffer
 // (so that writes stop part-way through records, again and again) gets exactly the bytes of a

@@ -13,8 +13,9 @@
 
 namespace knotstream::protocol {
 
-/// The highest (and only) protocol version this library speaks.
-inline constexpr std::uint16_t k_protocol_version = 1;
+/// The highest protocol version this library speaks (it speaks 1 too). Version 2 frames the
+/// records after the WELCOME compactly (docs/protocol.md §9.7); the handshake is version 1's.
+inline constexpr std::uint16_t k_protocol_version = 2;
 /// The framing version in the stream preamble (changes only if the record framing changes).
 inline constexpr std::uint16_t k_framing_version = 1;
 /// Stream preamble size in bytes: magic "KNST", framing version, reserved.

@@ -40,6 +40,9 @@ struct pipeline_config {
   /// least one frame; 0 = no limit. Bounds the encoding work done on the frame closing a batch.
   std::uint32_t batch_max_samples = 0;
   std::chrono::milliseconds sync_interval{1000};  ///< a SYNC every this much capture time
+  /// A SYNC is a seek point (logged_record::seek_point: it keeps its state for every version 2
+  /// client, so a recording made from the stream can be entered there) this often.
+  std::chrono::milliseconds seek_interval{10000};
   std::chrono::milliseconds time_interval{1000};  ///< a TIME record every this much capture time
   protocol::session_id session{};
   std::uint64_t first_seq = 0;

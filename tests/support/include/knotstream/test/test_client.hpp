@@ -16,6 +16,7 @@
 
 #include "knotstream/daemon/auth.hpp"
 #include "knotstream/protocol/encoder.hpp"
+#include "knotstream/protocol/compact.hpp"
 #include "knotstream/protocol/stream_decoder.hpp"
 
 namespace knotstream::test {
@@ -36,6 +37,12 @@ class test_client {
 
   void send_bytes(const std::vector<std::uint8_t>& b) { boost::asio::write(sock_, boost::asio::buffer(b)); }
   void send(const protocol::message& m) {
+    if (version_ >= 2) {  // after a version 2 WELCOME (docs/protocol.md §9.7)
+      std::vector<std::uint8_t> b;
+      if (auto ok = protocol::encode_compact_record(m, b); !ok) throw std::runtime_error(ok.err().message);
+      send_bytes(b);
+      return;
+    }
     auto b = protocol::encode_record(m);
     if (!b) throw std::runtime_error(b.err().message);
     send_bytes(*b);
@@ -53,6 +60,7 @@ class test_client {
       boost::system::error_code ec;
       const std::size_t n = sock_.read_some(boost::asio::buffer(buf), ec);
       if (ec || n == 0) return std::nullopt;
+      bytes_received += n;
       std::vector<protocol::record> out;
       auto r = decoder_.feed(std::span(buf.data(), n), out);
       for (auto& x : out) pending_.push_back(std::move(x));
@@ -74,6 +82,7 @@ class test_client {
     challenge = std::get<protocol::challenge>(c->body);
     send_preamble();
     protocol::hello h;
+    h.max_version = offer_version;
     h.capabilities = protocol::k_cap_all;
     h.client_role = r;
     h.client_name = name;
@@ -87,6 +96,7 @@ class test_client {
       throw std::runtime_error("ERROR " + std::to_string(e->code) + ": " + e->message);
     }
     if (!std::holds_alternative<protocol::welcome>(w->body)) throw std::runtime_error("not a WELCOME");
+    version_ = std::get<protocol::welcome>(w->body).version;
     return std::get<protocol::welcome>(w->body);
   }
 
@@ -139,13 +149,20 @@ class test_client {
   boost::asio::ip::tcp::socket& socket() { return sock_; }
 
   protocol::challenge challenge;
+  /// The highest protocol version the HELLO offers (1: a version 1 client, as knotstream 0.1).
+  std::uint16_t offer_version = 1;
+  /// Bytes read from the socket so far.
+  std::uint64_t bytes_received = 0;
   std::optional<protocol::error_record> last_error;
   std::string failure;
 
  private:
   boost::asio::io_context io_;
   boost::asio::ip::tcp::socket sock_;
-  protocol::stream_decoder decoder_{protocol::decoder_options{true, protocol::k_max_body_length, false}};
+  protocol::stream_decoder decoder_{protocol::decoder_options{
+      .expect_preamble = true, .max_body_length = protocol::k_max_body_length, .validate_session = false,
+      .follow_welcome = true}};
+  std::uint16_t version_ = 1;
   std::vector<protocol::record> pending_;
   std::uint64_t pings_ = 0;
 };
