@@ -4,7 +4,7 @@
 add_library(knotstream_codec
   src/descriptor.cpp
   src/run_sampler.cpp
-  src/stream_decoder.cpp
+  src/knot_decoder.cpp
   src/stream_encoder.cpp
 )
 add_library(knotstream::codec ALIAS knotstream_codec)

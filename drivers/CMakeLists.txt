@@ -4,7 +4,7 @@ add_library(knotstream_packets
   packets/src/wire.cpp
   packets/src/messages.cpp
   packets/src/packet_decoder.cpp
-  packets/src/stream_decoder.cpp
+  packets/src/frame_decoder.cpp
   packets/src/link_budget.cpp
 )
 add_library(knotstream::packets ALIAS knotstream_packets)

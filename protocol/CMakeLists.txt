@@ -13,7 +13,7 @@ add_library(knotstream_protocol
   src/records.cpp
   src/recording.cpp
   src/session_validator.cpp
-  src/stream_decoder.cpp
+  src/record_decoder.cpp
 )
 add_library(knotstream::protocol ALIAS knotstream_protocol)
 target_include_directories(knotstream_protocol PUBLIC

@@ -9,7 +9,7 @@
 
 #include "knotstream/codec/compress.hpp"
 #include "knotstream/codec/offline.hpp"
-#include "knotstream/codec/stream_decoder.hpp"
+#include "knotstream/codec/knot_decoder.hpp"
 #include "bench_corpus.hpp"
 
 namespace {

@@ -1,4 +1,4 @@
-// Packet decoding throughput at 200 markers: frames/s through stream_decoder, fed in chunks the
+// Packet decoding throughput at 200 markers: frames/s through frame_decoder, fed in chunks the
 // size of a serial read (64 B) and of a USB bulk transfer (16 KiB), per encoding.
 #include <benchmark/benchmark.h>
 
@@ -7,7 +7,7 @@
 
 #include "knotstream/formats/load.hpp"
 #include "knotstream/packets/messages.hpp"
-#include "knotstream/packets/stream_decoder.hpp"
+#include "knotstream/packets/frame_decoder.hpp"
 
 namespace kp = knotstream::packets;
 
@@ -57,7 +57,7 @@ void decode(benchmark::State& state, kp::encoding e) {
   const auto bytes = make_stream(e, frames);
   const auto chunk = static_cast<std::size_t>(state.range(0));
   for (auto _ : state) {
-    kp::stream_decoder d;
+    kp::frame_decoder d;
     counting_handler h;
     for (std::size_t pos = 0; pos < bytes.size(); pos += chunk)
       d.feed(std::span(bytes).subspan(pos, std::min(chunk, bytes.size() - pos)), h);

@@ -21,7 +21,7 @@
 #include "knotstream/session/sample_decoder.hpp"
 #include "knotstream/daemon/config.hpp"
 #include "knotstream/formats/load.hpp"
-#include "knotstream/protocol/stream_decoder.hpp"
+#include "knotstream/protocol/record_decoder.hpp"
 #include "knotstream/session/session_pipeline.hpp"
 #include "tiled_recording.hpp"
 
@@ -70,7 +70,7 @@ std::vector<protocol::record> stress_records(double seconds) {
   p->finish(protocol::end_reason::source_ended, logged);
   std::vector<std::uint8_t> bytes;
   for (const auto& r : logged) bytes.insert(bytes.end(), r.bytes->begin(), r.bytes->end());
-  protocol::stream_decoder dec{protocol::decoder_options{false, protocol::k_max_body_length, true}};
+  protocol::record_decoder dec{protocol::decoder_options{false, protocol::k_max_body_length, true}};
   std::vector<protocol::record> out;
   if (dec.feed(bytes, out).status != protocol::decode_status::need_more)
     throw std::runtime_error("the pipeline's records do not decode");

@@ -11,7 +11,7 @@
 #include "../../tests/protocol/session_builder.hpp"
 #include "knotstream/protocol/crc32c.hpp"
 #include "knotstream/protocol/encoder.hpp"
-#include "knotstream/protocol/stream_decoder.hpp"
+#include "knotstream/protocol/record_decoder.hpp"
 
 namespace {
 
@@ -54,7 +54,7 @@ void BM_decode_stream(benchmark::State& state) {
   out.reserve(session().size());
   for (auto _ : state) {
     out.clear();
-    stream_decoder d;
+    record_decoder d;
     for (std::size_t at = 0; at < bytes.size(); at += chunk)
       (void)d.feed(std::span(bytes).subspan(at, std::min(chunk, bytes.size() - at)), out);
     if (out.size() != session().size()) state.SkipWithError("decode failed");

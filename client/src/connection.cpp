@@ -20,7 +20,7 @@
 #include "knotstream/protocol/compact.hpp"
 #include "knotstream/protocol/encoder.hpp"
 #include "knotstream/protocol/handshake.hpp"
-#include "knotstream/protocol/stream_decoder.hpp"
+#include "knotstream/protocol/record_decoder.hpp"
 
 namespace knotstream::client {
 
@@ -138,7 +138,7 @@ struct connection::impl : std::enable_shared_from_this<impl> {
 
   // The next decoded record, reading more bytes as needed; nullopt with `why` on a timeout, a
   // socket error or a decoding error.
-  awaitable<std::optional<proto::record>> next_record(link& l, proto::stream_decoder& decoder,
+  awaitable<std::optional<proto::record>> next_record(link& l, proto::record_decoder& decoder,
                                                       std::vector<proto::record>& queue, std::size_t& pos,
                                                       std::chrono::milliseconds timeout, std::string& why) {
     while (pos == queue.size()) {
@@ -187,7 +187,7 @@ struct connection::impl : std::enable_shared_from_this<impl> {
     if (stopped) co_return outcome{"stopped", true};
 
     set_state(connection_state::handshaking, "");
-    proto::stream_decoder decoder({.expect_preamble = true,
+    proto::record_decoder decoder({.expect_preamble = true,
                                    .max_body_length = opts.max_body_length,
                                    .validate_session = true,
                                    .follow_welcome = true});

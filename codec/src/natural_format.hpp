@@ -11,7 +11,7 @@
 #include <vector>
 
 #include "knotstream/codec/natural_spline.hpp"
-#include "knotstream/codec/stream_decoder.hpp"
+#include "knotstream/codec/knot_decoder.hpp"
 #include "range_coder.hpp"
 #include "stream_format.hpp"
 

@@ -5,7 +5,7 @@
 namespace knotstream::codec {
 
 std::optional<vec3> run_sampler::locate(std::int64_t t) {
-  // stream_decoder::sample's choice, found by walking: the last run whose first knot is at or
+  // knot_decoder::sample's choice, found by walking: the last run whose first knot is at or
   // before t (find_run), then the first knot after t (evaluate_run).
   a_ = b_ = nullptr;
   if (runs_.empty()) return std::nullopt;

@@ -83,7 +83,7 @@ session::shared_bytes connection::record_for_client(const session::logged_record
   }
   if (r.compact) return r.compact;
   // Not made in version 2 by the pipeline: encode it now.
-  protocol::stream_decoder d(protocol::decoder_options{.expect_preamble = false, .validate_session = false});
+  protocol::record_decoder d(protocol::decoder_options{.expect_preamble = false, .validate_session = false});
   std::vector<protocol::record> one;
   (void)d.feed(*r.bytes, one);
   return one.size() == 1 ? encode_for_client(one[0].body) : nullptr;
@@ -99,7 +99,7 @@ void connection::append_spool_records(std::span<const std::uint8_t> v1, std::vec
     hold.push_back(std::make_shared<const std::vector<std::uint8_t>>(v1.begin(), v1.end()));
     return;
   }
-  protocol::stream_decoder d(protocol::decoder_options{.expect_preamble = false, .validate_session = false});
+  protocol::record_decoder d(protocol::decoder_options{.expect_preamble = false, .validate_session = false});
   std::vector<protocol::record> records;
   (void)d.feed(v1, records);
   auto out = std::make_shared<std::vector<std::uint8_t>>();

@@ -22,7 +22,7 @@
 #include "knotstream/daemon/client_protocol.hpp"
 #include "knotstream/daemon/config.hpp"
 #include "knotstream/daemon/delivery.hpp"
-#include "knotstream/protocol/stream_decoder.hpp"
+#include "knotstream/protocol/record_decoder.hpp"
 #include "session_state.hpp"
 
 namespace knotstream::daemon {
@@ -133,7 +133,7 @@ class connection : public std::enable_shared_from_this<connection> {
   std::vector<session::shared_bytes> carry_;
   std::size_t carry_offset_ = 0;
   std::vector<session::shared_bytes> now_hold_;  // write_now's scratch
-  protocol::stream_decoder decoder_;
+  protocol::record_decoder decoder_;
   // The protocol version negotiated in the WELCOME: its framing for everything after it.
   std::uint16_t version_ = 1;
   // Version 2: the client has every session record since its DESCRIPTOR or its last SYNC with a

@@ -8,7 +8,7 @@
 #include <cstdint>
 #include <span>
 
-#include "knotstream/codec/stream_decoder.hpp"
+#include "knotstream/codec/knot_decoder.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   if (size < 1) return 0;
@@ -28,7 +28,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     d.max_latency_frames = 0;
     d.batch_frames = 1;
   }
-  auto dec = knotstream::codec::stream_decoder::create(d);
+  auto dec = knotstream::codec::knot_decoder::create(d);
   if (!dec) return 0;
   std::span<const std::uint8_t> in(data + 1, size - 1);
   for (unsigned rec = 0; in.size() >= 2; ++rec) {

@@ -6,7 +6,7 @@
 #include <span>
 
 #include "knotstream/packets/messages.hpp"
-#include "knotstream/packets/stream_decoder.hpp"
+#include "knotstream/packets/frame_decoder.hpp"
 
 namespace {
 
@@ -42,7 +42,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   if (size == 0) return 0;
   const std::size_t chunk = 1 + data[0];
   std::span<const std::uint8_t> bytes(data + 1, size - 1);
-  knotstream::packets::stream_decoder d;
+  knotstream::packets::frame_decoder d;
   checker c;
   for (std::size_t pos = 0; pos < bytes.size(); pos += chunk) {
     d.feed(bytes.subspan(pos, chunk < bytes.size() - pos ? chunk : bytes.size() - pos), c);

@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "knotstream/protocol/encoder.hpp"
-#include "knotstream/protocol/stream_decoder.hpp"
+#include "knotstream/protocol/record_decoder.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   using namespace knotstream::protocol;
@@ -25,12 +25,12 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const bool compact_from_start = (mode >> 3) == 31;
   const auto bytes = size ? input.subspan(1) : input;
 
-  stream_decoder whole(options);
+  record_decoder whole(options);
   if (compact_from_start) whole.set_record_version(2);
   std::vector<record> a;
   (void)whole.feed(bytes, a);
 
-  stream_decoder split(options);
+  record_decoder split(options);
   if (compact_from_start) split.set_record_version(2);
   std::vector<record> b;
   const std::size_t cut = bytes.empty() ? 0 : (mode >> 3) % (bytes.size() + 1);
@@ -42,7 +42,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   for (const auto& r : a) {
     auto again = encode_record(r.body, r.flags);
     if (!again.ok()) std::abort();
-    stream_decoder d({.expect_preamble = false, .validate_session = false});
+    record_decoder d({.expect_preamble = false, .validate_session = false});
     std::vector<record> c;
     (void)d.feed(*again, c);
     if (c.size() != 1 || !(c[0] == r)) std::abort();

@@ -2,7 +2,7 @@
 
 #include "knotstream/core/frame.hpp"
 #include "knotstream/protocol/recording.hpp"
-#include "knotstream/protocol/stream_decoder.hpp"
+#include "knotstream/protocol/record_decoder.hpp"
 
 namespace knotstream::session {
 
@@ -29,7 +29,7 @@ result<recording_file> compress_to_recording(const trajectory& t, const pipeline
   }
   // Version 2: the same records, framed compactly (the pipeline makes each record once, in
   // version 1, for every client and the spool).
-  protocol::stream_decoder records_v1(protocol::decoder_options{.expect_preamble = false});
+  protocol::record_decoder records_v1(protocol::decoder_options{.expect_preamble = false});
   protocol::recording_writer writer(file);
   writer.begin(result.bytes);
   std::vector<protocol::record> decoded;

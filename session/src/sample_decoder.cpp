@@ -3,7 +3,7 @@
 #include <optional>
 
 #include "knotstream/codec/run_sampler.hpp"
-#include "knotstream/codec/stream_decoder.hpp"
+#include "knotstream/codec/knot_decoder.hpp"
 
 namespace knotstream::session {
 
@@ -20,7 +20,7 @@ const codec::hermite_basis_rows& shared_basis() {
 }  // namespace
 
 struct sample_decoder::impl {
-  std::optional<codec::stream_decoder> decoder;
+  std::optional<codec::knot_decoder> decoder;
   std::vector<std::string> labels;
   bool usable = false;                   // decoder state matches the stream
   std::optional<std::int64_t> next;      // next frame to emit
@@ -79,7 +79,7 @@ result<void> sample_decoder::on_record(const proto::record& r, std::vector<decod
   auto& s = *impl_;
   if (const auto* d = std::get_if<proto::descriptor>(&r.body)) {
     s.flush(out);
-    auto created = codec::stream_decoder::create(d->codec_descriptor);
+    auto created = codec::knot_decoder::create(d->codec_descriptor);
     if (!created) {
       s.decoder.reset();
       s.usable = false;

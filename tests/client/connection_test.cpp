@@ -21,7 +21,7 @@
 #include "knotstream/client/connection.hpp"
 #include "knotstream/protocol/encoder.hpp"
 #include "knotstream/protocol/handshake.hpp"
-#include "knotstream/protocol/stream_decoder.hpp"
+#include "knotstream/protocol/record_decoder.hpp"
 #include "knotstream/test/wait.hpp"
 
 namespace knotstream::client {
@@ -54,7 +54,7 @@ struct io_runner {
 struct peer {
   explicit peer(tcp::socket s) : socket(std::move(s)) {}
   tcp::socket socket;
-  proto::stream_decoder decoder{{.expect_preamble = true, .validate_session = false}};
+  proto::record_decoder decoder{{.expect_preamble = true, .validate_session = false}};
   std::vector<proto::record> queue;
   std::size_t pos = 0;
 

@@ -11,7 +11,7 @@
 #include "knotstream/codec/stream_encoder.hpp"
 #include "knotstream/formats/load.hpp"
 #include "knotstream/protocol/encoder.hpp"
-#include "knotstream/protocol/stream_decoder.hpp"
+#include "knotstream/protocol/record_decoder.hpp"
 #include "knotstream/test/corpus.hpp"
 
 namespace knotstream::client {
@@ -106,7 +106,7 @@ TEST(RealSession, BundledRecordingThroughFileAndStream) {
   std::vector<std::uint8_t> bytes;
   proto::encode_preamble(bytes);
   for (const auto& m : session) ASSERT_TRUE(proto::encode(m, bytes).ok());
-  proto::stream_decoder dec;
+  proto::record_decoder dec;
   std::vector<proto::record> from_stream;
   for (std::size_t at = 0; at < bytes.size(); at += 1448)
     ASSERT_EQ(dec.feed(std::span(bytes).subspan(at, std::min<std::size_t>(1448, bytes.size() - at)), from_stream).status,

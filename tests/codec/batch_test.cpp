@@ -8,7 +8,7 @@
 #include <cstdio>
 
 #include "knotstream/codec/compress.hpp"
-#include "knotstream/codec/stream_decoder.hpp"
+#include "knotstream/codec/knot_decoder.hpp"
 #include "knotstream/formats/load.hpp"
 #include "knotstream/test/corpus.hpp"
 
@@ -33,7 +33,7 @@ batch_run check_short_batches(const trajectory& t, double bound_mm, std::uint32_
   auto s = compress_trajectory(t, o);
   EXPECT_TRUE(s.ok()) << s.err().describe();
   if (!s.ok()) return {};
-  auto dec = stream_decoder::create(s->descriptor);
+  auto dec = knot_decoder::create(s->descriptor);
   EXPECT_TRUE(dec.ok());
   if (!dec.ok()) return {};
   batch_run r;

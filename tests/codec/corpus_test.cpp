@@ -203,7 +203,7 @@ TEST(CodecCorpus, OfflineKnotChoiceOnASmallRealTrajectoryMatchesTheReferences) {
   for (const double bound : {0.2, 0.5, 2.0, 5.0}) EXPECT_EQ(resample_run(s, bound), test::dense_reference_greedy(s, bound)) << bound;
 }
 
-// decompress_stream (segment walk, SSE2 x/y) and stream_decoder::sample (search per sample) are
+// decompress_stream (segment walk, SSE2 x/y) and knot_decoder::sample (search per sample) are
 // the same reconstruction, bit for bit, on every real recording.
 TEST(CodecCorpus, DecompressStreamIsTheDecodersSampleBitForBit) {
   KNOTSTREAM_REQUIRE_CORPUS();

@@ -21,7 +21,7 @@
 #include <vector>
 
 #include "knotstream/codec/compress.hpp"
-#include "knotstream/codec/stream_decoder.hpp"
+#include "knotstream/codec/knot_decoder.hpp"
 #include "sample_agreement.hpp"
 
 using namespace knotstream;
@@ -109,7 +109,7 @@ encoded_stream encode(const golden_case& g) {
 
 // FNV-1a over every (channel, frame) of the decoder's samples: 0 for a missing sample, else 1 and
 // the bits of x, y, z (least significant byte first).
-std::uint64_t decoded_hash(const stream_decoder& d, std::size_t channels) {
+std::uint64_t decoded_hash(const knot_decoder& d, std::size_t channels) {
   std::uint64_t h = 1469598103934665603ull;
   const auto put = [&](std::uint8_t b) { h = (h ^ b) * 1099511628211ull; };
   for (std::size_t c = 0; c < channels; ++c)
@@ -205,8 +205,8 @@ std::vector<std::string> read_lines(const std::filesystem::path& p) {
   return lines;
 }
 
-result<stream_decoder> decode_all(const encoded_stream& s) {
-  auto d = stream_decoder::create(s.descriptor);
+result<knot_decoder> decode_all(const encoded_stream& s) {
+  auto d = knot_decoder::create(s.descriptor);
   if (!d) return d.err();
   for (const auto& r : s.records) {
     if (r.type != stream_record::kind::batch) continue;
@@ -308,7 +308,7 @@ TEST(CodecGolden, StoredSyncPointsGiveTheSameSamples) {
     for (std::size_t i = 0; i < s.records.size(); ++i) {
       if (s.records[i].type != stream_record::kind::sync) continue;
       ++syncs;
-      auto late = stream_decoder::create(s.descriptor);
+      auto late = knot_decoder::create(s.descriptor);
       ASSERT_TRUE(late.ok());
       ASSERT_TRUE(late->apply_sync(s.records[i].bytes).ok());
       for (std::size_t j = i + 1; j < s.records.size(); ++j) {

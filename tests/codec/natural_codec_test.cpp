@@ -1,5 +1,5 @@
 // The offline file formats (spline kinds natural_cubic_offline / natural_cubic_sync): the paper's
-// greedy and the sync baseline with knot values on a grid, decoded by stream_decoder.
+// greedy and the sync baseline with knot values on a grid, decoded by knot_decoder.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -8,7 +8,7 @@
 
 #include "knotstream/codec/compress.hpp"
 #include "knotstream/codec/offline.hpp"
-#include "knotstream/codec/stream_decoder.hpp"
+#include "knotstream/codec/knot_decoder.hpp"
 
 using namespace knotstream;
 using namespace knotstream::codec;
@@ -72,7 +72,7 @@ TEST(NaturalCodec, RoundTripMeetsTheBoundWithQuantisationIncluded) {
         if (mode == compress_mode::offline) {
           const auto r = resample_offline(t, bound, step);
           EXPECT_EQ(s.stats.knots, r.total_knots);
-          auto dec = stream_decoder::create(s.descriptor);
+          auto dec = knot_decoder::create(s.descriptor);
           ASSERT_TRUE(dec.ok());
           for (const auto& rec : s.records) ASSERT_TRUE(dec->decode_batch(rec.bytes).ok());
           std::size_t i = 0;
@@ -107,7 +107,7 @@ TEST(NaturalCodec, FramesAreFinalOnlyOnceEveryChannelIsDecoded) {
   const auto t = random_trajectory(4, 200, 3);
   const auto s = encode(t, 1.0, compress_mode::offline);
   ASSERT_EQ(s.records.size(), 1u);
-  auto dec = stream_decoder::create(s.descriptor);
+  auto dec = knot_decoder::create(s.descriptor);
   ASSERT_TRUE(dec.ok());
   EXPECT_EQ(dec->decoded_through(), -1);
   EXPECT_FALSE(dec->apply_sync(std::vector<std::uint8_t>{1, 0, 3}).ok());  // no sync points
@@ -150,7 +150,7 @@ TEST(NaturalCodec, DecoderRejectsGarbageWithoutCrashing) {
     const auto s = encode(t, 1.0, mode);
     std::mt19937 g(3);
     for (int i = 0; i < 3000; ++i) {
-      auto dec = stream_decoder::create(s.descriptor);
+      auto dec = knot_decoder::create(s.descriptor);
       ASSERT_TRUE(dec.ok());
       std::vector<std::uint8_t> junk = s.records[0].bytes;
       if (i % 2) {

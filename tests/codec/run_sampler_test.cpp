@@ -1,4 +1,4 @@
-// run_sampler gives, bit for bit, what stream_decoder::sample gives, on real recordings, for the
+// run_sampler gives, bit for bit, what knot_decoder::sample gives, on real recordings, for the
 // live codec (with gaps: runs that end and start again) and the offline (natural spline) kind.
 #include <gtest/gtest.h>
 
@@ -6,7 +6,7 @@
 
 #include "knotstream/codec/compress.hpp"
 #include "knotstream/codec/run_sampler.hpp"
-#include "knotstream/codec/stream_decoder.hpp"
+#include "knotstream/codec/knot_decoder.hpp"
 #include "knotstream/formats/load.hpp"
 #include "knotstream/test/corpus.hpp"
 
@@ -29,7 +29,7 @@ TEST(RunSampler, WalkingTheRunsGivesTheDecodersSamplesBitForBit) {
       o.mode = mode;
       auto s = compress_trajectory(*t, o);
       ASSERT_TRUE(s.ok()) << s.err().describe();
-      auto d = stream_decoder::create(s->descriptor);
+      auto d = knot_decoder::create(s->descriptor);
       ASSERT_TRUE(d.ok());
       for (const auto& r : s->records) {
         if (r.type == stream_record::kind::batch) {
@@ -82,8 +82,8 @@ TEST(RunSampler, DiscardBeforeKeepsALiveDecoderBoundedAndItsSamplesUnchanged) {
   o.config.error_bound_mm = 2.0;
   auto s = compress_trajectory(t, o);
   ASSERT_TRUE(s.ok()) << s.err().describe();
-  auto keep_all = stream_decoder::create(s->descriptor);
-  auto live = stream_decoder::create(s->descriptor);
+  auto keep_all = knot_decoder::create(s->descriptor);
+  auto live = knot_decoder::create(s->descriptor);
   ASSERT_TRUE(keep_all.ok() && live.ok());
   const std::int64_t latency = live->descriptor().max_latency_frames;
   std::vector<std::size_t> most(11, 0);  // knots held, at most, in each pass

@@ -1,5 +1,5 @@
 #pragma once
-// decompress_stream (segment walk from a basis table) against stream_decoder::sample (a search per
+// decompress_stream (segment walk from a basis table) against knot_decoder::sample (a search per
 // sample) over every frame and channel: the tests require them to agree bit for bit.
 #include <gtest/gtest.h>
 
@@ -7,7 +7,7 @@
 #include <cstring>
 
 #include "knotstream/codec/compress.hpp"
-#include "knotstream/codec/stream_decoder.hpp"
+#include "knotstream/codec/knot_decoder.hpp"
 
 namespace knotstream::test {
 
@@ -21,7 +21,7 @@ struct sample_agreement {
 inline sample_agreement compare_decompress_with_sample(const codec::encoded_stream& s, std::size_t frames) {
   sample_agreement r;
   auto d = codec::decompress_stream(s, frames, {});
-  auto dec = codec::stream_decoder::create(s.descriptor);
+  auto dec = codec::knot_decoder::create(s.descriptor);
   if (!d.ok() || !dec.ok()) {
     ADD_FAILURE() << "decoder could not be created or decompress_stream failed";
     return r;

@@ -6,7 +6,7 @@
 #include <random>
 
 #include "knotstream/codec/compress.hpp"
-#include "knotstream/codec/stream_decoder.hpp"
+#include "knotstream/codec/knot_decoder.hpp"
 #include "sample_agreement.hpp"
 
 using namespace knotstream;
@@ -132,7 +132,7 @@ TEST(Stream, LatencyBoundHoldsForEveryKnotAndGapsAreExact) {
     o.config.channel_count = 6;
     auto enc = stream_encoder::create(o.config);
     ASSERT_TRUE(enc.ok());
-    auto dec = stream_decoder::create(serialize(enc->descriptor()));
+    auto dec = knot_decoder::create(serialize(enc->descriptor()));
     ASSERT_TRUE(dec.ok());
     std::vector<batch> out;
     std::vector<std::uint8_t> valid(6);
@@ -179,7 +179,7 @@ TEST(Stream, RestartFromAnySyncPointGivesTheSameSamples) {
   for (const std::uint8_t version : {k_codec_oldest_version, k_codec_version}) {
     SCOPED_TRACE(testing::Message() << "codec version " << int(version));
     const auto s = encode(t, 0.5, 100'000, 37, version);
-    auto full = stream_decoder::create(s.descriptor);
+    auto full = knot_decoder::create(s.descriptor);
     ASSERT_TRUE(full.ok());
     for (const auto& r : s.records)
       if (r.type == stream_record::kind::batch) {
@@ -189,7 +189,7 @@ TEST(Stream, RestartFromAnySyncPointGivesTheSameSamples) {
     for (std::size_t i = 0; i < s.records.size(); ++i) {
       if (s.records[i].type != stream_record::kind::sync) continue;
       ++syncs;
-      auto late = stream_decoder::create(s.descriptor);
+      auto late = knot_decoder::create(s.descriptor);
       ASSERT_TRUE(late.ok());
       ASSERT_TRUE(late->apply_sync(s.records[i].bytes).ok());
       for (std::size_t j = i + 1; j < s.records.size(); ++j)
@@ -221,8 +221,8 @@ TEST(Stream, SyncPointOfAnotherVersionIsRefused) {
     return std::vector<std::uint8_t>{};
   };
   ASSERT_FALSE(sync_of(v1).empty());
-  auto d1 = stream_decoder::create(v1.descriptor);
-  auto d2 = stream_decoder::create(v2.descriptor);
+  auto d1 = knot_decoder::create(v1.descriptor);
+  auto d2 = knot_decoder::create(v2.descriptor);
   ASSERT_TRUE(d1.ok() && d2.ok());
   EXPECT_EQ(d1->descriptor().version, k_codec_oldest_version);
   EXPECT_TRUE(d1->apply_sync(sync_of(v1)).ok());
@@ -241,7 +241,7 @@ TEST(Stream, ResamplesContinuouslyBetweenFrames) {
     t.valid[f] = 1;
   }
   const auto s = encode(t, 0.5, 100'000);
-  auto dec = stream_decoder::create(s.descriptor);
+  auto dec = knot_decoder::create(s.descriptor);
   ASSERT_TRUE(dec.ok());
   for (const auto& r : s.records) ASSERT_TRUE(dec->decode_batch(r.bytes).ok());
   for (double ft = 0; ft <= 99; ft += 0.25) {
@@ -269,7 +269,7 @@ TEST(Stream, DecoderRefusesGarbageAndRecoversAtTheNextSyncPoint) {
   const std::vector<std::uint8_t>& real_sync = s.records[cut].bytes;
 
   // Every sample of every channel the decoder holds up to `through` (nullopt where it has none).
-  const auto samples_of = [&](const stream_decoder& d) {
+  const auto samples_of = [&](const knot_decoder& d) {
     std::vector<std::optional<vec3>> out;
     for (std::size_t m = 0; m < t.marker_count(); ++m)
       for (std::int64_t f = 0; f <= d.decoded_through(); ++f) out.push_back(d.sample(m, f));
@@ -290,7 +290,7 @@ TEST(Stream, DecoderRefusesGarbageAndRecoversAtTheNextSyncPoint) {
 
   std::size_t batches_accepted = 0;
   for (const auto& junk : garbage) {
-    auto dec = stream_decoder::create(s.descriptor);
+    auto dec = knot_decoder::create(s.descriptor);
     ASSERT_TRUE(dec.ok());
     for (std::size_t i = 0; i < cut; ++i)
       if (s.records[i].type == stream_record::kind::batch) {
@@ -332,7 +332,7 @@ TEST(Stream, SkippedFrameIndicesDecodeAsMissing) {
   cfg.channel_count = 3;
   auto enc = stream_encoder::create(cfg);
   ASSERT_TRUE(enc.ok());
-  auto dec = stream_decoder::create(serialize(enc->descriptor()));
+  auto dec = knot_decoder::create(serialize(enc->descriptor()));
   ASSERT_TRUE(dec.ok());
   std::vector<batch> out;
   std::vector<std::uint8_t> valid(3);

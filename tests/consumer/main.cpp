@@ -8,14 +8,14 @@
 #include "knotstream/client/connection.hpp"
 #include "knotstream/core/result.hpp"
 #include "knotstream/protocol/encoder.hpp"
-#include "knotstream/protocol/stream_decoder.hpp"
+#include "knotstream/protocol/record_decoder.hpp"
 
 int main() {
   namespace proto = knotstream::protocol;
   std::vector<std::uint8_t> bytes;
   proto::encode_preamble(bytes);
   if (!proto::encode(proto::ping{42, 1}, bytes).ok()) return 1;
-  proto::stream_decoder decoder;
+  proto::record_decoder decoder;
   std::vector<proto::record> records;
   (void)decoder.feed(bytes, records);
   if (records.size() != 1 || std::get<proto::ping>(records[0].body).id != 42) return 2;

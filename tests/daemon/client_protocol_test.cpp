@@ -5,7 +5,7 @@
 #include <gtest/gtest.h>
 
 #include "knotstream/protocol/auth.hpp"
-#include "knotstream/protocol/stream_decoder.hpp"
+#include "knotstream/protocol/record_decoder.hpp"
 
 namespace knotstream::daemon {
 namespace {
@@ -62,7 +62,7 @@ client_protocol welcomed(proto::role r) {
 TEST(ClientProtocol, GreetingIsThePreambleAndTheChallenge) {
   for (const bool with_token : {false, true}) {
     client_protocol p(k_session, k_server_nonce, with_token ? std::span<const std::uint8_t>(k_token) : std::span<const std::uint8_t>());
-    proto::stream_decoder d;
+    proto::record_decoder d;
     std::vector<proto::record> out;
     const auto bytes = p.greeting();
     const auto r = d.feed(bytes, out);

@@ -20,7 +20,7 @@
 #include <thread>
 #include <vector>
 
-#include "knotstream/codec/stream_decoder.hpp"
+#include "knotstream/codec/knot_decoder.hpp"
 #include "knotstream/formats/load.hpp"
 #include "knotstream/protocol/records.hpp"
 #include "knotstream/test/corpus.hpp"
@@ -148,7 +148,7 @@ TEST(DeviceUnplug, TheSessionContinuesTheGapIsExplicitAndEveryLostFrameIsCounted
   EXPECT_EQ(later_session, welcome.session);
   std::size_t descriptors = 0, disconnected = 0, connected = 0;
   std::set<std::uint64_t> dropped;  // session frame numbers in DROP records
-  std::optional<codec::stream_decoder> decoder;
+  std::optional<codec::knot_decoder> decoder;
   std::uint64_t first_frame = 0;
   std::optional<protocol::end> end;
   std::uint64_t frame_end = 0;  // the last KNOTS.frame_end: every frame of the session is before it
@@ -158,7 +158,7 @@ TEST(DeviceUnplug, TheSessionContinuesTheGapIsExplicitAndEveryLostFrameIsCounted
       ++descriptors;
       EXPECT_EQ(d->session, welcome.session);
       EXPECT_EQ(d->device_serial, "SIM-UNPLUG");
-      auto dec = codec::stream_decoder::create(d->codec_descriptor);
+      auto dec = codec::knot_decoder::create(d->codec_descriptor);
       ASSERT_TRUE(dec.ok());
       decoder.emplace(std::move(*dec));
       first_frame = d->first_frame;

@@ -5,7 +5,7 @@
 
 #include "knotstream/protocol/compact.hpp"
 #include "knotstream/protocol/encoder.hpp"
-#include "knotstream/protocol/stream_decoder.hpp"
+#include "knotstream/protocol/record_decoder.hpp"
 #include "session_builder.hpp"
 #include "test_helpers.hpp"
 
@@ -57,13 +57,13 @@ TEST(CompactWire, EveryRecordDecodesUnderEverySplit) {
     o.expect_preamble = false;
     const decoded_v2 d = [&] {
       decoded_v2 r;
-      stream_decoder whole(o);
+      record_decoder whole(o);
       whole.set_record_version(2);
       (void)whole.feed(w.bytes, r.records);
       r.failure = whole.failure();
       // Split at every byte: the same records.
       for (std::size_t cut = 0; cut <= w.bytes.size(); cut += 7) {
-        stream_decoder split(o);
+        record_decoder split(o);
         split.set_record_version(2);
         std::vector<record> got;
         (void)split.feed(std::span(w.bytes).first(cut), got);
@@ -106,7 +106,7 @@ TEST(CompactWire, ResumingReaderKnowsTheNextSeq) {
   for (std::size_t i = 0; i < n; ++i) ASSERT_TRUE(encode_compact_record(session[i], first_half).ok());
   decoder_options o;
   o.expect_preamble = false;
-  stream_decoder a(o);
+  record_decoder a(o);
   a.set_record_version(2);
   std::vector<record> got;
   (void)a.feed(first_half, got);
@@ -116,7 +116,7 @@ TEST(CompactWire, ResumingReaderKnowsTheNextSeq) {
     // The server sends a SYNC with its state to a client that resumed (it may not be in step).
     ASSERT_TRUE(encode_compact_record(session[i], rest).ok());
   }
-  stream_decoder b(o);
+  record_decoder b(o);
   b.set_record_version(2);
   b.set_validator(a.validator());
   (void)b.feed(rest, got);
@@ -130,7 +130,7 @@ TEST(CompactWire, MalformedCompactRecordsAreErrors) {
   o.expect_preamble = false;
   o.validate_session = false;
   const auto fails = [&](std::vector<std::uint8_t> bytes, const char* what) {
-    stream_decoder d(o);
+    record_decoder d(o);
     d.set_record_version(2);
     std::vector<record> out;
     (void)d.feed(bytes, out);
@@ -158,7 +158,7 @@ TEST(CompactWire, MalformedCompactRecordsAreErrors) {
   // The same DESCRIPTOR then the KNOTS: fine.
   auto ok = d;
   ok.insert(ok.end(), k.begin(), k.end());
-  stream_decoder good(o);
+  record_decoder good(o);
   good.set_record_version(2);
   std::vector<record> out;
   (void)good.feed(ok, out);

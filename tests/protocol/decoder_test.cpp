@@ -6,7 +6,7 @@
 
 #include "knotstream/protocol/body_parser.hpp"
 #include "knotstream/protocol/encoder.hpp"
-#include "knotstream/protocol/stream_decoder.hpp"
+#include "knotstream/protocol/record_decoder.hpp"
 #include "test_helpers.hpp"
 
 namespace knotstream::protocol {
@@ -184,7 +184,7 @@ TEST(StreamDecoder, BytesAfterAnErrorCountTheSameUnderEverySplit) {
 }
 
 TEST(StreamDecoder, ErrorsAreStickyAndPartialTailsAreBuffered) {
-  stream_decoder d(k_raw);
+  record_decoder d(k_raw);
   std::vector<record> out;
   auto good = rec(ping{1, 2});
   auto res = d.feed(std::span(good).first(10), out);
@@ -263,16 +263,16 @@ TEST(SessionRules, EpochsAndDescriptors) {
 
 TEST(SessionRules, ValidatorStateCarriesAcrossConnections) {
   // First connection ends after seq 11; the second resumes with seq 12 and needs the epoch.
-  stream_decoder first(k_session);
+  record_decoder first(k_session);
   std::vector<record> out;
   auto a = stream_of({desc(10), knots{11, 1, 0, 5, {}}});
   ASSERT_EQ(first.feed(a, out).status, decode_status::need_more);
-  stream_decoder second(k_session);
+  record_decoder second(k_session);
   second.set_validator(first.validator());
   auto b = stream_of({knots{12, 1, 5, 6, {}}});
   EXPECT_EQ(second.feed(b, out).status, decode_status::need_more);
   EXPECT_EQ(second.validator().last_seq(), 12u);
-  stream_decoder fresh(k_session);
+  record_decoder fresh(k_session);
   EXPECT_EQ(fresh.feed(b, out).status, decode_status::error);
 }
 

@@ -10,7 +10,7 @@
 #include <string_view>
 #include <vector>
 
-#include "knotstream/protocol/stream_decoder.hpp"
+#include "knotstream/protocol/record_decoder.hpp"
 
 namespace knotstream::protocol::test {
 
@@ -57,7 +57,7 @@ struct decoded {
 /// Decode `bytes` fed in pieces: split at the given cut points (sorted offsets).
 inline decoded decode_split(std::span<const std::uint8_t> bytes, const std::vector<std::size_t>& cuts,
                             decoder_options options) {
-  stream_decoder d(options);
+  record_decoder d(options);
   decoded r;
   std::size_t at = 0;
   for (std::size_t cut : cuts) {

@@ -8,7 +8,7 @@
 #include "knotstream/session/sample_decoder.hpp"
 #include "knotstream/codec/stream_encoder.hpp"
 #include "knotstream/protocol/encoder.hpp"
-#include "knotstream/protocol/stream_decoder.hpp"
+#include "knotstream/protocol/record_decoder.hpp"
 
 namespace knotstream::session {
 namespace {
@@ -85,7 +85,7 @@ std::vector<proto::record> over_the_wire(const std::vector<proto::message>& ms) 
   std::vector<std::uint8_t> bytes;
   proto::encode_preamble(bytes);
   for (const auto& m : ms) EXPECT_TRUE(proto::encode(m, bytes).ok());
-  proto::stream_decoder dec;
+  proto::record_decoder dec;
   std::vector<proto::record> out;
   const auto r = dec.feed(bytes, out);
   EXPECT_EQ(r.status, proto::decode_status::need_more) << (r.failure ? r.failure->describe() : "");

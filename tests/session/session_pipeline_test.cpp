@@ -3,7 +3,7 @@
 #include <gtest/gtest.h>
 
 #include "knotstream/formats/load.hpp"
-#include "knotstream/protocol/stream_decoder.hpp"
+#include "knotstream/protocol/record_decoder.hpp"
 #include "knotstream/test/corpus.hpp"
 #include "knotstream/test/session_check.hpp"
 
@@ -30,7 +30,7 @@ frame frame_of(const trajectory& t, std::size_t i, std::uint64_t counter) {
 std::vector<protocol::record> parse(const std::vector<logged_record>& recs) {
   std::vector<std::uint8_t> bytes;
   for (const auto& r : recs) bytes.insert(bytes.end(), r.bytes->begin(), r.bytes->end());
-  protocol::stream_decoder dec(protocol::decoder_options{false, protocol::k_max_body_length, true});
+  protocol::record_decoder dec(protocol::decoder_options{false, protocol::k_max_body_length, true});
   std::vector<protocol::record> out;
   auto res = dec.feed(bytes, out);
   EXPECT_NE(res.status, protocol::decode_status::error) << (res.failure ? res.failure->describe() : "");

@@ -8,7 +8,7 @@
 
 #include "knotstream/formats/load.hpp"
 #include "knotstream/packets/link_budget.hpp"
-#include "knotstream/packets/stream_decoder.hpp"
+#include "knotstream/packets/frame_decoder.hpp"
 #include "knotstream/sim/device_model.hpp"
 #include "knotstream/test/corpus.hpp"
 
@@ -48,7 +48,7 @@ collector command(ks::device_model& dev, kp::msg_id id, std::uint8_t seq, std::u
   }
   dev.receive(cmd, 0, out);
   collector c;
-  kp::stream_decoder d;
+  kp::frame_decoder d;
   d.feed(out, c);
   return c;
 }
@@ -150,7 +150,7 @@ TEST(DeviceModel, DecoderYieldsExactlyTheRecordingInEveryChunking) {
     EXPECT_FALSE(dev.streaming());  // stopped at the end of the recording
     std::mt19937 rng(3);
     for (int mode = 0; mode < 3; ++mode) {
-      kp::stream_decoder d;
+      kp::frame_decoder d;
       collector c;
       for (std::size_t pos = 0; pos < bytes.size();) {
         std::size_t n = mode == 0 ? 1 : mode == 1 ? 1 + rng() % 700 : 1 + rng() % 7;
@@ -192,7 +192,7 @@ TEST(DeviceModel, EveryInjectedFaultIsCountedAndNoBadFrameGetsThrough) {
   ASSERT_GT(cnt.occlusion_bursts, 5u);
   ASSERT_GT(cnt.low_quality, 20u);
 
-  kp::stream_decoder d;
+  kp::frame_decoder d;
   collector c;
   std::mt19937 rng(5);
   for (std::size_t pos = 0; pos < bytes.size();) {

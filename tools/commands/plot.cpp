@@ -11,7 +11,7 @@
 
 #include "command.hpp"
 #include "knotstream/codec/compress.hpp"
-#include "knotstream/codec/stream_decoder.hpp"
+#include "knotstream/codec/knot_decoder.hpp"
 #include "knotstream/formats/load.hpp"
 
 namespace knotstream::tools {
@@ -50,7 +50,7 @@ void run_plot(const plot_args& a) {
   else if (a.mode != "stream") throw tools::command_error("--mode must be stream, offline or sync", 2);
   auto s = codec::compress_trajectory(*t, o);
   if (!s) throw tools::command_error(s.err().describe());
-  auto dec = codec::stream_decoder::create(s->descriptor);
+  auto dec = codec::knot_decoder::create(s->descriptor);
   if (!dec) throw tools::command_error(dec.err().describe());
   for (const auto& r : s->records)
     if (r.type == codec::stream_record::kind::batch) {

@@ -4,7 +4,7 @@
 
 #include "knotstream/codec/compress.hpp"
 #include "knotstream/codec/natural_spline.hpp"
-#include "knotstream/codec/stream_decoder.hpp"
+#include "knotstream/codec/knot_decoder.hpp"
 #include "natural_encoder.hpp"
 
 namespace knotstream::codec {
@@ -49,7 +49,7 @@ std::size_t encoded_bytes(const encoded_stream& s) {
 
 result<trajectory> decompress_stream(const encoded_stream& s, std::size_t frames,
                                      const std::vector<std::string>& labels) {
-  auto dec = stream_decoder::create(s.descriptor);
+  auto dec = knot_decoder::create(s.descriptor);
   if (!dec) return dec.err();
   for (const auto& r : s.records) {
     if (r.type == stream_record::kind::sync) continue;  // a continuous decoder needs no sync points

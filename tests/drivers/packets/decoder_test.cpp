@@ -4,7 +4,7 @@
 #include <random>
 
 #include "knotstream/packets/messages.hpp"
-#include "knotstream/packets/stream_decoder.hpp"
+#include "knotstream/packets/frame_decoder.hpp"
 
 namespace kp = knotstream::packets;
 using knotstream::frame;
@@ -61,7 +61,7 @@ TEST(PacketDecoder, EveryChunkingYieldsTheSameFrames) {
   std::mt19937 rng(11);
   for (int mode = 0; mode < 4; ++mode) {
     SCOPED_TRACE(mode);
-    kp::stream_decoder d;
+    kp::frame_decoder d;
     collector out;
     std::size_t pos = 0;
     while (pos < bytes.size()) {
@@ -89,7 +89,7 @@ TEST(PacketDecoder, EveryChunkingYieldsTheSameFrames) {
 TEST(PacketDecoder, SplitAtEveryPoint) {
   const auto bytes = stream_of({make_frame(5, 3), make_frame(6, 3)}, kp::encoding::int24_centi_mm);
   for (std::size_t cut = 0; cut <= bytes.size(); ++cut) {
-    kp::stream_decoder d;
+    kp::frame_decoder d;
     collector out;
     d.feed(std::span(bytes).first(cut), out);
     d.feed(std::span(bytes).subspan(cut), out);
@@ -108,7 +108,7 @@ TEST(PacketDecoder, ResynchronisesAfterGarbageAndCountsIt) {
   bytes.insert(bytes.end(), {0x5A, 0x5A});
   bytes.insert(bytes.end(), good.begin(), good.end());  // a duplicate: same counter
   for (std::size_t chunk : {std::size_t{1}, std::size_t{3}, bytes.size()}) {
-    kp::stream_decoder d;
+    kp::frame_decoder d;
     collector out;
     for (std::size_t pos = 0; pos < bytes.size(); pos += chunk)
       d.feed(std::span(bytes).subspan(pos, std::min(chunk, bytes.size() - pos)), out);
@@ -129,7 +129,7 @@ TEST(PacketDecoder, RejectsBadCrcAndReportsTheGap) {
   bytes[3 * size + 20] ^= 0x10;            // payload bit of frame 103
   bytes[6 * size + size - 1] ^= 0x01;      // CRC bit of frame 106
   bytes[8 * size + 4] ^= 0x02;             // length bit of frame 108: the header check catches it
-  kp::stream_decoder d;
+  kp::frame_decoder d;
   collector out;
   d.feed(bytes, out);
   ASSERT_EQ(out.frames.size(), 7u);
@@ -151,7 +151,7 @@ TEST(PacketDecoder, UnwrapsTheCounterAcrossTheWrap) {
   std::vector<frame> frames;
   for (std::uint64_t c = 0xFFFF'FFFDu; c < 0x1'0000'0003u; ++c)
     if (c != 0x1'0000'0000u) frames.push_back(make_frame(c, 2));  // lose the frame at the wrap
-  kp::stream_decoder d;
+  kp::frame_decoder d;
   collector out;
   d.feed(stream_of(frames, kp::encoding::float32_mm), out);
   ASSERT_EQ(out.frames.size(), 5u);
@@ -162,7 +162,7 @@ TEST(PacketDecoder, UnwrapsTheCounterAcrossTheWrap) {
 }
 
 TEST(PacketDecoder, CounterResetKeepsTheUnwrappedCounterMonotonic) {
-  kp::stream_decoder d;
+  kp::frame_decoder d;
   collector out;
   d.feed(stream_of({make_frame(5000, 1), make_frame(5001, 1), make_frame(3, 1), make_frame(4, 1)},
                    kp::encoding::int32_centi_mm),
@@ -177,7 +177,7 @@ TEST(PacketDecoder, CounterResetKeepsTheUnwrappedCounterMonotonic) {
 TEST(PacketDecoder, ReconnectDiscardsThePartialPacketAndTheGapBecomesADroppedRange) {
   const auto before = stream_of({make_frame(10, 3), make_frame(11, 3)}, kp::encoding::int32_centi_mm);
   const auto after = stream_of({make_frame(40, 3)}, kp::encoding::int32_centi_mm);
-  kp::stream_decoder d;
+  kp::frame_decoder d;
   collector out;
   d.feed(std::span(before).first(before.size() - 5), out);  // unplugged mid-frame
   d.reconnected();
@@ -195,7 +195,7 @@ TEST(PacketDecoder, RepliesAndUnknownIdsInsideTheFrameStream) {
   kp::append_ack(bytes, 9, kp::msg_id::start);
   kp::append_packet(bytes, static_cast<kp::msg_id>(0x77), 0, {});
   kp::append_frame(bytes, make_frame(2, 2), kp::encoding::int32_centi_mm);
-  kp::stream_decoder d;
+  kp::frame_decoder d;
   collector out;
   d.feed(bytes, out);
   EXPECT_EQ(out.frames.size(), 2u);
@@ -236,7 +236,7 @@ TEST(PacketDecoder, RandomFaultsAreAllCountedAndNoBadFrameGetsThrough) {
     }
     bytes.insert(bytes.end(), packet.begin(), packet.end());
   }
-  kp::stream_decoder d;
+  kp::frame_decoder d;
   collector out;
   for (std::size_t pos = 0; pos < bytes.size();) {
     const std::size_t n = std::min<std::size_t>(1 + rng() % 97, bytes.size() - pos);

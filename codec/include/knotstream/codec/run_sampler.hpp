@@ -1,7 +1,7 @@
 #pragma once
 /// \file
 /// run_sampler: one channel's samples over consecutive frames, walking its decoded runs and their
-/// segments once. Gives, bit for bit, what stream_decoder::sample gives frame by frame (the same
+/// segments once. Gives, bit for bit, what knot_decoder::sample gives frame by frame (the same
 /// evaluation), without its two binary searches per sample: a live client reconstructing every
 /// channel of every frame (session::sample_decoder) spends most of its time there otherwise.
 
@@ -11,7 +11,7 @@
 #include <span>
 
 #include "knotstream/codec/hermite.hpp"
-#include "knotstream/codec/stream_decoder.hpp"
+#include "knotstream/codec/knot_decoder.hpp"
 
 namespace knotstream::codec {
 

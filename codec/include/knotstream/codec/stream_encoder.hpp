@@ -3,7 +3,7 @@
 /// stream_encoder: the live, error-bounded, latency-bounded asynchronous resampler the daemon runs.
 ///
 /// Frames go in one at a time; encoded batches come out (opaque bytes for the wire, plus side
-/// information for the daemon). Every valid sample is reconstructed by stream_decoder within the
+/// information for the daemon). Every valid sample is reconstructed by knot_decoder within the
 /// descriptor's error bound (Euclidean, mm): the encoder checks each sample through the decoder's
 /// own arithmetic (hermite_eval, quantisation included) before it commits a knot. Every sample is
 /// covered by emitted knots at most max_latency_frames frames after it was pushed.
@@ -46,7 +46,7 @@ struct gap_event {
 
 /// One encoded batch: the payload for the wire plus what the daemon may want to know about it.
 struct batch {
-  std::vector<std::uint8_t> payload;  ///< opaque bytes for stream_decoder::decode_batch
+  std::vector<std::uint8_t> payload;  ///< opaque bytes for knot_decoder::decode_batch
   std::int64_t first_frame = 0;       ///< first frame index this batch completes
   std::int64_t last_frame = 0;        ///< last frame index pushed when it was emitted
   bool resets_models = false;         ///< first batch after a sync point (entropy models reset)

@@ -92,7 +92,7 @@ class device_source final : public frame_source {
   bool arrived_ = false;  // guarded by wait_mutex_: an arrival notice not yet acted on
 
   // Owned by the thread.
-  packets::stream_decoder decoder_;
+  packets::frame_decoder decoder_;
   std::vector<reply> replies_;
   std::vector<std::uint8_t> buf_;
   std::uint8_t seq_ = 0;

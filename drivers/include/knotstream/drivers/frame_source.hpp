@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "knotstream/core/frame.hpp"
-#include "knotstream/packets/stream_decoder.hpp"
+#include "knotstream/packets/frame_decoder.hpp"
 
 namespace knotstream::drivers {
 

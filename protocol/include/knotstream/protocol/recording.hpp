@@ -12,7 +12,7 @@
 #include "knotstream/core/result.hpp"
 #include "knotstream/protocol/compact.hpp"
 #include "knotstream/protocol/records.hpp"
-#include "knotstream/protocol/stream_decoder.hpp"
+#include "knotstream/protocol/record_decoder.hpp"
 
 namespace knotstream::protocol {
 
@@ -159,7 +159,7 @@ class recording_reader {
   bool header_done_ = false;
   std::uint16_t version_ = 0;
   std::uint32_t max_body_length_;
-  stream_decoder decoder_;  ///< version 1
+  record_decoder decoder_;  ///< version 1
   std::uint64_t total_ = 0;
   std::optional<error> failure_;
   std::vector<index_entry> sync_points_;

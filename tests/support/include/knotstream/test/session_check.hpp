@@ -8,7 +8,7 @@
 #include <optional>
 #include <vector>
 
-#include "knotstream/codec/stream_decoder.hpp"
+#include "knotstream/codec/knot_decoder.hpp"
 #include "knotstream/core/trajectory.hpp"
 #include "knotstream/protocol/records.hpp"
 #include "knotstream/protocol/session_validator.hpp"
@@ -16,7 +16,7 @@
 namespace knotstream::test {
 
 struct decoded_session {
-  std::optional<codec::stream_decoder> decoder;
+  std::optional<codec::knot_decoder> decoder;
   std::uint64_t first_frame = 0;
   std::size_t knots_records = 0;
   std::size_t gaps = 0;
@@ -51,7 +51,7 @@ inline decoded_session decode_session(const std::vector<protocol::record>& recor
     }
     if (const auto* desc = std::get_if<protocol::descriptor>(&r.body)) {
       if (!d.decoder) {
-        auto dec = codec::stream_decoder::create(desc->codec_descriptor);
+        auto dec = codec::knot_decoder::create(desc->codec_descriptor);
         if (!dec) {
           d.error = "descriptor: " + dec.err().message;
           return d;

@@ -17,7 +17,7 @@
 #include "knotstream/daemon/auth.hpp"
 #include "knotstream/protocol/encoder.hpp"
 #include "knotstream/protocol/compact.hpp"
-#include "knotstream/protocol/stream_decoder.hpp"
+#include "knotstream/protocol/record_decoder.hpp"
 
 namespace knotstream::test {
 
@@ -159,7 +159,7 @@ class test_client {
  private:
   boost::asio::io_context io_;
   boost::asio::ip::tcp::socket sock_;
-  protocol::stream_decoder decoder_{protocol::decoder_options{
+  protocol::record_decoder decoder_{protocol::decoder_options{
       .expect_preamble = true, .max_body_length = protocol::k_max_body_length, .validate_session = false,
       .follow_welcome = true}};
   std::uint16_t version_ = 1;

@@ -1,6 +1,6 @@
 #pragma once
 /// \file
-/// stream_decoder: incremental decoding of a byte stream into records (spec §3, §4, §6).
+/// record_decoder: incremental decoding of a byte stream into records (spec §3, §4, §6).
 
 #include <cstddef>
 #include <cstdint>
@@ -15,7 +15,7 @@
 
 namespace knotstream::protocol {
 
-/// What a stream_decoder expects and enforces.
+/// What a record_decoder expects and enforces.
 struct decoder_options {
   /// Expect the 8-byte stream preamble first (false for the records of a recording file).
   bool expect_preamble = true;
@@ -50,9 +50,9 @@ struct feed_result {
 /// buffered() count. Buffers at most one partial record (bounded by max_body_length + 12). After
 /// an error it decodes nothing more: later bytes only count towards buffered() (the undecodable
 /// tail). Not synchronised; never throws except std::bad_alloc.
-class stream_decoder {
+class record_decoder {
  public:
-  explicit stream_decoder(decoder_options options = {});
+  explicit record_decoder(decoder_options options = {});
 
   /// Consume `bytes`, appending complete records to `out` and, when `offsets` is given, the
   /// stream offset of each record's first byte to `*offsets`.

@@ -1,6 +1,6 @@
 #pragma once
 /// \file
-/// stream_decoder: bytes → frames, dropped-frame ranges and replies, with the frame counter
+/// frame_decoder: bytes → frames, dropped-frame ranges and replies, with the frame counter
 /// unwrapped to 64 bits (docs/device.md §2 "Counter rules"). Pure; not thread-safe (one owner).
 
 #include <cstdint>
@@ -43,7 +43,7 @@ class stream_handler {
   virtual void on_reply(const packet& p) = 0;
 };
 
-class stream_decoder {
+class frame_decoder {
  public:
   /// Decode `bytes` (any chunking) and hand everything complete to `handler`. `host_time_ns` is
   /// stamped on every frame completed by these bytes (the caller's receive time).

@@ -1,6 +1,6 @@
 #pragma once
 /// \file
-/// stream_decoder: pure reconstruction of a knotstream codec stream (descriptor, batches, sync
+/// knot_decoder: pure reconstruction of a knotstream codec stream (descriptor, batches, sync
 /// points). Reconstructs any frame of any channel and evaluates the continuous curve at any time.
 /// It also decodes the offline file formats (spline kinds natural_cubic_offline and
 /// natural_cubic_sync): the same calls, with payloads that each carry whole channels.
@@ -35,17 +35,17 @@ vec3 evaluate_run(const decoded_run& r, double t);
 
 /// The decoder. Not thread-safe; never throws except std::bad_alloc. Malformed input gives an
 /// error and leaves the decoder in an unspecified (but memory-safe) state: apply a sync point.
-class stream_decoder {
+class knot_decoder {
  public:
   /// Build from serialised descriptor bytes.
-  static result<stream_decoder> create(std::span<const std::uint8_t> descriptor_bytes);
+  static result<knot_decoder> create(std::span<const std::uint8_t> descriptor_bytes);
   /// Build from a descriptor.
-  static result<stream_decoder> create(const codec_descriptor& descriptor);
+  static result<knot_decoder> create(const codec_descriptor& descriptor);
 
-  stream_decoder(stream_decoder&&) noexcept;
-  stream_decoder& operator=(stream_decoder&&) noexcept;
-  stream_decoder(const stream_decoder&);
-  ~stream_decoder();
+  knot_decoder(knot_decoder&&) noexcept;
+  knot_decoder& operator=(knot_decoder&&) noexcept;
+  knot_decoder(const knot_decoder&);
+  ~knot_decoder();
 
   [[nodiscard]] const codec_descriptor& descriptor() const;
 
@@ -74,7 +74,7 @@ class stream_decoder {
 
  private:
   struct impl;
-  explicit stream_decoder(std::unique_ptr<impl> p);
+  explicit knot_decoder(std::unique_ptr<impl> p);
   std::unique_ptr<impl> impl_;
 };
 

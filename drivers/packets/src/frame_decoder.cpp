@@ -1,10 +1,10 @@
-#include "knotstream/packets/stream_decoder.hpp"
+#include "knotstream/packets/frame_decoder.hpp"
 
 #include "knotstream/packets/messages.hpp"
 
 namespace knotstream::packets {
 
-void stream_decoder::feed(std::span<const std::uint8_t> bytes, stream_handler& handler,
+void frame_decoder::feed(std::span<const std::uint8_t> bytes, stream_handler& handler,
                           std::int64_t host_time_ns) {
   packets_.feed(bytes);
   while (auto p = packets_.next()) {
@@ -50,7 +50,7 @@ void stream_decoder::feed(std::span<const std::uint8_t> bytes, stream_handler& h
   }
 }
 
-stream_stats stream_decoder::stats() const {
+stream_stats frame_decoder::stats() const {
   stream_stats s = stats_;
   s.packets = packets_.stats();
   return s;

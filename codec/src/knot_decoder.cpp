@@ -3,13 +3,13 @@
 #include <algorithm>
 #include <cmath>
 
-#include "knotstream/codec/stream_decoder.hpp"
+#include "knotstream/codec/knot_decoder.hpp"
 #include "natural_format.hpp"
 #include "stream_format.hpp"
 
 namespace knotstream::codec {
 
-struct stream_decoder::impl {
+struct knot_decoder::impl {
   codec_descriptor d;
   double qp = 0, qv = 0;
   detail::round_divider divisor{1};
@@ -31,19 +31,19 @@ struct stream_decoder::impl {
   }
 };
 
-stream_decoder::stream_decoder(std::unique_ptr<impl> p) : impl_(std::move(p)) {}
-stream_decoder::stream_decoder(stream_decoder&&) noexcept = default;
-stream_decoder& stream_decoder::operator=(stream_decoder&&) noexcept = default;
-stream_decoder::stream_decoder(const stream_decoder& o) : impl_(std::make_unique<impl>(*o.impl_)) {}
-stream_decoder::~stream_decoder() = default;
+knot_decoder::knot_decoder(std::unique_ptr<impl> p) : impl_(std::move(p)) {}
+knot_decoder::knot_decoder(knot_decoder&&) noexcept = default;
+knot_decoder& knot_decoder::operator=(knot_decoder&&) noexcept = default;
+knot_decoder::knot_decoder(const knot_decoder& o) : impl_(std::make_unique<impl>(*o.impl_)) {}
+knot_decoder::~knot_decoder() = default;
 
-result<stream_decoder> stream_decoder::create(std::span<const std::uint8_t> bytes) {
+result<knot_decoder> knot_decoder::create(std::span<const std::uint8_t> bytes) {
   auto d = parse_descriptor(bytes);
   if (!d) return d.err();
   return create(*d);
 }
 
-result<stream_decoder> stream_decoder::create(const codec_descriptor& d) {
+result<knot_decoder> knot_decoder::create(const codec_descriptor& d) {
   if (auto v = validate(d); !v) return v.err();
   auto p = std::make_unique<impl>();
   p->d = d;
@@ -53,12 +53,12 @@ result<stream_decoder> stream_decoder::create(const codec_descriptor& d) {
   p->grammar = detail::grammar_options::of(d.version);
   p->st.resize(d.channel_count);
   p->runs.resize(d.channel_count);
-  return stream_decoder(std::move(p));
+  return knot_decoder(std::move(p));
 }
 
-const codec_descriptor& stream_decoder::descriptor() const { return impl_->d; }
+const codec_descriptor& knot_decoder::descriptor() const { return impl_->d; }
 
-result<void> stream_decoder::apply_sync(std::span<const std::uint8_t> in) {
+result<void> knot_decoder::apply_sync(std::span<const std::uint8_t> in) {
   impl& m = *impl_;
   if (is_natural(m.d.kind)) return make_error("sync point: offline kinds have none", 0);
   std::size_t pos = 0;
@@ -120,7 +120,7 @@ result<void> stream_decoder::apply_sync(std::span<const std::uint8_t> in) {
   return {};
 }
 
-result<std::uint32_t> stream_decoder::impl::decode_natural(std::span<const std::uint8_t> in) {
+result<std::uint32_t> knot_decoder::impl::decode_natural(std::span<const std::uint8_t> in) {
   std::size_t pos = 0;
   std::uint64_t frames = 0, first = 0, count = 0;
   if (!detail::get_varint(in, pos, frames) || frames < 1 || frames > detail::k_natural_max_frames)
@@ -159,7 +159,7 @@ result<std::uint32_t> stream_decoder::impl::decode_natural(std::span<const std::
   return knots;
 }
 
-result<std::uint32_t> stream_decoder::decode_batch(std::span<const std::uint8_t> in) {
+result<std::uint32_t> knot_decoder::decode_batch(std::span<const std::uint8_t> in) {
   impl& m = *impl_;
   if (is_natural(m.d.kind)) {
     if (m.natural_channels == m.st.size()) return make_error("offline payload after the last channel", 0);
@@ -235,35 +235,35 @@ vec3 evaluate_run(const decoded_run& r, double t) {
   return hermite_eval(a, b, t - double(a.frame));
 }
 
-std::optional<vec3> stream_decoder::sample(std::size_t channel, std::int64_t frame) const {
+std::optional<vec3> knot_decoder::sample(std::size_t channel, std::int64_t frame) const {
   if (channel >= impl_->runs.size()) return std::nullopt;
   const decoded_run* r = find_run(impl_->runs[channel], double(frame));
   if (!r) return std::nullopt;
   return evaluate_run(*r, double(frame));
 }
 
-std::optional<vec3> stream_decoder::evaluate(std::size_t channel, double t) const {
+std::optional<vec3> knot_decoder::evaluate(std::size_t channel, double t) const {
   if (channel >= impl_->runs.size() || !std::isfinite(t)) return std::nullopt;
   const decoded_run* r = find_run(impl_->runs[channel], t);
   if (!r) return std::nullopt;
   return evaluate_run(*r, t);
 }
 
-std::int64_t stream_decoder::decoded_through() const { return impl_->through; }
+std::int64_t knot_decoder::decoded_through() const { return impl_->through; }
 
-std::int64_t stream_decoder::covered_through(std::size_t channel) const {
+std::int64_t knot_decoder::covered_through(std::size_t channel) const {
   const impl& m = *impl_;
   if (channel >= m.st.size()) return -1;
   if (m.st[channel].in_run) return m.st[channel].last_frame;
   return m.through;
 }
 
-std::span<const decoded_run> stream_decoder::runs(std::size_t channel) const {
+std::span<const decoded_run> knot_decoder::runs(std::size_t channel) const {
   if (channel >= impl_->runs.size()) return {};
   return impl_->runs[channel];
 }
 
-void stream_decoder::discard_before(std::int64_t frame) {
+void knot_decoder::discard_before(std::int64_t frame) {
   for (auto& rs : impl_->runs) {
     std::size_t n = 0;
     while (n < rs.size() && rs[n].closed && rs[n].knots.back().frame < frame) ++n;

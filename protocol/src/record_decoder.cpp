@@ -1,4 +1,4 @@
-#include "knotstream/protocol/stream_decoder.hpp"
+#include "knotstream/protocol/record_decoder.hpp"
 
 #include <algorithm>
 
@@ -18,18 +18,18 @@ result<void> check_preamble(std::span<const std::uint8_t> b) {
   return {};
 }
 
-stream_decoder::stream_decoder(decoder_options options) : options_(options) {
+record_decoder::record_decoder(decoder_options options) : options_(options) {
   options_.max_body_length = std::min(options_.max_body_length, k_max_body_length);
   preamble_done_ = !options_.expect_preamble;
 }
 
-void stream_decoder::fail(std::string message, std::uint64_t offset) {
+void record_decoder::fail(std::string message, std::uint64_t offset) {
   failure_ = make_error(std::move(message), offset);
 }
 
 // Size of the next unit once it is known (8 for the preamble; 12 + length for a record whose
 // header is complete), nullopt while the header is incomplete or after an oversize length.
-std::optional<std::size_t> stream_decoder::unit_size(std::span<const std::uint8_t> data) {
+std::optional<std::size_t> record_decoder::unit_size(std::span<const std::uint8_t> data) {
   if (!preamble_done_) return k_preamble_size;
   std::uint64_t length = 0;
   std::size_t header = k_header_size;
@@ -66,17 +66,17 @@ std::optional<std::size_t> stream_decoder::unit_size(std::span<const std::uint8_
   return header + static_cast<std::size_t>(length) + k_crc_size;
 }
 
-void stream_decoder::set_validator(const session_validator& v) {
+void record_decoder::set_validator(const session_validator& v) {
   validator_ = v;
   compact_ = compact_state_of(v);
 }
 
-void stream_decoder::set_record_version(std::uint16_t v) {
+void record_decoder::set_record_version(std::uint16_t v) {
   version_ = v;
   compact_ = compact_state_of(validator_);
 }
 
-std::size_t stream_decoder::decode_units(std::span<const std::uint8_t> data, std::vector<record>& out,
+std::size_t record_decoder::decode_units(std::span<const std::uint8_t> data, std::vector<record>& out,
                                          std::size_t& produced) {
   std::size_t pos = 0;
   while (!failed()) {
@@ -133,7 +133,7 @@ std::size_t stream_decoder::decode_units(std::span<const std::uint8_t> data, std
 }
 
 // One version 2 record (§9.7): type_flags, varint length, compact body, CRC-32C of the rest.
-void stream_decoder::decode_compact(std::span<const std::uint8_t> unit, std::vector<record>& out,
+void record_decoder::decode_compact(std::span<const std::uint8_t> unit, std::vector<record>& out,
                                     std::size_t& produced) {
   const std::size_t size = unit.size();
   const auto stored = static_cast<std::uint32_t>(load_le(unit.data() + size - k_crc_size, 4));
@@ -184,7 +184,7 @@ void stream_decoder::decode_compact(std::span<const std::uint8_t> unit, std::vec
   }
 }
 
-feed_result stream_decoder::feed(std::span<const std::uint8_t> bytes, std::vector<record>& out,
+feed_result record_decoder::feed(std::span<const std::uint8_t> bytes, std::vector<record>& out,
                                  std::vector<std::uint64_t>* offsets) {
   feed_result res;
   offsets_ = offsets;
