@@ -107,7 +107,7 @@ void session_state::end_session(protocol::end_reason reason) {
     publish();
     const auto& c = pipeline_->counters();
     log_->info("session ended: {} frames, {} dropped, {} knots in {} KNOTS records, {} payload bytes, "
-               "{} record bytes, ratio {:.2f}",
+               "{} record bytes (version 1), payload ratio {:.2f} (raw float32 over knot payload)",
                c.frames_in, c.frames_dropped, c.knots, c.knot_records, c.payload_bytes, c.record_bytes,
                c.compression_ratio());
   }

@@ -488,12 +488,15 @@ result<void> encode_compact_record(const message& m, std::vector<std::uint8_t>& 
   return {};
 }
 
-result<void> encode_compact_body(const message& m, const compact_state& state, const compact_options& options,
-                                 std::vector<std::uint8_t>& out) {
+namespace {
+
+// Validate, then write a body with `write`; on any error `out` is left as it was.
+template <class Write>
+result<void> encode_checked(const message& m, std::vector<std::uint8_t>& out, Write write) {
   if (auto v = detail::validate_fields(m); !v) return v;
   const std::size_t start = out.size();
   byte_writer w(out);
-  if (auto ok = write_compact(w, m, state, options); !ok) {
+  if (auto ok = write(w); !ok) {
     out.resize(start);
     return ok;
   }
@@ -504,20 +507,16 @@ result<void> encode_compact_body(const message& m, const compact_state& state, c
   return {};
 }
 
+}  // namespace
+
+result<void> encode_compact_body(const message& m, const compact_state& state, const compact_options& options,
+                                 std::vector<std::uint8_t>& out) {
+  return encode_checked(m, out, [&](byte_writer& w) { return write_compact(w, m, state, options); });
+}
+
 result<void> encode_compact_knots(const knots& k, std::span<const gap> gaps, const compact_state& state,
                                   const compact_options& options, std::vector<std::uint8_t>& out) {
-  if (auto v = detail::validate_fields(message(k)); !v) return v;
-  const std::size_t start = out.size();
-  byte_writer w(out);
-  if (auto ok = write_knots(w, k, gaps, state, options); !ok) {
-    out.resize(start);
-    return ok;
-  }
-  if (out.size() - start > k_max_body_length) {
-    out.resize(start);
-    return make_error("record body longer than the 16 MiB limit");
-  }
-  return {};
+  return encode_checked(message(k), out, [&](byte_writer& w) { return write_knots(w, k, gaps, state, options); });
 }
 
 result<message> parse_compact_body(std::uint16_t type, std::span<const std::uint8_t> body, const compact_state& st,

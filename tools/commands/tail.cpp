@@ -79,7 +79,7 @@ void run_tail(const tail_args& a) {
     session.request_stats();
     const double kps = knot_rate.per_second(decoder.stats().knots, clock_type::now());
     std::string out = a.plain ? "" : "\033[H\033[2J";
-    out += fmt::format("{}  frame {}  {:.0f} Hz  {:.0f} knots/s  ratio {:.1f}  latency {:.0f} ms  skips {}\n",
+    out += fmt::format("{}  frame {}  {:.0f} Hz  {:.0f} knots/s  payload ratio {:.1f}  latency {:.0f} ms  skips {}\n",
                        a.server.endpoint, newest_frame ? std::to_string(*newest_frame) : std::string("-"), rate_hz, kps,
                        server.get("compression_ratio"), server.get("client.latency_ms"), skips);
     out += "  " + state + "\n";
