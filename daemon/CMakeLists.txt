@@ -43,6 +43,12 @@ target_link_libraries(knotstream_daemon_shell
   PUBLIC knotstream::daemon knotstream::drivers Boost::headers spdlog::spdlog Threads::Threads
   PRIVATE OpenSSL::Crypto)
 knotstream_target_defaults(knotstream_daemon_shell)
+# GCC 12 (Debian 12) at -O1 (the asan preset) inlines Boost.Asio's awaitable frame allocator
+# (aligned_alloc in operator new, free via operator delete) and reports the matched pair as
+# mismatched: a known false positive (GCC PR 109224), not a bug in our code.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 14)
+  target_compile_options(knotstream_daemon_shell PRIVATE -Wno-mismatched-new-delete)
+endif()
 
 add_executable(knotstreamd src/main.cpp)
 target_link_libraries(knotstreamd PRIVATE knotstream::daemon_shell CLI11::CLI11)
