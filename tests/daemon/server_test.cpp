@@ -211,6 +211,53 @@ TEST(Server, LateRecorderGetsTheWholeSessionFromRetention) {
   test::expect_matches(s, d.source_trajectory, d.cfg.codec.error_bound_mm);
 }
 
+// A version 2 viewer that joins late gets the DESCRIPTOR, a late-join SKIP and then a SYNC with
+// its state (not bare: it is not in step), from which it decodes exactly what a version 1 viewer
+// joining at the same point decodes, every sample within the bound. (Frames just after a SYNC
+// that a channel's last knot before it spans are not decodable from the state, in either
+// version: docs/protocol.md §4.14.)
+TEST(Server, ALateVersion2ViewerStartsFromASyncWithItsState) {
+  daemon_fixture d(test_config());
+  ASSERT_TRUE(d.session_ended()) << d.logs();
+  std::vector<protocol::record> got[2];
+  for (const std::uint16_t version : {1, 2}) {
+    test::test_client v(d.port);
+    v.offer_version = version;
+    ASSERT_EQ(v.handshake(protocol::role::viewer).version, version);
+    v.send(protocol::subscribe{protocol::delivery::live, {}});
+    got[version - 1] = v.read_session();
+  }
+  const auto& r = got[1];
+  ASSERT_GE(r.size(), 3u);
+  EXPECT_TRUE(std::holds_alternative<protocol::descriptor>(r[0].body));
+  const auto* k = std::get_if<protocol::skip>(&r[1].body);
+  ASSERT_NE(k, nullptr);
+  EXPECT_EQ(k->reason, protocol::skip_reason::late_join);
+  const auto* y = std::get_if<protocol::sync>(&r[2].body);
+  ASSERT_NE(y, nullptr);
+  EXPECT_FALSE(y->state.empty()) << "the first SYNC after a SKIP must carry its state";
+  ASSERT_EQ(got[0].size(), r.size());
+  const auto s1 = test::decode_session(got[0]);
+  const auto s2 = test::decode_session(r);
+  ASSERT_TRUE(s1.ended && s2.ended) << s1.error << s2.error;
+  const auto& t = d.source_trajectory;
+  const auto first = std::get<protocol::descriptor>(r[0].body).first_frame;
+  std::size_t compared = 0;
+  for (std::size_t f = static_cast<std::size_t>(y->frame - first); f < t.frames; ++f) {
+    for (std::size_t m = 0; m < t.marker_count(); ++m) {
+      const auto a = s1.decoder->sample(m, static_cast<std::int64_t>(f));
+      const auto b = s2.decoder->sample(m, static_cast<std::int64_t>(f));
+      ASSERT_EQ(a.has_value(), b.has_value()) << f << " " << m;
+      if (!b) continue;
+      ASSERT_TRUE(a->x == b->x && a->y == b->y && a->z == b->z) << f << " " << m;
+      ASSERT_TRUE(t.is_valid(f, m)) << f << " " << m;
+      EXPECT_LE(distance(*b, t.at(f, m)), d.cfg.codec.error_bound_mm * (1 + 1e-9));
+      ++compared;
+    }
+  }
+  EXPECT_GT(compared, 0u);  // a live join of an ended session starts at its last SYNC
+}
+
 TEST(Server, ResumeAfterTheEndIsToldTheSessionIsOver) {
   daemon_fixture d(test_config());
   ASSERT_TRUE(d.session_ended()) << d.logs();
