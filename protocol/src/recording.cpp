@@ -345,6 +345,7 @@ std::size_t recording_reader::decode_block(std::span<const std::uint8_t> data, s
   std::vector<index_entry> syncs;
   std::vector<gap> gaps;
   const std::size_t first_out = out.size();
+  const std::size_t first_size = sizes_ ? sizes_->size() : 0;
   while (!r.at_end()) {
     const std::uint64_t at = complete_v2_ + prefix + r.pos();
     const std::uint8_t tf = r.u8();
@@ -391,8 +392,14 @@ std::size_t recording_reader::decode_block(std::span<const std::uint8_t> data, s
     }
     if (failure_) break;
   }
+  if (failure_) {
+    // A block whose records are invalid is not returned in part (§9.5): the records read stop
+    // at the blocks before it, as complete_offset(), state() and position() do.
+    out.erase(out.begin() + std::ptrdiff_t(first_out), out.end());
+    if (sizes_) sizes_->resize(first_size);
+    return 0;
+  }
   res.records += out.size() - first_out;
-  if (failure_) return 0;
   sync_points_.insert(sync_points_.end(), syncs.begin(), syncs.end());
   v2_ = std::move(next);
   complete_v2_ += size;

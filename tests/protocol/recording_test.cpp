@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include "knotstream/protocol/encoder.hpp"
+#include "knotstream/protocol/compact.hpp"
 #include "knotstream/protocol/crc32c.hpp"
 #include "knotstream/protocol/recording.hpp"
 #include "session_builder.hpp"
@@ -311,6 +312,41 @@ TEST(RecordingV2, CorruptionStopsReadingAtTheBlockAndKeepsTheBlocksBefore) {
   std::vector<record> expected;
   (void)upto.feed(std::span(w.file).first(ends[2]), expected);
   EXPECT_EQ(got, expected);
+}
+
+// A block with a good CRC but an invalid record: none of its records are returned, like a block
+// with a bad CRC (§9.5), so the records agree with complete_offset() and state().
+TEST(RecordingV2, AnInvalidRecordDropsItsWholeBlock) {
+  const auto w = write_v2(test::make_session(9, 20, 2), {}, false);
+  const auto good = read_recording(w.file);
+  ASSERT_FALSE(good.failure);
+  // One more block: a valid record (a STATS, which needs no session state), then a PING, which a
+  // recording may not hold.
+  std::vector<std::uint8_t> stats_body;
+  ASSERT_TRUE(encode_compact_body(stats{{{"frames_in", 1}}}, {}, {}, stats_body).ok());
+  std::vector<std::uint8_t> block_records{static_cast<std::uint8_t>(record_type::stats),
+                                          static_cast<std::uint8_t>(stats_body.size())};
+  ASSERT_LT(stats_body.size(), 0x80u);
+  block_records.insert(block_records.end(), stats_body.begin(), stats_body.end());
+  block_records.push_back(static_cast<std::uint8_t>(record_type::ping));
+  block_records.push_back(0);
+  auto bad = w.file;
+  const std::size_t start = bad.size();
+  ASSERT_LT(block_records.size(), 0x80u);
+  bad.push_back(static_cast<std::uint8_t>(block_records.size()));
+  bad.insert(bad.end(), block_records.begin(), block_records.end());
+  const std::uint32_t crc = crc32c(std::span<const std::uint8_t>(bad.data() + start, bad.size() - start));
+  for (int i = 0; i < 4; ++i) bad.push_back(static_cast<std::uint8_t>(crc >> (8 * i)));
+
+  recording_reader reader;
+  std::vector<record> got;
+  std::vector<std::uint64_t> sizes;
+  (void)reader.feed(bad, got, &sizes);
+  ASSERT_TRUE(reader.failure());
+  EXPECT_EQ(reader.complete_offset(), w.file.size());
+  EXPECT_EQ(got, good.records);
+  EXPECT_EQ(sizes.size(), got.size());
+  EXPECT_EQ(read_recording(bad).records, good.records);
 }
 
 TEST(RecordingV2, ResumedFileReadsAsTheUninterruptedOne) {
