@@ -5,7 +5,7 @@
 #include "knotstream/drivers/replay_source.hpp"
 
 #include <gtest/gtest.h>
-#include <spdlog/sinks/ostream_sink.h>
+#include <spdlog/sinks/base_sink.h>
 #include <spdlog/spdlog.h>
 
 #include <boost/asio/io_context.hpp>
@@ -41,12 +41,33 @@ config test_config() {
   return c;
 }
 
+// The daemon's log, kept in memory: written by the daemon's threads, read by the test's under
+// the sink's own mutex (an ostream sink's stream would be read unlocked: a data race TSan sees).
+class text_sink final : public spdlog::sinks::base_sink<std::mutex> {
+ public:
+  std::string text() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return text_;
+  }
+
+ protected:
+  void sink_it_(const spdlog::details::log_msg& msg) override {
+    spdlog::memory_buf_t formatted;
+    formatter_->format(msg, formatted);
+    text_.append(formatted.data(), formatted.size());
+  }
+  void flush_() override {}
+
+ private:
+  std::string text_;
+};
+
 // The daemon in-process: server + replay source, the io_context on its own thread. The
 // destructor always stops the source, the loop and the thread.
 struct daemon_fixture {
   config cfg;
   boost::asio::io_context io;
-  std::ostringstream log_text;
+  std::shared_ptr<text_sink> log_text = std::make_shared<text_sink>();
   std::shared_ptr<spdlog::logger> log;
   std::unique_ptr<server> srv;
   std::unique_ptr<drivers::frame_source> source;
@@ -55,7 +76,7 @@ struct daemon_fixture {
   trajectory source_trajectory;
 
   explicit daemon_fixture(config c, std::vector<std::uint8_t> token = {}, bool start_source = true) : cfg(std::move(c)) {
-    log = std::make_shared<spdlog::logger>("test", std::make_shared<spdlog::sinks::ostream_sink_mt>(log_text));
+    log = std::make_shared<spdlog::logger>("test", log_text);
     log->set_level(spdlog::level::debug);
     srv = std::make_unique<server>(io, cfg, std::move(token), log);
     srv->start();
@@ -83,10 +104,7 @@ struct daemon_fixture {
     boost::asio::post(io, [&] { p.set_value(f()); });
     return p.get_future().get();
   }
-  std::string logs() {
-    log->flush();
-    return log_text.str();
-  }
+  std::string logs() { return log_text->text(); }
   /// Waits (bounded) until the replay has played through and the session's END is out.
   ::testing::AssertionResult session_ended() {
     return test::wait_until([&] { return on_loop([&] { return srv->totals().session_ended; }); }, 20s,
@@ -358,11 +376,13 @@ TEST(Server, AClientThatStopsReadingDelaysNobodyAndIsDisconnected) {
   reader.send(protocol::subscribe{protocol::delivery::record, {}});
   ASSERT_TRUE(stalled.round_trip() && reader.round_trip());  // both subscribed before the first frame
   d.start();
-  // The reader keeps receiving the session while the stalled client reads nothing.
+  // The reader keeps receiving the session while the stalled client reads nothing. (The bound
+  // is generous: under a sanitizer on a busy machine the daemon makes records several times more
+  // slowly; the loop ends as soon as both have happened.)
   const auto t0 = std::chrono::steady_clock::now();
   std::size_t got = 0;
   bool stalled_dropped = false;
-  while (std::chrono::steady_clock::now() - t0 < 10s) {
+  while (std::chrono::steady_clock::now() - t0 < 40s) {
     got += reader.read_session(200).size();
     stalled_dropped = d.on_loop([&] { return d.srv->totals().clients_dropped_slow; }) > 0;
     if (stalled_dropped && got > 5000) break;
