@@ -131,7 +131,8 @@ result<trajectory> decode_knotstream_recording(std::span<const std::uint8_t> fil
   if (!starts_with(file, k_ksr_magic)) return make_error("not a knotstream recording (no KNSTREC magic)", 0);
   if (file.size() < protocol::k_file_header_size)
     return make_error("knotstream recording cut short inside its 16-byte header", file.size());
-  if (auto h = protocol::check_file_header(file.first(protocol::k_file_header_size)); !h) return h.err();
+  const auto header = protocol::check_file_header(file.first(protocol::k_file_header_size));
+  if (!header) return header.err();
 
   const protocol::recording_contents contents = protocol::read_recording(file);
   const std::uint64_t complete = file.size() - contents.discarded_bytes;
@@ -142,11 +143,9 @@ result<trajectory> decode_knotstream_recording(std::span<const std::uint8_t> fil
                           std::to_string(complete) + "; " + std::to_string(contents.discarded_bytes) +
                           " bytes from there on are unreadable",
                       complete);
-  // (Version 1 only: there a record's length is at a fixed place. A version 2 block's CRC
-  // covers its length, so a damaged one is a corrupt block, reported above.)
-  const auto header = protocol::check_file_header(file.first(protocol::k_file_header_size));
-  const bool version1 = header.ok() && *header == 1;
-  if (contents.discarded_bytes > 0 && version1) {
+  // Version 1 only, where a record's length stands at a fixed place. (In version 2 a block whose
+  // length was damaged into running past the end cannot have its CRC checked: it reads as a cut.)
+  if (contents.discarded_bytes > 0 && *header == 1) {
     if (const auto next = complete_record_after(file, complete))
       return make_error("corrupt knotstream recording: the record at byte " + std::to_string(complete) + " claims " +
                             std::to_string(le32(file, static_cast<std::size_t>(complete) + 4)) +

@@ -156,10 +156,9 @@ TEST(Recording, WriterRefusesWhatAReaderWouldReject) {
 
 // ---- version 2 (spec §9.5): blocks of compact records ------------------------------------------
 
-// True when the block at `offset` starts with a SYNC that has a state (a seek point): its
-// records decode with no state but the file header (a full SYNC names its seq, epoch and frame).
-bool read_recording_from_block(const std::vector<std::uint8_t>& file, std::uint64_t offset) {
-  std::vector<std::uint8_t> head(file.begin(), file.begin() + std::ptrdiff_t(k_file_header_size));
+// True when the block at `offset` starts with a SYNC that has a state (a seek point: a SYNC with
+// a state names its seq, epoch and frame, so a reader can enter the file there).
+bool block_starts_with_a_sync_with_state(const std::vector<std::uint8_t>& file, std::uint64_t offset) {
   // The block's length prefix, then the first record's type byte.
   std::size_t at = offset;
   while (file[at] & 0x80) ++at;
@@ -223,7 +222,7 @@ TEST(RecordingV2, WriteThenReadGivesEveryRecord) {
   EXPECT_EQ(idx.entries, w.sync_points);
   ASSERT_FALSE(idx.entries.empty());
   for (const auto& e : idx.entries) {
-    const auto from_block = read_recording_from_block(w.file, e.offset);
+    const auto from_block = block_starts_with_a_sync_with_state(w.file, e.offset);
     EXPECT_TRUE(from_block) << "no SYNC with a state first in the block at " << e.offset;
   }
 }
