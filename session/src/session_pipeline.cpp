@@ -192,6 +192,7 @@ result<session_pipeline> session_pipeline::create(const pipeline_config& config,
   ec.rate_hz = id.rate_hz;
   ec.channel_count = static_cast<std::uint32_t>(id.labels.size());
   ec.max_latency = config.max_latency;
+  ec.codec_version = config.codec_version;
   if (config.batch_interval.count() > 0) {
     const double frames = std::round(double(config.batch_interval.count()) * id.rate_hz / 1e6);
     ec.batch_frames = static_cast<std::uint32_t>(std::clamp(frames, 1.0, 65535.0));

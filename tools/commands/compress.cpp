@@ -35,6 +35,7 @@ struct compress_args {
   std::string max_latency = "100ms";
   std::string sync_interval = "10s";
   int file_version = protocol::k_recording_version;
+  int codec_version = codec::k_codec_version;
   bool quiet = false;
 };
 
@@ -111,6 +112,7 @@ written write_stream(const compress_args& a, const trajectory& t, double bound_m
   session::pipeline_config pc;
   pc.error_bound_mm = bound_mm;
   pc.max_latency = *latency;
+  pc.codec_version = static_cast<std::uint8_t>(a.codec_version);
   pc.sync_interval = std::chrono::duration_cast<std::chrono::milliseconds>(*sync);
   // A file has no clock to correlate (its device times follow from the rate): a TIME record at
   // each restart point is enough for a reader that seeks.
@@ -191,6 +193,11 @@ void setup_compress(CLI::App& app) {
   cmd->add_option("--file-version", a->file_version,
                   "recording format: 2 (compact, the default) or 1 (what knotstream 0.1 reads)")
       ->check(CLI::IsMember({1, 2}))
+      ->capture_default_str();
+  cmd->add_option("--codec-version", a->codec_version,
+                  "stream mode: codec layout version (docs/codec-format.md), 2 (the default) or 1 (what "
+                  "decoders before codec version 2 read)")
+      ->check(CLI::Range(int(codec::k_codec_oldest_version), int(codec::k_codec_version)))
       ->capture_default_str();
   cmd->add_flag("-q,--quiet", a->quiet, "print nothing on success");
   cmd->callback([a] { run_compress(*a); });

@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "knotstream/codec/descriptor.hpp"
 #include "knotstream/core/frame.hpp"
 #include "knotstream/core/result.hpp"
 #include "knotstream/core/trajectory.hpp"
@@ -46,6 +47,8 @@ struct pipeline_config {
   std::chrono::milliseconds time_interval{1000};  ///< a TIME record every this much capture time
   protocol::session_id session{};
   std::uint64_t first_seq = 0;
+  /// Codec layout version to write (codec::encoder_config::codec_version).
+  std::uint8_t codec_version = codec::k_codec_version;
 };
 
 /// Session totals (STATS, END, metrics).
