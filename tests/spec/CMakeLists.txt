@@ -1,0 +1,25 @@
+# The test vectors of docs/test-vectors/ (README.md there) cannot go stale: they are regenerated
+# from the codec golden streams and the command-line tool and compared byte for byte, and an
+# independent decoder written from the spec (decode_stream.py, Python standard library only)
+# decodes the codec vectors to exactly the expected CSV.
+add_executable(codec_vectors codec_vectors.cpp)
+knotstream_target_defaults(codec_vectors)
+target_link_libraries(codec_vectors PRIVATE knotstream::codec knotstream::codec_reference knotstream::formats)
+
+set(_vectors ${PROJECT_SOURCE_DIR}/docs/test-vectors)
+set(_golden ${PROJECT_SOURCE_DIR}/tests/codec/golden)
+add_test(NAME spec.test_vectors_are_current
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_vectors.sh check $<TARGET_FILE:knotstream>
+                 $<TARGET_FILE:codec_vectors> ${_golden} ${_vectors} ${CMAKE_CURRENT_BINARY_DIR}/vectors)
+set_tests_properties(spec.test_vectors_are_current PROPERTIES LABELS spec TIMEOUT 120)
+
+find_package(Python3 COMPONENTS Interpreter)
+if(Python3_Interpreter_FOUND)
+  foreach(_v v1 v2 v2_batch2)
+    string(REPLACE "_" "-" _csv "codec-${_v}.csv")
+    add_test(NAME spec.python_decoder_gives_codec_${_v}_csv
+             COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/decode_stream.py
+                     ${_golden}/stream_${_v}.hex --expect ${_vectors}/${_csv})
+    set_tests_properties(spec.python_decoder_gives_codec_${_v}_csv PROPERTIES LABELS spec TIMEOUT 120)
+  endforeach()
+endif()

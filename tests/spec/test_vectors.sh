@@ -1,0 +1,34 @@
+#!/bin/sh
+# Make the test vectors of docs/test-vectors/ (README.md there) and compare them with the stored
+# ones (check), or store them (write: only for a deliberate change, like the golden vectors).
+#   test_vectors.sh check|write KNOTSTREAM CODEC_VECTORS GOLDEN_DIR VECTORS_DIR WORK_DIR
+set -eu
+mode=$1 tool=$2 gen=$3 golden=$4 vectors=$5 work=$6
+rm -rf "$work" && mkdir -p "$work"
+out=$work
+[ "$mode" = write ] && out=$vectors
+
+# The codec vectors' expected decode and the recordings' input.
+"$gen" "$golden" "$out"
+# The recordings: `knotstream compress` of that input (file and codec version 2, the defaults;
+# and both version 1), then their decode by `knotstream decode`.
+"$tool" compress "$out/stream-input.trc" -o "$out/stream-v2.ksr" --err 1mm --sync-interval 1s -q
+"$tool" compress "$out/stream-input.trc" -o "$out/stream-v1.ksr" --err 1mm --sync-interval 1s -q \
+  --file-version 1 --codec-version 1
+for v in 1 2; do "$tool" decode "$out/stream-v$v.ksr" -o "$out/stream-v$v.csv" -q; done
+[ "$mode" = write ] && exit 0
+
+status=0
+for f in codec-v1.csv codec-v2.csv codec-v2-batch2.csv stream-input.trc stream-v1.ksr stream-v2.ksr stream-v1.csv stream-v2.csv; do
+  if ! cmp -s "$work/$f" "$vectors/$f"; then
+    echo "docs/test-vectors/$f differs from what the code makes now ($work/$f)" >&2
+    status=1
+  fi
+done
+# The stored recordings decode to the stored CSV (not only the regenerated ones).
+for v in 1 2; do
+  "$tool" decode "$vectors/stream-v$v.ksr" -o "$work/stored-v$v.csv" -q
+  cmp "$work/stored-v$v.csv" "$vectors/stream-v$v.csv" || status=1
+done
+[ $status = 0 ] && echo "docs/test-vectors: every vector is current"
+exit $status
