@@ -1,7 +1,8 @@
 # The test vectors of docs/test-vectors/ (README.md there) cannot go stale: they are regenerated
 # from the codec golden streams and the command-line tool and compared byte for byte, and an
 # independent decoder written from the spec (decode_stream.py, Python standard library only)
-# decodes the codec vectors to exactly the expected CSV.
+# decodes the codec vectors to exactly the expected CSV, and the recordings (decode_recording.py)
+# to theirs.
 add_executable(codec_vectors codec_vectors.cpp)
 knotstream_target_defaults(codec_vectors)
 target_link_libraries(codec_vectors PRIVATE knotstream::codec knotstream::codec_reference knotstream::formats)
@@ -21,5 +22,12 @@ if(Python3_Interpreter_FOUND)
              COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/decode_stream.py
                      ${_golden}/stream_${_v}.hex --expect ${_vectors}/${_csv})
     set_tests_properties(spec.python_decoder_gives_codec_${_v}_csv PROPERTIES LABELS spec TIMEOUT 120)
+  endforeach()
+  # The recordings, by a reader of the protocol spec on top of the same codec decoder.
+  foreach(_v 1 2)
+    add_test(NAME spec.python_decoder_gives_stream_v${_v}_csv
+             COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/decode_recording.py
+                     ${_vectors}/stream-v${_v}.ksr --expect ${_vectors}/stream-v${_v}.csv)
+    set_tests_properties(spec.python_decoder_gives_stream_v${_v}_csv PROPERTIES LABELS spec TIMEOUT 120)
   endforeach()
 endif()
