@@ -24,10 +24,11 @@ if(Python3_Interpreter_FOUND)
     set_tests_properties(spec.python_decoder_gives_codec_${_v}_csv PROPERTIES LABELS spec TIMEOUT 120)
   endforeach()
   # The recordings, by a reader of the protocol spec on top of the same codec decoder.
-  foreach(_v 1 2)
-    add_test(NAME spec.python_decoder_gives_stream_v${_v}_csv
+  foreach(_f stream-v1 stream-v2 offline sync)
+    string(REPLACE "-" "_" _name "${_f}")
+    add_test(NAME spec.python_decoder_gives_${_name}_csv
              COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/decode_recording.py
-                     ${_vectors}/stream-v${_v}.ksr --expect ${_vectors}/stream-v${_v}.csv)
-    set_tests_properties(spec.python_decoder_gives_stream_v${_v}_csv PROPERTIES LABELS spec TIMEOUT 120)
+                     ${_vectors}/${_f}.ksr --expect ${_vectors}/${_f}.csv)
+    set_tests_properties(spec.python_decoder_gives_${_name}_csv PROPERTIES LABELS spec TIMEOUT 120)
   endforeach()
 endif()

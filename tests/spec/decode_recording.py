@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
-"""An independent decoder of knotstream recording files (.ksr, version 1 and 2) whose epoch is
-of the stream kind, written from docs/protocol.md and docs/codec-format.md alone (Python 3,
-standard library; the codec part is decode_stream.py).
+"""An independent decoder of knotstream recording files (.ksr, version 1 and 2) of one epoch, of
+any spline kind, written from docs/protocol.md and docs/codec-format.md alone (Python 3, standard
+library; the stream kind's codec is decode_stream.py, the natural kinds' is here).
 
     decode_recording.py FILE.ksr --expect EXPECTED.csv
 
@@ -15,7 +15,112 @@ import struct
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from decode_stream import Decoder, number  # noqa: E402
+from decode_stream import (Decoder, IntModel, RangeDecoder, UIntModel, activity, bit_model,  # noqa: E402
+                           decode_int, div_round, grid, number, varint)
+
+
+class NaturalDecoder:
+    """docs/codec-format.md, "Offline and sync payloads" and "Reconstruction", natural kinds."""
+
+    def __init__(self, descriptor):
+        self.sync_kind = descriptor[5] == 3
+        (self.qp,) = struct.unpack_from("<d", descriptor, 16)
+        (n,) = struct.unpack_from("<I", descriptor, 36)
+        self.runs = [[] for _ in range(n)]  # per channel: (frames, values in mm, moments)
+        self.ch, self.through = self.runs, -1
+
+    def decode_batch(self, payload):
+        frames, pos = varint(payload, 0)
+        first, pos = varint(payload, pos)
+        count, pos = varint(payload, pos)
+        rc = RangeDecoder(payload[pos:])
+        has_run, run_offset, run_length = [bit_model(), bit_model()], UIntModel(), UIntModel()
+        gap, key_count, key_gap = grid(8, UIntModel), UIntModel(), UIntModel()
+        pos_m = [grid(3, IntModel) for _ in range(8)]
+        start_abs, start_pos = grid(3, IntModel), grid(3, IntModel)
+        keys = []
+        if self.sync_kind:
+            prev = -1
+            for _ in range(key_count.decode(rc)):
+                prev = prev + 1 + key_gap.decode(rc)
+                keys.append(prev)
+        for c in range(first, first + count):
+            cursor, last, act, ri = 0, None, 0, 0
+            while rc.bit(has_run[0 if ri == 0 else 1]):
+                t0 = cursor + run_offset.decode(rc)
+                t1 = t0 + run_length.decode(rc)
+                if self.sync_kind:
+                    xs = [k for k in keys if t0 <= k <= t1]
+                else:
+                    xs, prev_gap = [t0], 0
+                    while xs[-1] != t1:
+                        g = gap[min(7, prev_gap.bit_length())].decode(rc) + 1
+                        xs.append(xs[-1] + g)
+                        prev_gap = g
+                values = []
+                for i in range(len(xs)):
+                    if i == 0:
+                        pred = last if last is not None else [0, 0, 0]
+                        models = start_pos if last is not None else start_abs
+                    else:
+                        p1 = values[i - 1]
+                        pred = list(p1)
+                        if i >= 2:
+                            p0, dt, dt0 = values[i - 2], xs[i] - xs[i - 1], xs[i - 1] - xs[i - 2]
+                            for a in range(3):
+                                d = p1[a] - p0[a]
+                                if abs(d) < (1 << 40) and dt < (1 << 22):
+                                    pred[a] = p1[a] + div_round(d * dt, dt0)
+                        models = pos_m[act]
+                    res, ctx = [], 2
+                    for a in range(3):
+                        r = decode_int(rc, models[a], models[a].magnitude, ctx)
+                        res.append(r)
+                        ctx = 1 if r == 0 else 0
+                    values.append([pred[a] + res[a] for a in range(3)])
+                    if i > 0:
+                        act = activity(res)
+                y = [[float(v) * self.qp for v in p] for p in values]
+                self.runs[c].append((xs, y, moments(xs, y)))
+                last, cursor, ri = values[-1], t1 + 2, ri + 1
+        if first + count == len(self.runs):
+            self.through = frames - 1
+
+    def sample(self, c, f):
+        for xs, y, m in self.runs[c]:
+            if not xs[0] <= f <= xs[-1]:
+                continue
+            if f == xs[-1]:
+                return y[-1]
+            j = max(k for k in range(len(xs)) if xs[k] <= f)
+            xa, xb = xs[j], xs[j + 1]
+            h = float(xb - xa)
+            A, B = (float(xb) - f) / h, (f - float(xa)) / h
+            ca, cb = (A * A * A - A) * h * h / 6.0, (B * B * B - B) * h * h / 6.0
+            return [A * y[j][a] + B * y[j + 1][a] + ca * m[j][a] + cb * m[j + 1][a] for a in range(3)]
+        return None
+
+
+def moments(x, y):
+    """natural_moments: the Thomas algorithm, in the spec's order."""
+    n = len(x)
+    m = [[0.0] * 3 for _ in range(n)]
+    if n < 3:
+        return m
+    cp, dp = [0.0] * n, [[0.0] * 3 for _ in range(n)]
+    for i in range(1, n - 1):
+        h0, h1 = float(x[i] - x[i - 1]), float(x[i + 1] - x[i])
+        b, a = 2.0 * (h0 + h1), h0 if i > 1 else 0.0
+        denom = b - a * cp[i - 1]
+        cp[i] = h1 / denom
+        for k in range(3):
+            r = 6.0 * ((1.0 / h1) * (y[i + 1][k] - y[i][k]) - (1.0 / h0) * (y[i][k] - y[i - 1][k]))
+            prev = dp[i - 1][k] if i > 1 else 0.0
+            dp[i][k] = (1.0 / denom) * (r - a * prev)
+    m[n - 2] = list(dp[n - 2])
+    for i in range(n - 3, 0, -1):
+        m[i] = [dp[i][k] - cp[i] * m[i + 1][k] for k in range(3)]
+    return m
 
 
 def crc32c(data):
@@ -163,7 +268,9 @@ def main():
     recs = list(records_v1(data) if version == 1 else records_v2(data))
     desc = recs[0][1]
     assert recs[0][0] == DESCRIPTOR and all(k != DESCRIPTOR for k, _ in recs[1:]), "one epoch expected"
-    dec, last_end = Decoder(desc["codec"]), desc["first_frame"]
+    kind = desc["codec"][5]
+    dec = (Decoder if kind == 1 else NaturalDecoder)(desc["codec"])
+    last_end = desc["first_frame"]
     for kind, r in recs:
         if kind == KNOTS:
             dec.decode_batch(r["payload"])

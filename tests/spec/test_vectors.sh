@@ -15,20 +15,23 @@ out=$work
 "$tool" compress "$out/stream-input.trc" -o "$out/stream-v2.ksr" --err 1mm --sync-interval 1s -q
 "$tool" compress "$out/stream-input.trc" -o "$out/stream-v1.ksr" --err 1mm --sync-interval 1s -q \
   --file-version 1 --codec-version 1
-for v in 1 2; do "$tool" decode "$out/stream-v$v.ksr" -o "$out/stream-v$v.csv" -q; done
+# The offline file formats (spline kinds 2 and 3) of the same input.
+for m in offline sync; do "$tool" compress "$out/stream-input.trc" -o "$out/$m.ksr" --err 1mm --mode $m -q; done
+for f in stream-v1 stream-v2 offline sync; do "$tool" decode "$out/$f.ksr" -o "$out/$f.csv" -q; done
 [ "$mode" = write ] && exit 0
 
 status=0
-for f in codec-v1.csv codec-v2.csv codec-v2-batch2.csv stream-input.trc stream-v1.ksr stream-v2.ksr stream-v1.csv stream-v2.csv; do
+for f in codec-v1.csv codec-v2.csv codec-v2-batch2.csv stream-input.trc stream-v1.ksr stream-v2.ksr stream-v1.csv \
+         stream-v2.csv offline.ksr offline.csv sync.ksr sync.csv; do
   if ! cmp -s "$work/$f" "$vectors/$f"; then
     echo "docs/test-vectors/$f differs from what the code makes now ($work/$f)" >&2
     status=1
   fi
 done
 # The stored recordings decode to the stored CSV (not only the regenerated ones).
-for v in 1 2; do
-  "$tool" decode "$vectors/stream-v$v.ksr" -o "$work/stored-v$v.csv" -q
-  cmp "$work/stored-v$v.csv" "$vectors/stream-v$v.csv" || status=1
+for f in stream-v1 stream-v2 offline sync; do
+  "$tool" decode "$vectors/$f.ksr" -o "$work/stored-$f.csv" -q
+  cmp "$work/stored-$f.csv" "$vectors/$f.csv" || status=1
 done
 [ $status = 0 ] && echo "docs/test-vectors: every vector is current"
 exit $status
