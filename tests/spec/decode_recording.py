@@ -14,6 +14,7 @@ import os
 import struct
 import sys
 
+sys.dont_write_bytecode = True  # no __pycache__ in the source tree
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from decode_stream import (Decoder, IntModel, RangeDecoder, UIntModel, activity, bit_model,  # noqa: E402
                            decode_int, div_round, grid, number, varint)
