@@ -244,9 +244,8 @@ struct stream_encoder::impl {
   // ---- case A: extend a run from its last knot over samples s[0..dd) (frames last+1..) --------
   // The end knot's tangent is estimated honestly (local quadratic fit around it), its position is
   // the least-squares position given that tangent. On success `err` is the segment's worst error.
-  bool fit_extend(const channel& c, const pending_sample* s, std::int64_t dd, grid3& P,
+  bool fit_extend(const hermite_knot& a, const pending_sample* s, std::int64_t dd, grid3& P,
                   grid3& V, double& err) const {
-    const hermite_knot& a = c.last;
     const std::size_t n = std::size_t(dd);
     const vec3 tv = tangent_at(a.frame + dd);
     grid3 cv{qtan(tv.x), qtan(tv.y), qtan(tv.z)};
@@ -415,11 +414,11 @@ struct stream_encoder::impl {
   }
 
   // Largest d in [1, avail] for which fit_extend succeeds (bisection; d = 1 always fits).
-  std::int64_t longest(const channel& c, const pending_sample* s, std::int64_t avail, grid3& bp, grid3& bv,
+  std::int64_t longest(const hermite_knot& a, const pending_sample* s, std::int64_t avail, grid3& bp, grid3& bv,
                        double& berr) const {
     grid3 P{}, V{};
     double err = 0;
-    if (fit_extend(c, s, avail, P, V, err)) {
+    if (fit_extend(a, s, avail, P, V, err)) {
       bp = P;
       bv = V;
       berr = err;
@@ -428,7 +427,7 @@ struct stream_encoder::impl {
     std::int64_t lo = 0, hi = avail;
     while (hi - lo > 1) {
       const std::int64_t mid = lo + (hi - lo) / 2;
-      if (fit_extend(c, s, mid, P, V, err)) {
+      if (fit_extend(a, s, mid, P, V, err)) {
         lo = mid;
         bp = P;
         bv = V;
@@ -438,11 +437,53 @@ struct stream_encoder::impl {
       }
     }
     if (lo == 0) {
-      const bool ok = fit_extend(c, s, 1, bp, bv, berr);
+      const bool ok = fit_extend(a, s, 1, bp, bv, berr);
       (void)ok;  // one frame always fits (grid step < 2·bound/√3)
       lo = 1;
     }
     return lo;
+  }
+
+  // Version 3. A knot one frame after the last reproduces its sample whatever its tangent
+  // (hermite_eval gives the knot's position at s = 1), so there the tangent is free. Where the
+  // motion is not modelled (noise above the bound, or a bound below the noise) every knot is such a
+  // knot, and an honest tangent of noise costs as many bits as the position and predicts the next
+  // knot no better. So of three tangents, the honest one, the predicted one (nothing to code) and
+  // zero (the next knot is then predicted by this one's position), take the one whose next segment
+  // reaches furthest over s[1..avail), and of those the cheapest by a bit-count proxy: this
+  // tangent's residual, plus the next knot's position residual when that knot is again one frame on.
+  // (Tried, with the version 2 grammar: zero whenever the next knot is one frame on, 3 % smaller on white noise and 9 %
+  // larger on the corpus at 0.1 mm, where a bound below the markers' noise makes knots dense on real
+  // motion; docs/notes/codec-measurements.md.)
+  void choose_free_tangent(const channel& c, const pending_sample* s, std::int64_t avail, const grid3& p,
+                           grid3& v) const {
+    if (avail < 2) return;  // nothing to look ahead at: keep the honest tangent
+    auto bits = [](std::int64_t x) {
+      const auto u = std::uint64_t(detail::abs64(x));
+      return 2 * (u == 0 ? 0 : 64 - __builtin_clzll(u)) + 1;
+    };
+    const grid3 cands[3] = {v, c.st.v, grid3{0, 0, 0}};
+    std::int64_t best_reach = -1;
+    int best_cost = 0;
+    std::size_t pick = 0;
+    for (std::size_t i = 0; i < 3; ++i) {
+      if ((i >= 1 && cands[i] == cands[0]) || (i == 2 && cands[2] == cands[1])) continue;
+      const grid3& cv = cands[i];
+      grid3 np{}, nv{};
+      double e = 0;
+      const std::int64_t reach = longest(knot(c.st.last_frame + 1, p, cv), s + 1, avail - 1, np, nv, e);
+      int cost = 0;
+      for (std::size_t a = 0; a < 3; ++a) {
+        cost += bits(cv[a] - c.st.v[a]);
+        if (reach == 1) cost += bits(np[a] - (p[a] + divisor(cv[a])));
+      }
+      if (reach > best_reach || (reach == best_reach && cost < best_cost)) {
+        best_reach = reach;
+        best_cost = cost;
+        pick = i;
+      }
+    }
+    v = cands[pick];
   }
 
   // Extend the run over s[0..m) until its last knot reaches `target`; returns samples consumed.
@@ -453,7 +494,8 @@ struct stream_encoder::impl {
       const std::int64_t avail = std::int64_t(m - used);
       grid3 bp{}, bv{};
       double err = 0;
-      const std::int64_t best = longest(c, s + used, avail, bp, bv, err);
+      const std::int64_t best = longest(c.last, s + used, avail, bp, bv, err);
+      if (best == 1 && grammar.dense_step) choose_free_tangent(c, s + used, avail, bp, bv);
       note_latency(s[used].frame);
       note_error(err);
       emit_knot(c, c.st.last_frame + best, bp, bv);

@@ -29,7 +29,8 @@ inline constexpr unsigned k_tangent_contexts = 7;
 /// What differs between the layout versions the grammar codes.
 struct grammar_options {
   bool residual_context = true;  ///< version >= 2: tangent residual models chosen by the position residual
-  static grammar_options of(std::uint8_t version) { return {version >= 2}; }
+  bool dense_step = true;        ///< version >= 3: a knot right after a one-frame step codes its own step
+  static grammar_options of(std::uint8_t version) { return {version >= 2, version >= 3}; }
 };
 
 /// Event kinds within a channel's batch record.
@@ -57,6 +58,7 @@ struct models {
   std::array<std::array<bit_model, 2>, 2> has_event{};  // [in_run][not first event]
   bit_model is_end{};
   std::array<uint_model, 2> knot_back{};  // [not first event of the channel in this batch]
+  uint_model knot_step{};  // version 3: frames after the channel's last knot − 1, after a one-frame step
   uint_model back{};
   std::array<std::array<int_model, 3>, k_activity_classes> pos{};  // [activity][axis]
   std::array<std::array<int_model, 3>, k_activity_classes> tan{};  // version 1
@@ -152,6 +154,7 @@ template <class RC>
                                                      const round_divider& divisor, std::vector<event>& evs,
                                                      std::size_t max_events) {
   std::size_t i = 0;
+  bool prev_dense = false;
   for (;; ++i) {
     unsigned has = RC::encoding ? unsigned(i < evs.size()) : 0u;
     rc.bit(m.has_event[st.in_run ? 1 : 0][i == 0 ? 0 : 1], has);
@@ -198,6 +201,7 @@ template <class RC>
       st.last_frame = e.frame;
       st.p = e.p;
       st.v = e.v;
+      prev_dense = false;
       continue;
     }
     unsigned is_end = RC::encoding ? unsigned(e.kind == event_kind::end) : 0u;
@@ -206,18 +210,32 @@ template <class RC>
       e.kind = event_kind::end;
       e.frame = st.last_frame;
       st.in_run = false;
+      prev_dense = false;
       continue;
     }
     e.kind = event_kind::knot;
-    // Knot time as its distance back from the batch's last frame: knots cluster at the batch end.
-    std::uint64_t back = RC::encoding ? std::uint64_t(batch_last - e.frame) : 0;
-    code_uint(rc, m.knot_back[i == 0 ? 0 : 1], back);
-    if constexpr (!RC::encoding) {
-      if (back > std::uint64_t(k_max_dt)) return false;
-      e.frame = batch_last - std::int64_t(back);
-      if (e.frame <= st.last_frame || e.frame - st.last_frame > k_max_dt) return false;
+    // Knot time. Version 3, when the channel's previous event in this batch was a knot one frame
+    // after its predecessor (where the motion is not modelled, every knot is one): the step from the last knot, − 1, which is then
+    // nearly always 0. Otherwise its distance back from the batch's last frame: knots cluster at the
+    // batch end.
+    if (g.dense_step && prev_dense) {
+      std::uint64_t step = RC::encoding ? std::uint64_t(e.frame - st.last_frame - 1) : 0;
+      code_uint(rc, m.knot_step, step);
+      if constexpr (!RC::encoding) {
+        if (step >= std::uint64_t(batch_last - st.last_frame) || step >= std::uint64_t(k_max_dt)) return false;
+        e.frame = st.last_frame + 1 + std::int64_t(step);
+      }
+    } else {
+      std::uint64_t back = RC::encoding ? std::uint64_t(batch_last - e.frame) : 0;
+      code_uint(rc, m.knot_back[i == 0 ? 0 : 1], back);
+      if constexpr (!RC::encoding) {
+        if (back > std::uint64_t(k_max_dt)) return false;
+        e.frame = batch_last - std::int64_t(back);
+        if (e.frame <= st.last_frame || e.frame - st.last_frame > k_max_dt) return false;
+      }
     }
     const std::int64_t dt = e.frame - st.last_frame;
+    prev_dense = dt == 1;
     std::array<std::int64_t, 3> pp{}, pv{};
     predict(st, dt, divisor, pp, pv);
     // Tried and measured worse: predicting these residuals from the previous channel's at the same

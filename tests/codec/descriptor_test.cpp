@@ -37,8 +37,8 @@ TEST(Descriptor, RoundTripsEveryField) {
 
 TEST(Descriptor, GoldenBytes) {
   const auto b = serialize(sample());
-  // Magic, version 2, kind 1, two reserved zeros; error bound 5.0 as little-endian IEEE double.
-  const std::uint8_t head[16] = {'K', 'S', 'C', 'D', 2, 1, 0, 0, 0, 0, 0, 0, 0, 0, 0x14, 0x40};
+  // Magic, version 3 (the current one), kind 1, two reserved zeros; error bound 5.0 as little-endian IEEE double.
+  const std::uint8_t head[16] = {'K', 'S', 'C', 'D', 3, 1, 0, 0, 0, 0, 0, 0, 0, 0, 0x14, 0x40};
   for (int i = 0; i < 16; ++i) EXPECT_EQ(b[std::size_t(i)], head[i]) << i;
   EXPECT_EQ(b[36], 311 & 0xFF);
   EXPECT_EQ(b[37], 311 >> 8);

@@ -54,7 +54,9 @@ double arc(double s, double period) {
 //  - HEEL walks forward with arcs in z; frame 75 has a NaN coordinate (a one-frame gap);
 //  - KNEE is missing at frames 120..149 (a gap, then a run start at 150);
 //  - WAND first appears at frame 40 (a run start), moves on a cubic, and jumps 80 mm at 220.
-trajectory golden_trajectory() {
+// With `noise`, KNEE's last 50 frames also carry noise of up to ±30 mm, far above the bound: a knot
+// at every frame there (version 3's one-frame steps).
+trajectory golden_trajectory(bool noise) {
   trajectory t;
   t.rate_hz = 100;
   t.first_frame = 1;
@@ -70,7 +72,8 @@ trajectory golden_trajectory() {
     const vec3 wand{800.0 + 50.0 * c * c * c + jitter(f, 2, 0),
                     300.0 + 120.0 * arc(s, 0.8) + (f >= 220 ? 80.0 : 0.0) + jitter(f, 2, 1),
                     1000.0 - 30.0 * s + jitter(f, 2, 2)};
-    const vec3 p[3] = {heel, knee, wand};
+    vec3 p[3] = {heel, knee, wand};
+    if (noise && f >= 250) p[1] = p[1] + vec3{75.0 * jitter(f, 3, 0), 75.0 * jitter(f, 3, 1), 75.0 * jitter(f, 3, 2)};
     for (std::size_t m = 0; m < 3; ++m) {
       t.positions_mm[t.index(f, m)] = p[m];
       t.valid[t.index(f, m)] = 1;
@@ -86,6 +89,7 @@ struct golden_case {
   const char* file;
   std::uint8_t version;
   std::uint32_t batch_frames;  // 0: one batch per latency window (the default)
+  bool noise = false;          // golden_trajectory(noise)
 };
 // Every layout version this build writes has a file (checked below), plus the daemon's short
 // batches (batch-turn staggering) in the current version.
@@ -93,6 +97,8 @@ constexpr golden_case k_cases[] = {
     {"stream_v1.hex", 1, 0},
     {"stream_v2.hex", 2, 0},
     {"stream_v2_batch2.hex", 2, 2},
+    {"stream_v3.hex", 3, 0},
+    {"stream_v3_noise.hex", 3, 0, true},
 };
 
 encoded_stream encode(const golden_case& g) {
@@ -102,7 +108,7 @@ encoded_stream encode(const golden_case& g) {
   o.config.batch_frames = g.batch_frames;
   o.config.codec_version = g.version;
   o.sync_interval_frames = k_sync_interval;
-  auto s = compress_trajectory(golden_trajectory(), o);
+  auto s = compress_trajectory(golden_trajectory(g.noise), o);
   EXPECT_TRUE(s.ok()) << (s.ok() ? "" : s.err().describe());
   return s.ok() ? std::move(*s) : encoded_stream{};
 }
@@ -219,7 +225,7 @@ void write_golden(const golden_case& g, const std::vector<std::string>& lines) {
   std::ofstream out(golden_path(g));
   out << "# knotstream codec golden vector: codec version " << int(g.version) << ", batch_frames "
       << g.batch_frames << " (0: one batch per latency window)\n"
-      << "# tests/codec/golden_test.cpp's golden_trajectory(), " << k_bound_mm << " mm, "
+      << "# tests/codec/golden_test.cpp's golden_trajectory(" << (g.noise ? "noise" : "") << "), " << k_bound_mm << " mm, "
       << k_latency_us / 1000 << " ms, a sync point every " << k_sync_interval << " frames.\n"
       << "# Lines: descriptor <hex>; batch <last_frame> <knots> <payload hex>; sync <last_frame> "
          "<hex>;\n"
@@ -263,9 +269,9 @@ TEST(CodecGolden, EncoderGivesTheStoredBytes) {
 }
 
 TEST(CodecGolden, StoredBytesDecodeWithinTheBound) {
-  const auto t = golden_trajectory();
   for (const auto& g : k_cases) {
     SCOPED_TRACE(g.file);
+    const auto t = golden_trajectory(g.noise);
     std::string want_hash;
     const auto s = parse_golden(read_lines(golden_path(g)), want_hash);
     auto desc = parse_descriptor(s.descriptor);

@@ -187,7 +187,7 @@ TEST(Server, SlowRecorderBehindATinyBufferGetsTheSameBytesAsAFastOne) {
   auto cfg = test_config();
   cfg.delivery.client_queue_bytes = 16 << 10;  // the smallest send buffer the daemon sets
   cfg.delivery.stall_timeout = 10s;
-  cfg.codec.error_bound_mm = 0.1;  // a session many times the buffers
+  cfg.codec.error_bound_mm = 0.01;  // a session many times the buffers
   cfg.codec.sync_interval = 50ms;
   daemon_fixture d(cfg, {}, false);
   test::test_client fast(d.port), slow(d.port);

@@ -16,7 +16,7 @@ set_tests_properties(spec.test_vectors_are_current PROPERTIES LABELS spec TIMEOU
 
 find_package(Python3 COMPONENTS Interpreter)
 if(Python3_Interpreter_FOUND)
-  foreach(_v v1 v2 v2_batch2)
+  foreach(_v v1 v2 v2_batch2 v3 v3_noise)
     string(REPLACE "_" "-" _csv "codec-${_v}.csv")
     add_test(NAME spec.python_decoder_gives_codec_${_v}_csv
              COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/decode_stream.py

@@ -3,8 +3,9 @@
 //
 //   codec_vectors GOLDEN_DIR OUT_DIR
 //
-// reads GOLDEN_DIR/stream_v1.hex, stream_v2.hex and stream_v2_batch2.hex and writes into OUT_DIR:
-//   codec-v1.csv, codec-v2.csv, codec-v2-batch2.csv
+// reads GOLDEN_DIR/stream_v1.hex, stream_v2.hex, stream_v2_batch2.hex, stream_v3.hex and
+// stream_v3_noise.hex and writes into OUT_DIR:
+//   codec-v1.csv, codec-v2.csv, codec-v2-batch2.csv, codec-v3.csv, codec-v3-noise.csv
 //                               every frame index 0 .. the last batch's last frame, decoded with
 //                               knot_decoder from the descriptor and every batch (sync points
 //                               skipped), written by formats::write_csv (labels M0, M1, ...);
@@ -113,7 +114,7 @@ int main(int argc, char** argv) {
   }
   const std::filesystem::path golden = argv[1], out = argv[2];
   try {
-    for (const std::string name : {"v1", "v2", "v2_batch2"}) {
+    for (const std::string name : {"v1", "v2", "v2_batch2", "v3", "v3_noise"}) {
       const auto s = read_golden(golden / ("stream_" + name + ".hex"));
       const auto frames = std::size_t(decoded_through(s) + 1);
       auto t = codec::decompress_stream(s, frames, {});

@@ -115,6 +115,7 @@ class Models:
         self.is_end = bit_model()
         self.start_time = UIntModel()
         self.knot_time = [UIntModel(), UIntModel()]
+        self.knot_step = UIntModel()  # version 3
         self.pos = [grid(3, IntModel) for _ in range(8)]
         self.tan = [grid(3, IntModel) for _ in range(8)]  # version 1
         self.tan_flags = [[grid(7, Flags) for _ in range(3)] for _ in range(8)]  # version 2
@@ -216,14 +217,15 @@ class Decoder:
             self.models = Models()
         rc, m = RangeDecoder(payload[pos:]), self.models
         for c in self.ch:
-            i = 0
+            i, dense = 0, False  # dense: the previous event in this batch was a one-frame step
             while rc.bit(m.has_event[1 if c.in_run else 0][0 if i == 0 else 1]):
                 if not c.in_run:
                     self._run_start(rc, m, c, last)
+                    dense = False
                 elif rc.bit(m.is_end):
-                    c.in_run = False
+                    c.in_run, dense = False, False
                 else:
-                    self._knot(rc, m, c, last, i)
+                    dense = self._knot(rc, m, c, last, i, dense)
                 i += 1
         self.expected = last + 1
         self.through = max(self.through, last)
@@ -247,9 +249,12 @@ class Decoder:
         c.in_run, c.last = True, (t0, p, v)
         c.runs.append([c.last])
 
-    def _knot(self, rc, m, c, last, i):
-        t = last - m.knot_time[0 if i == 0 else 1].decode(rc)
+    def _knot(self, rc, m, c, last, i, dense):
         t_last, p0, v0 = c.last
+        if self.version >= 3 and dense:
+            t = t_last + 1 + m.knot_step.decode(rc)
+        else:
+            t = last - m.knot_time[0 if i == 0 else 1].decode(rc)
         dt = t - t_last
         p, rp, ctx = [], [], 2
         for a in range(3):
@@ -273,6 +278,7 @@ class Decoder:
         c.last = (t, p, v)
         c.runs[-1].append(c.last)
         c.act_p, c.act_v = activity(rp), activity(rv)
+        return dt == 1
 
     def sample(self, ci, f):
         """docs/codec-format.md, "Reconstruction": the sample, or None when missing."""

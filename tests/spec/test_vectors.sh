@@ -10,7 +10,7 @@ out=$work
 
 # The codec vectors' expected decode and the recordings' input.
 "$gen" "$golden" "$out"
-# The recordings: `knotstream compress` of that input (file and codec version 2, the defaults;
+# The recordings: `knotstream compress` of that input (file version 2 and codec version 3, the defaults;
 # and both version 1), then their decode by `knotstream decode`.
 "$tool" compress "$out/stream-input.trc" -o "$out/stream-v2.ksr" --err 1mm --sync-interval 1s -q
 "$tool" compress "$out/stream-input.trc" -o "$out/stream-v1.ksr" --err 1mm --sync-interval 1s -q \
@@ -21,7 +21,7 @@ for f in stream-v1 stream-v2 offline sync; do "$tool" decode "$out/$f.ksr" -o "$
 [ "$mode" = write ] && exit 0
 
 status=0
-for f in codec-v1.csv codec-v2.csv codec-v2-batch2.csv stream-input.trc stream-v1.ksr stream-v2.ksr stream-v1.csv \
+for f in codec-v1.csv codec-v2.csv codec-v2-batch2.csv codec-v3.csv codec-v3-noise.csv stream-input.trc stream-v1.ksr stream-v2.ksr stream-v1.csv \
          stream-v2.csv offline.ksr offline.csv sync.ksr sync.csv; do
   if ! cmp -s "$work/$f" "$vectors/$f"; then
     echo "docs/test-vectors/$f differs from what the code makes now ($work/$f)" >&2

@@ -177,7 +177,7 @@ TEST(Info, ARecordingMadeByCompressShowsWhatCompressAndDecodeReport) {
     EXPECT_EQ(j["complete"], true);
     EXPECT_EQ(d["discarded_bytes"], 0);
     EXPECT_EQ(d["error_bound_mm"].get<double>(), 5.0);
-    EXPECT_EQ(d["codec_version"], 2);
+    EXPECT_EQ(d["codec_version"], 3);  // the current codec version, written by default
     EXPECT_EQ(d["spline_kind"], "hermite_stream");
     EXPECT_GT(d["position_step_mm"].get<double>(), 0.0);
     EXPECT_EQ(d["source_serial"], source.filename().string());

@@ -17,7 +17,9 @@ namespace knotstream::codec {
 ///  1: the first stream layout.
 ///  2: a knot's tangent residual is coded with a context per axis from the same knot's position
 ///     residual on that axis (its sign and size class); otherwise version 1's layout.
-inline constexpr std::uint8_t k_codec_version = 2;
+///  3: a knot after a one-frame step codes its own step (not its distance from the batch end);
+///     the encoder chooses the free tangent of one-frame steps; otherwise version 2's layout.
+inline constexpr std::uint8_t k_codec_version = 3;
 /// The oldest version decoders still read (and encoders may be asked to write).
 inline constexpr std::uint8_t k_codec_oldest_version = 1;
 /// True for the versions this build reads and writes.
