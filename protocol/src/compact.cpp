@@ -80,6 +80,43 @@ void write_labels(byte_writer& w, const std::vector<std::string>& labels) {
 
 // ---- encoding ----------------------------------------------------------------------------------
 
+// Carried GAPs, packed (§9.4): each GAP's channel and end as deltas from the previous GAP's (the
+// first's from channel 0 and the KNOTS frame_end), its frame count, all in one zstd frame. Many
+// short occlusions (a marker seen every other frame) repeat the same few bytes, which zstd folds
+// to almost nothing: 150 bytes of 50 one-frame GAPs pack into 28. Written only from this many
+// GAPs on, and only when smaller than the plain list.
+constexpr std::size_t k_pack_gaps_from = 8;
+constexpr int k_gap_zstd_level = 3;
+
+void delta_code_gaps(std::span<const gap> gaps, std::uint64_t frame_end, std::vector<std::uint8_t>& out) {
+  byte_writer w(out);
+  std::uint16_t channel = 0;
+  std::uint64_t end = frame_end;
+  for (const auto& g : gaps) {
+    w.zigzag(static_cast<std::int64_t>(g.channel) - static_cast<std::int64_t>(channel));
+    w.zigzag(static_cast<std::int64_t>(g.frame_end - end));
+    w.varint(g.frame_end - g.frame_begin);
+    channel = g.channel;
+    end = g.frame_end;
+  }
+}
+
+// `out`: count, delta-coded size, vblob of the zstd frame; left empty when not smaller than
+// `plain_size` bytes (the plain list and its count).
+void pack_gaps(std::span<const gap> gaps, std::uint64_t frame_end, std::size_t plain_size,
+               std::vector<std::uint8_t>& out) {
+  std::vector<std::uint8_t> delta;
+  delta_code_gaps(gaps, frame_end, delta);
+  std::vector<std::uint8_t> z(ZSTD_compressBound(delta.size()));
+  const std::size_t n = ZSTD_compress(z.data(), z.size(), delta.data(), delta.size(), k_gap_zstd_level);
+  if (ZSTD_isError(n)) return;
+  byte_writer w(out);
+  w.varint(gaps.size());
+  w.varint(delta.size());
+  w.vblob(std::span(z).first(n));
+  if (out.size() + 1 >= plain_size + varint_size(gaps.size())) out.clear();
+}
+
 // KNOTS (§9.4): h = frame_count << 2 | carries_gaps << 1 | explicit_begin, [frame_begin],
 // [gap count, then per GAP: channel, frame_end - KNOTS frame_end (ZigZag), frame count], payload.
 result<void> write_knots(byte_writer& w, const knots& v, std::span<const gap> gaps, const compact_state& st,
@@ -98,11 +135,20 @@ result<void> write_knots(byte_writer& w, const knots& v, std::span<const gap> ga
   w.varint((count << 2) | (gaps.empty() ? 0u : 2u) | (implicit ? 0u : 1u));
   if (!implicit) w.varint(v.frame_begin);
   if (!gaps.empty()) {
-    w.varint(gaps.size());
+    std::vector<std::uint8_t> packed, plain;
+    byte_writer pw(plain);
     for (const auto& g : gaps) {
-      w.varint(g.channel);
-      w.zigzag(static_cast<std::int64_t>(g.frame_end - v.frame_end));
-      w.varint(g.frame_end - g.frame_begin);
+      pw.varint(g.channel);
+      pw.zigzag(static_cast<std::int64_t>(g.frame_end - v.frame_end));
+      pw.varint(g.frame_end - g.frame_begin);
+    }
+    if (gaps.size() >= k_pack_gaps_from) pack_gaps(gaps, v.frame_end, plain.size(), packed);
+    if (!packed.empty()) {
+      w.varint(0);
+      w.raw(packed);
+    } else {
+      w.varint(gaps.size());
+      w.raw(plain);
     }
   }
   w.raw(v.payload);
@@ -318,25 +364,55 @@ template <> void parse_fields(reader_state& p, knots& v) {
   if (count > UINT64_MAX - v.frame_begin) p.fail("KNOTS frame range overflows");
   v.frame_end = v.frame_begin + count;
   if ((h & 2) != 0) {
-    const std::uint64_t n = p.r.varint();
     if (p.gaps == nullptr) return p.fail("KNOTS carries GAPs where none may be");
-    if (n == 0 || n > k_max_carried_gaps || n * 3 > p.r.remaining()) return p.fail("carried GAP count out of range");
+    std::uint64_t n = p.r.varint();
+    const bool packed = n == 0 && !p.r.failed();
+    std::vector<std::uint8_t> delta;
+    byte_reader list = p.r;  // the plain list is read in place
+    if (packed) {
+      n = p.r.varint();
+      const std::uint64_t delta_size = p.r.varint();
+      std::vector<std::uint8_t> z;
+      p.r.vblob(z);
+      if (p.r.failed()) return;
+      // A GAP takes 3 to 30 bytes delta-coded: a larger claim is refused before allocating.
+      if (n == 0 || n > k_max_carried_gaps || delta_size < n * 3 || delta_size > n * 30)
+        return p.fail("packed GAP list size out of range");
+      if (ZSTD_getFrameContentSize(z.data(), z.size()) != delta_size)
+        return p.fail("packed GAP list is not one zstd frame of its stated size");
+      delta.resize(static_cast<std::size_t>(delta_size));
+      const std::size_t got = ZSTD_decompress(delta.data(), delta.size(), z.data(), z.size());
+      if (ZSTD_isError(got) || got != delta.size()) return p.fail("packed GAP list does not decompress");
+      list = byte_reader(delta);
+    } else if (n == 0 || n > k_max_carried_gaps || n * 3 > p.r.remaining()) {
+      return p.fail("carried GAP count out of range");
+    }
     p.gaps->reserve(static_cast<std::size_t>(n));
-    for (std::uint64_t i = 0; i < n && !p.r.failed() && p.problem.empty(); ++i) {
+    std::int64_t channel = 0;
+    std::uint64_t end = v.frame_end;
+    for (std::uint64_t i = 0; i < n && !list.failed() && p.problem.empty(); ++i) {
       gap g;
       g.seq = v.seq + 1 + i;
       g.epoch = v.epoch;
-      const std::uint64_t c = p.r.varint();
-      if (c > 65535) return p.fail("GAP channel does not fit 16 bits");
+      const std::int64_t c = packed ? channel + list.zigzag() : static_cast<std::int64_t>(list.varint());
+      if (c < 0 || c > 65535) return p.fail("GAP channel does not fit 16 bits");
       g.channel = static_cast<std::uint16_t>(c);
-      const std::int64_t end_rel = p.r.zigzag();
-      const std::uint64_t len = p.r.varint();
-      const std::uint64_t end = v.frame_end + static_cast<std::uint64_t>(end_rel);
-      if ((end_rel < 0 && end > v.frame_end) || (end_rel > 0 && end < v.frame_end)) return p.fail("GAP end overflows");
-      if (len == 0 || len > end) return p.fail("GAP range is empty or starts before frame 0");
-      g.frame_begin = end - len;
-      g.frame_end = end;
+      const std::uint64_t base = packed ? end : v.frame_end;
+      const std::int64_t end_rel = list.zigzag();
+      const std::uint64_t len = list.varint();
+      const std::uint64_t e = base + static_cast<std::uint64_t>(end_rel);
+      if ((end_rel < 0 && e > base) || (end_rel > 0 && e < base)) return p.fail("GAP end overflows");
+      if (len == 0 || len > e) return p.fail("GAP range is empty or starts before frame 0");
+      g.frame_begin = e - len;
+      g.frame_end = e;
       p.gaps->push_back(g);
+      channel = c;
+      end = e;
+    }
+    if (packed) {
+      if (list.failed() || !list.at_end()) return p.fail("packed GAP list does not hold its GAPs exactly");
+    } else {
+      p.r = list;
     }
   }
   p.r.rest(v.payload);
