@@ -74,10 +74,12 @@ session::shared_bytes connection::encode_for_client(const protocol::message& m, 
 session::shared_bytes connection::record_for_client(const session::logged_record& r) {
   if (version_ < 2) return r.bytes;
   switch (r.kind) {
-    case session::record_kind::descriptor: in_step_ = true; break;
+    // The daemon's one DESCRIPTOR reaches a client once, when it joins or as its session starts:
+    // it starts the client's session (whatever the client had before was reset at SUBSCRIBE).
+    case session::record_kind::descriptor: step_.on_descriptor(true); break;
     case session::record_kind::sync:
-      if (in_step_ && !r.seek_point && r.compact_bare) return r.compact_bare;
-      in_step_ = true;
+      if (step_.sync_may_be_bare(r.seek_point) && r.compact_bare) return r.compact_bare;
+      step_.on_sync(true);
       break;
     case session::record_kind::data: break;
   }
@@ -104,8 +106,8 @@ void connection::append_spool_records(std::span<const std::uint8_t> v1, std::vec
   (void)d.feed(v1, records);
   auto out = std::make_shared<std::vector<std::uint8_t>>();
   for (const auto& r : records) {
-    if (std::holds_alternative<protocol::descriptor>(r.body)) in_step_ = true;
-    if (std::holds_alternative<protocol::sync>(r.body)) in_step_ = true;
+    if (std::holds_alternative<protocol::descriptor>(r.body)) step_.on_descriptor(true);
+    if (std::holds_alternative<protocol::sync>(r.body)) step_.on_sync(true);  // sent with its state
     (void)protocol::encode_compact_record(r.body, *out, r.flags);
   }
   n += out->size();
@@ -206,7 +208,7 @@ void connection::fill(std::vector<session::shared_bytes>& hold, std::uint64_t& n
         env_.log.debug("{}: SKIP records {}..{} ({})", who(), s->seq_begin, s->seq_end,
                        s->cause == skip_cause::expired ? "expired" : "live policy");
       }
-      in_step_ = false;  // the records skipped leave the client's decoder behind
+      step_.on_skip();  // the records skipped leave the client's decoder behind
       auto b = encode_for_client(k);
       if (b) {
         n += b->size();
@@ -242,7 +244,7 @@ void connection::serve_from_spool(const read_spool& sp, std::vector<session::sha
   env_.log.warn("{}: records {}..{} are no longer available (behind retention{}): SKIP", who(), s.seq_begin, s.seq_end,
                 spool != nullptr ? " and the spool" : ", no spool");
   protocol::skip k{s.seq_begin, s.seq_end, protocol::skip_reason::expired};
-  in_step_ = false;
+  step_.on_skip();
   if (auto b = encode_for_client(k)) {
     n += b->size();
     hold.push_back(std::move(b));
@@ -372,7 +374,7 @@ void connection::carry_out(const std::vector<client_action>& actions) {
                      const auto& log = env_.session.retention();
                      cursor_ = d.resume_after ? delivery_cursor::resume(d.cls, *d.resume_after, log)
                                               : delivery_cursor::join(d.cls, log);
-                     in_step_ = false;  // its first SYNC goes with the state
+                     step_.reset();  // its first SYNC goes with the state
                      wake_.cancel();
                    },
                    [&](const fail_client& f) { fail(f.code, f.message, f.warn); },

@@ -23,6 +23,7 @@
 #include "knotstream/daemon/config.hpp"
 #include "knotstream/daemon/delivery.hpp"
 #include "knotstream/protocol/record_decoder.hpp"
+#include "knotstream/protocol/step_state.hpp"
 #include "session_state.hpp"
 
 namespace knotstream::daemon {
@@ -136,10 +137,10 @@ class connection : public std::enable_shared_from_this<connection> {
   protocol::record_decoder decoder_;
   // The protocol version negotiated in the WELCOME: its framing for everything after it.
   std::uint16_t version_ = 1;
-  // Version 2: the client has every session record since its DESCRIPTOR or its last SYNC with a
-  // state, so a SYNC can go to it bare (docs/protocol.md §9.3). A SKIP, and a (re)subscription,
-  // end that until the next SYNC, which then goes with its state.
-  bool in_step_ = false;
+  // Version 2: whether the client is in step (docs/protocol.md §9.3), so that a SYNC can go to it
+  // bare. A SKIP, and a (re)subscription, end that until the next SYNC, which then goes with its
+  // state.
+  protocol::step_state step_;
 };
 
 }  // namespace knotstream::daemon

@@ -77,19 +77,16 @@ bool allowed_in_file(std::uint16_t type) noexcept {
 
 void recording_position::account(const message& m) {
   if (const auto* d = std::get_if<descriptor>(&m)) {
-    if (!compact.session || *compact.session != d->session) {
-      // A new session starts with a fresh decoder, which matches a fresh encoder (spec §6.3).
-      in_step = true;
-      last_seek_frame = d->first_frame;
-    }
+    // A new session starts with a fresh decoder, which matches a fresh encoder (spec §6.3).
+    const bool new_session = !compact.session || *compact.session != d->session;
+    step.on_descriptor(new_session);
+    if (new_session) last_seek_frame = d->first_frame;
     rate_hz = d->rate_hz;
   } else if (std::holds_alternative<skip>(m)) {
-    in_step = false;
+    step.on_skip();
   } else if (const auto* y = std::get_if<sync>(&m)) {
-    if (!y->state.empty()) {
-      in_step = true;
-      last_seek_frame = y->frame;
-    }
+    step.on_sync(!y->state.empty());
+    if (!y->state.empty()) last_seek_frame = y->frame;
   }
   compact.account(m);
 }
@@ -165,8 +162,8 @@ result<void> recording_writer::append_v2(const message& m, std::vector<std::uint
     const bool at_position = pos_.compact.position && *pos_.compact.position == y->frame;
     const bool recent = pos_.last_seek_frame && y->frame >= *pos_.last_seek_frame &&
                         double(y->frame - *pos_.last_seek_frame) < frames;
-    co.elide_sync_state = y->state.empty() || (pos_.in_step && at_position && recent);
-    if (co.elide_sync_state && !(pos_.in_step && at_position))
+    co.elide_sync_state = y->state.empty() || (pos_.step.sync_may_be_bare(!recent) && at_position);
+    if (co.elide_sync_state && !(pos_.step.in_step() && at_position))
       return make_error("a SYNC without a state where a reader could not continue without one");
     seek_point = !co.elide_sync_state;
   }

@@ -13,6 +13,7 @@
 #include "knotstream/protocol/compact.hpp"
 #include "knotstream/protocol/records.hpp"
 #include "knotstream/protocol/record_decoder.hpp"
+#include "knotstream/protocol/step_state.hpp"
 
 namespace knotstream::protocol {
 
@@ -54,7 +55,7 @@ struct recording_position {
   session_validator validator;                ///< session rules after the last complete record
   compact_state compact;                      ///< version 2: what the next record may leave out
   std::optional<std::uint64_t> last_seek_frame;  ///< version 2: frame of the last SYNC with a state
-  bool in_step = false;                       ///< version 2: a reader from the start can decode here
+  step_state step;                            ///< version 2: whether a reader from the start is in step
   double rate_hz = 0;                         ///< the current DESCRIPTOR's rate
   std::vector<index_entry> sync_points;       ///< SYNCs with a state, and their file offsets
   std::uint64_t size = 0;                     ///< bytes of the file's complete part
