@@ -58,27 +58,33 @@ struct session_pipeline::impl {
     max_jump = std::max<std::uint64_t>(1, static_cast<std::uint64_t>(id.rate_hz * 600.0));
   }
 
-  void emit(const protocol::message& m, record_kind kind, std::vector<logged_record>& out, bool seek_point = false) {
-    auto bytes = protocol::encode_record(m);
-    // Every field is bounded where it is made (labels clipped, ranges ordered): a failure here
-    // is a bug, not bad input.
-    assert(bytes.ok());
-    if (!bytes.ok()) return;
-    counters.records += 1;
-    counters.record_bytes += bytes->size();
+  void emit(protocol::message m, record_kind kind, std::vector<logged_record>& out, bool seek_point = false) {
     logged_record r;
     r.seq = seq;
     r.kind = kind;
-    r.bytes = std::make_shared<const std::vector<std::uint8_t>>(std::move(*bytes));
-    // The same record in version 2, once for every version 2 client (and a SYNC also bare).
-    std::vector<std::uint8_t> compact;
-    if (protocol::encode_compact_record(m, compact)) r.compact = std::make_shared<const std::vector<std::uint8_t>>(std::move(compact));
-    if (kind == record_kind::sync) {
-      std::vector<std::uint8_t> bare;
-      if (protocol::encode_compact_record(m, bare, 0, true))
-        r.compact_bare = std::make_shared<const std::vector<std::uint8_t>>(std::move(bare));
-      r.seek_point = seek_point;
+    // Each form some consumer reads (cfg.forms), made once for all of them. Every field is
+    // bounded where it is made (labels clipped, ranges ordered): a failure to encode is a bug,
+    // not bad input.
+    if (cfg.forms.version1) {
+      auto bytes = protocol::encode_record(m);
+      assert(bytes.ok());
+      if (!bytes.ok()) return;
+      counters.record_bytes += bytes->size();
+      r.bytes = std::make_shared<const std::vector<std::uint8_t>>(std::move(*bytes));
     }
+    if (cfg.forms.version2) {
+      // Version 2, once for every version 2 client (and a SYNC also bare).
+      std::vector<std::uint8_t> compact;
+      if (protocol::encode_compact_record(m, compact)) r.compact = std::make_shared<const std::vector<std::uint8_t>>(std::move(compact));
+      if (kind == record_kind::sync) {
+        std::vector<std::uint8_t> bare;
+        if (protocol::encode_compact_record(m, bare, 0, true))
+          r.compact_bare = std::make_shared<const std::vector<std::uint8_t>>(std::move(bare));
+      }
+    }
+    if (kind == record_kind::sync) r.seek_point = seek_point;
+    if (cfg.forms.message) r.message = std::make_shared<const protocol::message>(std::move(m));
+    counters.records += 1;
     out.push_back(std::move(r));
     ++seq;
   }
@@ -95,7 +101,7 @@ struct session_pipeline::impl {
     d.device_serial = clip(id.device_serial, 255);
     d.labels = id.labels;
     d.codec_descriptor = codec::serialize(encoder.descriptor());
-    emit(d, record_kind::descriptor, out);
+    emit(std::move(d), record_kind::descriptor, out);
   }
 
   void emit_sync(std::vector<logged_record>& out) {
@@ -111,7 +117,7 @@ struct session_pipeline::impl {
     // at its DESCRIPTOR, is where a fresh decoder starts: no state needed).
     const bool seek = !last_seek_frame || next_frame >= *last_seek_frame + seek_every;
     if (seek) last_seek_frame = next_frame;
-    emit(s, record_kind::sync, out, seek && counters.syncs > 1);
+    emit(std::move(s), record_kind::sync, out, seek && counters.syncs > 1);
   }
 
   void emit_batches(bool final_flush, std::vector<logged_record>& out) {
@@ -133,7 +139,7 @@ struct session_pipeline::impl {
       counters.knots += b.knots;
       counters.payload_bytes += b.payload.size();
       k.payload = std::move(b.payload);
-      emit(k, record_kind::data, out);
+      emit(std::move(k), record_kind::data, out);
       for (const auto& g : b.gaps) {
         protocol::gap r;
         r.seq = seq;

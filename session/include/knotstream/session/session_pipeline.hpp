@@ -4,8 +4,9 @@
 ///
 /// The one place where a session's records are made: it runs the codec's stream encoder over the
 /// frames and wraps every output in a protocol record (DESCRIPTOR, SYNC, KNOTS, GAP, DROP, TIME,
-/// DEVICE_EVENT, END), numbered once, encoded once. Every client and the spool are served these
-/// same bytes, and `knotstream compress` writes them to a file. Pure: time arrives as arguments
+/// DEVICE_EVENT, END), numbered once, encoded once in each form its consumers read
+/// (pipeline_config::forms). Every client and the spool are served these same bytes, and
+/// `knotstream compress` writes them (version 1) or the records themselves (version 2) to a file. Pure: time arrives as arguments
 /// (frame host times, UTC), no I/O, no logging.
 
 #include <chrono>
@@ -30,6 +31,18 @@ struct source_identity {
   std::string device_serial;
 };
 
+/// The forms each record is made in: only those some consumer of the session reads. Plain value
+/// type.
+struct record_forms {
+  /// logged_record::bytes, version 1 (the spool, version 1 clients, a version 1 file; what
+  /// session_counters::record_bytes counts).
+  bool version1 = true;
+  /// logged_record::compact and compact_bare, version 2 wire records (version 2 clients).
+  bool version2 = true;
+  /// logged_record::message, the record itself (a recording writer, which frames it its own way).
+  bool message = false;
+};
+
 /// Parameters of a session. Plain value type.
 struct pipeline_config {
   double error_bound_mm = 5.0;
@@ -46,6 +59,7 @@ struct pipeline_config {
   std::chrono::milliseconds time_interval{1000};  ///< a TIME record every this much capture time
   protocol::session_id session{};
   std::uint64_t first_seq = 0;
+  record_forms forms{};  ///< the forms of each record made (the default: both wire versions)
 };
 
 /// Session totals (STATS, END, metrics).
@@ -55,7 +69,8 @@ struct session_counters {
   std::uint64_t knot_records = 0;     ///< KNOTS records
   std::uint64_t knots = 0;            ///< knots in them (all channels)
   std::uint64_t payload_bytes = 0;    ///< sum of KNOTS payloads
-  std::uint64_t record_bytes = 0;     ///< every session record, framing included
+  std::uint64_t record_bytes = 0;     ///< every session record in version 1, framing included
+                                      ///< (counted where record_forms::version1 is made)
   std::uint64_t records = 0;          ///< session records made
   std::uint64_t gaps = 0;             ///< GAP records
   std::uint64_t syncs = 0;            ///< SYNC records

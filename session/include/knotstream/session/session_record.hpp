@@ -8,6 +8,8 @@
 #include <memory>
 #include <vector>
 
+#include "knotstream/protocol/records.hpp"
+
 namespace knotstream::session {
 
 /// What a record means to delivery (consumers do not parse records). Values never renumbered.
@@ -26,12 +28,17 @@ struct logged_record {
   record_kind kind = record_kind::data;
   std::chrono::steady_clock::time_point logged_at{};  ///< set by whoever logs it (the retention log)
   std::uint64_t stream_offset = 0;  ///< bytes of all records before this one (set by the retention log)
-  shared_bytes bytes;               ///< the record in protocol version 1 (the spool holds these)
+  /// The record in protocol version 1 (the spool holds these); null when not made
+  /// (session::record_forms::version1).
+  shared_bytes bytes;
   /// The record in protocol version 2 (docs/protocol.md §9.7), decodable by any client in step
   /// with the session; null when not made (a consumer re-encodes `bytes` then).
   shared_bytes compact = nullptr;
   /// A SYNC in version 2 without its state (a bare SYNC, §9.3), for a client in step.
   shared_bytes compact_bare = nullptr;
+  /// The record itself, for a consumer that frames it its own way (a recording writer); null
+  /// when not made (session::record_forms::message).
+  std::shared_ptr<const protocol::message> message = nullptr;
   /// A SYNC that keeps its state for every client (a seek point of the recordings made from
   /// the stream, spec §9.5), not only for one that is not in step.
   bool seek_point = false;
