@@ -16,3 +16,8 @@ knotstream_add_test(protocol_tests
           ${_ks_header_tus}
   LIBS knotstream::protocol)
 target_compile_definitions(protocol_tests PRIVATE KNOTSTREAM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# Version 2 on the corpus: the session pipeline's records of real recordings, through a version 2
+# file and version 2 wire records, decoded by the codec (links what protocol_tests must not).
+knotstream_add_test(protocol_corpus_tests
+  SOURCES corpus_v2_test.cpp
+  LIBS knotstream::protocol knotstream::session knotstream::formats knotstream::codec)
