@@ -43,6 +43,7 @@ result<recording_summary> read_recording_file(const std::filesystem::path& path,
   const bool failed = std::ferror(f) != 0;
   std::fclose(f);
   if (failed) return io_error("cannot read", path);
+  (void)reader.finish();  // a damaged block length is damage, not a cut (spec §9.5)
   summary.complete_size = reader.complete_offset();
   summary.discarded_bytes = reader.discarded_bytes();
   summary.corruption = reader.failure();

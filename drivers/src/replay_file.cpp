@@ -143,8 +143,8 @@ result<trajectory> decode_knotstream_recording(std::span<const std::uint8_t> fil
                           std::to_string(complete) + "; " + std::to_string(contents.discarded_bytes) +
                           " bytes from there on are unreadable",
                       complete);
-  // Version 1 only, where a record's length stands at a fixed place. (In version 2 a block whose
-  // length was damaged into running past the end cannot have its CRC checked: it reads as a cut.)
+  // Version 1 only, where a record's length stands at a fixed place. (In version 2 the reader
+  // itself tells a block length damaged into running past the end from a cut, spec §9.5.)
   if (contents.discarded_bytes > 0 && *header == 1) {
     if (const auto next = complete_record_after(file, complete))
       return make_error("corrupt knotstream recording: the record at byte " + std::to_string(complete) + " claims " +

@@ -17,6 +17,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   recording_reader reader;
   std::vector<record> chunked;
   for (std::size_t at = 0; at < size; at += 7) (void)reader.feed(input.subspan(at, std::min<std::size_t>(7, size - at)), chunked);
+  (void)reader.finish();
   if (chunked != whole.records || reader.discarded_bytes() != whole.discarded_bytes ||
       reader.failure().has_value() != whole.failure.has_value())
     std::abort();

@@ -38,6 +38,23 @@ std::optional<std::pair<std::uint64_t, std::size_t>> block_length(std::span<cons
   return std::nullopt;
 }
 
+// The offset in `tail` of a complete version 2 block that ends exactly at the end of `tail` (its
+// length, records and a valid CRC), searched from offset 1 on. The length must match the bytes
+// left to the end exactly, so a CRC is computed only where it does (rarely, in bytes that are
+// not a block).
+std::optional<std::size_t> block_ending_at_end(std::span<const std::uint8_t> tail) {
+  for (std::size_t at = 1; at + 6 <= tail.size(); ++at) {
+    bool bad = false;
+    const auto len = block_length(tail.subspan(at), bad);
+    if (!len || len->first == 0 || len->first > k_max_block_length) continue;
+    const std::uint64_t size = len->second + len->first + 4;
+    if (size != tail.size() - at) continue;
+    const auto block = tail.subspan(at);
+    if (crc32c(block.first(block.size() - 4)) == detail::load_le(block.data() + block.size() - 4, 4)) return at;
+  }
+  return std::nullopt;
+}
+
 }  // namespace
 
 void encode_file_header(std::vector<std::uint8_t>& out, std::uint16_t version) {
@@ -434,6 +451,21 @@ feed_result recording_reader::feed_v2(std::span<const std::uint8_t> bytes, std::
   return res;
 }
 
+const std::optional<error>& recording_reader::finish() {
+  if (failure_ || version_ != 2 || pending_.empty()) return failure_;
+  // The tail is a block cut short, or one whose length was damaged into running past the end;
+  // then the blocks after it are still there, and the last of them ends the file.
+  if (const auto at = block_ending_at_end(pending_)) {
+    bool bad = false;
+    const auto len = block_length(pending_, bad);
+    fail_v2("block length " + (len ? std::to_string(len->first) : std::string("(incomplete)")) +
+                " runs past the end of the file, yet a complete block ends the file at byte " +
+                std::to_string(complete_v2_ + *at) + ": the length is damaged",
+            complete_v2_);
+  }
+  return failure_;
+}
+
 std::uint64_t recording_reader::discarded_bytes() const {
   // total_ counts bytes fed after an error too, which the decoder never saw.
   return total_ - complete_offset();
@@ -463,6 +495,7 @@ recording_contents read_recording(std::span<const std::uint8_t> file) {
   recording_reader reader;
   recording_contents c;
   (void)reader.feed(file, c.records);
+  (void)reader.finish();
   c.discarded_bytes = reader.discarded_bytes();
   c.failure = reader.failure();
   c.sync_points = reader.sync_points();

@@ -428,5 +428,86 @@ TEST(RecordingV2, ReadsVersion1FilesAsBefore) {
   EXPECT_EQ(reader.version(), 1);
 }
 
+// ---- version 2: a damaged block length (spec §9.5) ---------------------------------------------
+
+// The offsets where the blocks of a version 2 file end (complete_offset() growing byte by byte).
+std::vector<std::uint64_t> block_ends(const std::vector<std::uint8_t>& file) {
+  recording_reader probe;
+  std::vector<record> tmp;
+  std::vector<std::uint64_t> ends;
+  for (std::size_t i = 0; i < file.size(); ++i) {
+    (void)probe.feed(std::span(file).subspan(i, 1), tmp);
+    if (ends.empty() || probe.complete_offset() != ends.back()) ends.push_back(probe.complete_offset());
+  }
+  return ends;
+}
+
+// Damage the length of the block at `start` (a two-byte varint) into running past the end.
+std::vector<std::uint8_t> length_past_end(std::vector<std::uint8_t> file, std::uint64_t start) {
+  EXPECT_TRUE((file[start] & 0x80) != 0 && (file[start + 1] & 0x80) == 0) << "a two-byte length";
+  file[start + 1] |= 0x40;  // + 8 192 bytes
+  return file;
+}
+
+TEST(RecordingV2, ALengthDamagedPastTheEndIsDamageWhenBlocksFollow) {
+  recording_options o;
+  o.block_bytes = 200;  // two-byte lengths, many blocks
+  const auto w = write_v2(test::make_session(14, 60, 2), o, true);
+  const auto ends = block_ends(w.file);
+  ASSERT_GE(ends.size(), 6u);
+  ASSERT_LT(w.file.size(), ends[2] + 8192) << "the damaged length must run past the end";
+  const auto bad = length_past_end(w.file, ends[2]);  // the third block
+
+  // Only the whole file tells: fed, the damaged block waits for bytes like a cut one.
+  recording_reader reader;
+  std::vector<record> got;
+  for (std::size_t at = 0; at < bad.size(); at += 100)
+    (void)reader.feed(std::span(bad).subspan(at, std::min<std::size_t>(100, bad.size() - at)), got);
+  EXPECT_FALSE(reader.failure());
+  const auto& failure = reader.finish();
+  ASSERT_TRUE(failure);
+  EXPECT_NE(failure->message.find("damaged"), std::string::npos) << failure->describe();
+  EXPECT_EQ(failure->offset, ends[2]);
+  EXPECT_EQ(reader.complete_offset(), ends[2]);
+  EXPECT_EQ(reader.discarded_bytes(), bad.size() - ends[2]);
+  recording_reader upto;
+  std::vector<record> expected;
+  (void)upto.feed(std::span(w.file).first(ends[2]), expected);
+  EXPECT_EQ(got, expected);
+
+  const auto whole = read_recording(bad);
+  ASSERT_TRUE(whole.failure);
+  EXPECT_EQ(whole.failure->offset, ends[2]);
+  EXPECT_EQ(whole.records, expected);
+  EXPECT_EQ(whole.discarded_bytes, bad.size() - ends[2]);
+}
+
+TEST(RecordingV2, ACutIsNeverDamage) {
+  recording_options o;
+  o.block_bytes = 96;
+  const auto w = write_v2(test::make_session(15, 40, 2), o, true);
+  std::size_t cut_in_a_block = 0;
+  for (std::size_t cut = k_file_header_size; cut <= w.file.size(); ++cut) {
+    const auto c = read_recording(std::span(w.file).first(cut));
+    ASSERT_FALSE(c.failure) << "cut " << cut << ": " << c.failure->describe();
+    if (c.discarded_bytes > 0) ++cut_in_a_block;
+  }
+  EXPECT_GT(cut_in_a_block, w.file.size() / 2);
+}
+
+// The last block's length damaged past the end leaves nothing after it to tell by: a cut.
+TEST(RecordingV2, ALengthDamagedPastTheEndOfTheLastBlockReadsAsACut) {
+  recording_options o;
+  o.block_bytes = 200;
+  const auto w = write_v2(test::make_session(16, 60, 2), o, false);
+  const auto ends = block_ends(w.file);
+  ASSERT_GE(ends.size(), 3u);
+  const auto last = ends[ends.size() - 2];
+  ASSERT_NE(w.file[last] & 0x80, 0) << "the last block has a two-byte length";
+  const auto c = read_recording(length_past_end(w.file, last));
+  EXPECT_FALSE(c.failure);
+  EXPECT_EQ(c.discarded_bytes, w.file.size() - last);
+}
+
 }  // namespace
 }  // namespace knotstream::protocol

@@ -119,9 +119,9 @@ class recording_writer {
 
 /// Incremental recording reader: feed the file in chunks of any size, then call finish().
 ///
-/// A file cut short is not an error: finish() reports the bytes after the last complete record
-/// as discarded. A bad header, bad CRC or invalid record is an error; the records before it
-/// stay valid. Not synchronised; never throws except std::bad_alloc.
+/// A file cut short is not an error: the bytes after the last complete record are reported as
+/// discarded. A bad header, bad CRC or invalid record is an error; the records before it stay
+/// valid. Not synchronised; never throws except std::bad_alloc.
 class recording_reader {
  public:
   explicit recording_reader(std::uint32_t max_body_length = k_max_body_length);
@@ -132,6 +132,11 @@ class recording_reader {
   feed_result feed(std::span<const std::uint8_t> bytes, std::vector<record>& out,
                    std::vector<std::uint64_t>* sizes = nullptr);
 
+  /// At end of file, after the last feed(): tells a cut from damage where only the whole file
+  /// can (spec §9.5). A version 2 block whose length runs past the end of the file is a cut,
+  /// unless a complete block (its CRC valid) ends the file after it: then its length is damaged,
+  /// and failure() says so. Returns failure(). Feeding more afterwards is not allowed.
+  const std::optional<error>& finish();
   /// At end of file: bytes not part of any complete record (partial header or record, or
   /// everything after an error).
   [[nodiscard]] std::uint64_t discarded_bytes() const;
@@ -178,7 +183,8 @@ struct recording_contents {
   std::vector<index_entry> sync_points;
 };
 
-/// Read a whole recording from memory (spec §7). Never fails for a file cut short.
+/// Read a whole recording from memory (spec §7), finish() included. Never fails for a file cut
+/// short.
 recording_contents read_recording(std::span<const std::uint8_t> file);
 
 }  // namespace knotstream::protocol
