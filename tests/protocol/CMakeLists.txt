@@ -12,7 +12,7 @@ endforeach()
 
 knotstream_add_test(protocol_tests
   SOURCES compact_wire_test.cpp crc32c_test.cpp decoder_test.cpp golden_test.cpp golden_v2_test.cpp recording_test.cpp roundtrip_test.cpp
-          step_state_test.cpp
+          fuzz_seed_test.cpp step_state_test.cpp
           ${_ks_header_tus}
   LIBS knotstream::protocol)
 target_compile_definitions(protocol_tests PRIVATE KNOTSTREAM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
