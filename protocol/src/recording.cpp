@@ -38,6 +38,23 @@ std::optional<std::pair<std::uint64_t, std::size_t>> block_length(std::span<cons
   return std::nullopt;
 }
 
+// The offset in `tail` of a complete version 2 block that ends exactly at the end of `tail` (its
+// length, records and a valid CRC), searched from offset 1 on. The length must match the bytes
+// left to the end exactly, so a CRC is computed only where it does (rarely, in bytes that are
+// not a block).
+std::optional<std::size_t> block_ending_at_end(std::span<const std::uint8_t> tail) {
+  for (std::size_t at = 1; at + 6 <= tail.size(); ++at) {
+    bool bad = false;
+    const auto len = block_length(tail.subspan(at), bad);
+    if (!len || len->first == 0 || len->first > k_max_block_length) continue;
+    const std::uint64_t size = len->second + len->first + 4;
+    if (size != tail.size() - at) continue;
+    const auto block = tail.subspan(at);
+    if (crc32c(block.first(block.size() - 4)) == detail::load_le(block.data() + block.size() - 4, 4)) return at;
+  }
+  return std::nullopt;
+}
+
 }  // namespace
 
 void encode_file_header(std::vector<std::uint8_t>& out, std::uint16_t version) {
@@ -77,19 +94,16 @@ bool allowed_in_file(std::uint16_t type) noexcept {
 
 void recording_position::account(const message& m) {
   if (const auto* d = std::get_if<descriptor>(&m)) {
-    if (!compact.session || *compact.session != d->session) {
-      // A new session starts with a fresh decoder, which matches a fresh encoder (spec §6.3).
-      in_step = true;
-      last_seek_frame = d->first_frame;
-    }
+    // A new session starts with a fresh decoder, which matches a fresh encoder (spec §6.3).
+    const bool new_session = !compact.session || *compact.session != d->session;
+    step.on_descriptor(new_session);
+    if (new_session) last_seek_frame = d->first_frame;
     rate_hz = d->rate_hz;
   } else if (std::holds_alternative<skip>(m)) {
-    in_step = false;
+    step.on_skip();
   } else if (const auto* y = std::get_if<sync>(&m)) {
-    if (!y->state.empty()) {
-      in_step = true;
-      last_seek_frame = y->frame;
-    }
+    step.on_sync(!y->state.empty());
+    if (!y->state.empty()) last_seek_frame = y->frame;
   }
   compact.account(m);
 }
@@ -165,8 +179,8 @@ result<void> recording_writer::append_v2(const message& m, std::vector<std::uint
     const bool at_position = pos_.compact.position && *pos_.compact.position == y->frame;
     const bool recent = pos_.last_seek_frame && y->frame >= *pos_.last_seek_frame &&
                         double(y->frame - *pos_.last_seek_frame) < frames;
-    co.elide_sync_state = y->state.empty() || (pos_.in_step && at_position && recent);
-    if (co.elide_sync_state && !(pos_.in_step && at_position))
+    co.elide_sync_state = y->state.empty() || (pos_.step.sync_may_be_bare(!recent) && at_position);
+    if (co.elide_sync_state && !(pos_.step.in_step() && at_position))
       return make_error("a SYNC without a state where a reader could not continue without one");
     seek_point = !co.elide_sync_state;
   }
@@ -437,6 +451,21 @@ feed_result recording_reader::feed_v2(std::span<const std::uint8_t> bytes, std::
   return res;
 }
 
+const std::optional<error>& recording_reader::finish() {
+  if (failure_ || version_ != 2 || pending_.empty()) return failure_;
+  // The tail is a block cut short, or one whose length was damaged into running past the end;
+  // then the blocks after it are still there, and the last of them ends the file.
+  if (const auto at = block_ending_at_end(pending_)) {
+    bool bad = false;
+    const auto len = block_length(pending_, bad);
+    fail_v2("block length " + (len ? std::to_string(len->first) : std::string("(incomplete)")) +
+                " runs past the end of the file, yet a complete block ends the file at byte " +
+                std::to_string(complete_v2_ + *at) + ": the length is damaged",
+            complete_v2_);
+  }
+  return failure_;
+}
+
 std::uint64_t recording_reader::discarded_bytes() const {
   // total_ counts bytes fed after an error too, which the decoder never saw.
   return total_ - complete_offset();
@@ -466,6 +495,7 @@ recording_contents read_recording(std::span<const std::uint8_t> file) {
   recording_reader reader;
   recording_contents c;
   (void)reader.feed(file, c.records);
+  (void)reader.finish();
   c.discarded_bytes = reader.discarded_bytes();
   c.failure = reader.failure();
   c.sync_points = reader.sync_points();

@@ -13,6 +13,7 @@
 #include "knotstream/protocol/compact.hpp"
 #include "knotstream/protocol/records.hpp"
 #include "knotstream/protocol/record_decoder.hpp"
+#include "knotstream/protocol/step_state.hpp"
 
 namespace knotstream::protocol {
 
@@ -54,7 +55,7 @@ struct recording_position {
   session_validator validator;                ///< session rules after the last complete record
   compact_state compact;                      ///< version 2: what the next record may leave out
   std::optional<std::uint64_t> last_seek_frame;  ///< version 2: frame of the last SYNC with a state
-  bool in_step = false;                       ///< version 2: a reader from the start can decode here
+  step_state step;                            ///< version 2: whether a reader from the start is in step
   double rate_hz = 0;                         ///< the current DESCRIPTOR's rate
   std::vector<index_entry> sync_points;       ///< SYNCs with a state, and their file offsets
   std::uint64_t size = 0;                     ///< bytes of the file's complete part
@@ -118,9 +119,9 @@ class recording_writer {
 
 /// Incremental recording reader: feed the file in chunks of any size, then call finish().
 ///
-/// A file cut short is not an error: finish() reports the bytes after the last complete record
-/// as discarded. A bad header, bad CRC or invalid record is an error; the records before it
-/// stay valid. Not synchronised; never throws except std::bad_alloc.
+/// A file cut short is not an error: the bytes after the last complete record are reported as
+/// discarded. A bad header, bad CRC or invalid record is an error; the records before it stay
+/// valid. Not synchronised; never throws except std::bad_alloc.
 class recording_reader {
  public:
   explicit recording_reader(std::uint32_t max_body_length = k_max_body_length);
@@ -131,6 +132,11 @@ class recording_reader {
   feed_result feed(std::span<const std::uint8_t> bytes, std::vector<record>& out,
                    std::vector<std::uint64_t>* sizes = nullptr);
 
+  /// At end of file, after the last feed(): tells a cut from damage where only the whole file
+  /// can (spec §9.5). A version 2 block whose length runs past the end of the file is a cut,
+  /// unless a complete block (its CRC valid) ends the file after it: then its length is damaged,
+  /// and failure() says so. Returns failure(). Feeding more afterwards is not allowed.
+  const std::optional<error>& finish();
   /// At end of file: bytes not part of any complete record (partial header or record, or
   /// everything after an error).
   [[nodiscard]] std::uint64_t discarded_bytes() const;
@@ -177,7 +183,8 @@ struct recording_contents {
   std::vector<index_entry> sync_points;
 };
 
-/// Read a whole recording from memory (spec §7). Never fails for a file cut short.
+/// Read a whole recording from memory (spec §7), finish() included. Never fails for a file cut
+/// short.
 recording_contents read_recording(std::span<const std::uint8_t> file);
 
 }  // namespace knotstream::protocol
