@@ -7,6 +7,7 @@ add_library(knotstream_session
   src/sample_decoder.cpp
   src/session_pipeline.cpp
   src/compress_to_recording.cpp
+  src/compression_ratio.cpp
 )
 add_library(knotstream::session ALIAS knotstream_session)
 target_include_directories(knotstream_session PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)

@@ -247,9 +247,9 @@ std::string server::status_line() const {
   o << s.session->source_state() << "; " << s.clients.size() << " clients";
   if (const auto* p = s.session->pipeline()) {
     const auto& c = p->counters();
-    o << "; " << c.frames_in << " frames, ratio ";
+    o << "; " << c.frames_in << " frames, payload ratio ";
     o.precision(3);
-    o << c.compression_ratio() << ", dropped " << c.frames_dropped;
+    o << c.payload_ratio() << ", dropped " << c.frames_dropped;
   }
   if (const auto* sp = s.session->spool_file()) {
     // A failure stays in the status after the spool recovers: STATUS= is sampled every few

@@ -1,6 +1,7 @@
 #include "session_state.hpp"
 
 #include "knotstream/daemon/auth.hpp"
+#include "knotstream/session/compression_ratio.hpp"
 #include "net.hpp"
 
 namespace knotstream::daemon {
@@ -106,10 +107,11 @@ void session_state::end_session(protocol::end_reason reason) {
     pipeline_->finish(reason, scratch_);
     publish();
     const auto& c = pipeline_->counters();
+    // The ratio over what the spool stores (version 1 records; docs/protocol.md §9.9).
     log_->info("session ended: {} frames, {} dropped, {} knots in {} KNOTS records, {} payload bytes, "
-               "{} record bytes (version 1), payload ratio {:.2f} (raw float32 over knot payload)",
+               "{} record bytes (version 1), ratio {} over those records",
                c.frames_in, c.frames_dropped, c.knots, c.knot_records, c.payload_bytes, c.record_bytes,
-               c.compression_ratio());
+               session::describe({c.raw_bytes, c.record_bytes, c.payload_bytes}));
   }
   if (spool_) spool_->flush();
 }

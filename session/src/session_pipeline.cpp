@@ -129,6 +129,7 @@ struct session_pipeline::impl {
       k.frame_begin = knots_end;
       k.frame_end = std::max(knots_end, end);
       knots_end = k.frame_end;
+      counters.raw_bytes = raw_xyz_bytes(knots_end - first_frame, id.labels.size());
       counters.knot_records += 1;
       counters.knots += b.knots;
       counters.payload_bytes += b.payload.size();
@@ -244,7 +245,6 @@ void session_pipeline::push(const frame& f, std::int64_t utc_ns, std::vector<log
   assert(r.ok());
   (void)r;
   s.counters.frames_in += 1;
-  s.counters.raw_bytes += n * 12;
   s.next_frame = frame_no + 1;
   s.emit_batches(false, out);
 }

@@ -74,7 +74,7 @@ TEST(SessionPipeline, BundledRecordingDecodesWithinTheBoundWithGapsWhereTheSourc
   EXPECT_EQ(d.end->frames_dropped, 0u);
   const auto n = test::expect_matches(d, fx.t, 2.0);
   EXPECT_GT(n, fx.t.frames * fx.t.marker_count() * 9 / 10);
-  EXPECT_GT(p->counters().compression_ratio(), 1.0);
+  EXPECT_GT(p->counters().payload_ratio(), 1.0);
   EXPECT_EQ(p->counters().frames_in, fx.t.frames);
 }
 

@@ -18,6 +18,7 @@
 #include "knotstream/core/frame.hpp"
 #include "knotstream/core/result.hpp"
 #include "knotstream/core/trajectory.hpp"
+#include "knotstream/session/compression_ratio.hpp"
 #include "knotstream/session/session_record.hpp"
 #include "knotstream/protocol/records.hpp"
 
@@ -62,16 +63,16 @@ struct session_counters {
   std::uint64_t records = 0;          ///< session records made
   std::uint64_t gaps = 0;             ///< GAP records
   std::uint64_t syncs = 0;            ///< SYNC records
-  std::uint64_t raw_bytes = 0;        ///< frames × markers × 12 (three float32): the ratio's base
+  /// raw_xyz_bytes(frame span, channels): the ratios' base (compression_ratio.hpp), over the
+  /// frames the KNOTS records have made final so far
+  std::uint64_t raw_bytes = 0;
   std::uint64_t invalid_frames = 0;   ///< frames with the wrong marker count (ignored)
   double max_error_mm = 0;            ///< largest reconstruction error of any committed sample, mm
                                       ///< (the encoder's measurement with the decoder's arithmetic;
                                       ///< never above pipeline_config::error_bound_mm)
 
-  /// raw_bytes / payload_bytes (0 before any payload).
-  [[nodiscard]] double compression_ratio() const {
-    return payload_bytes == 0 ? 0.0 : double(raw_bytes) / double(payload_bytes);
-  }
+  /// The payload ratio, raw_bytes / payload_bytes (0 before any payload).
+  [[nodiscard]] double payload_ratio() const { return compression_ratio{raw_bytes, 0, payload_bytes}.payload(); }
 };
 
 /// The session state machine. Not thread-safe (one owner: the io_context). Never throws except
