@@ -92,6 +92,8 @@ void client_session::request_stats() {
   if (impl_->conn) impl_->conn->request_stats();
 }
 
+std::uint64_t client_session::bytes_received() const { return impl_->conn ? impl_->conn->counters().bytes_in : 0; }
+
 session_outcome client_session::run(client::client_handler handler, std::chrono::milliseconds period,
                                     tick_function on_tick) {
   auto& s = *impl_;

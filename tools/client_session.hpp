@@ -70,6 +70,8 @@ class client_session {
   void stop();
   /// Ask the server for one STATS record (it arrives through the handler's on_record).
   void request_stats();
+  /// Bytes received from the server so far on the current connection (0 outside run()).
+  [[nodiscard]] std::uint64_t bytes_received() const;
 
  private:
   struct impl;

@@ -78,6 +78,26 @@ std::optional<std::uint64_t> number_after(const std::string& text, const std::st
   return std::stoull(text.substr(p, e - p));
 }
 
+// The ratio pair a tool printed after "ratio" ("ratio 52.1x (payload 61.3x)", info's "ratio:   52.1x
+// (payload 61.3x)"), or "" if none.
+std::string ratio_text(const std::string& text) {
+  auto at = text.find("ratio");
+  while (at != std::string::npos && at + 5 < text.size() && text[at + 5] != ':' && text[at + 5] != ' ') {
+    at = text.find("ratio", at + 1);
+  }
+  if (at == std::string::npos) return {};
+  at += 5;
+  while (at < text.size() && (text[at] == ':' || text[at] == ' ')) ++at;
+  const auto end = text.find(')', at);
+  return end == std::string::npos ? std::string() : text.substr(at, end + 1 - at);
+}
+
+std::string one_decimal(double v) {
+  char buf[48];
+  std::snprintf(buf, sizeof buf, "%.1fx", v);
+  return buf;
+}
+
 std::vector<std::string> labels_of(const json& info) {
   std::vector<std::string> out;
   for (const auto& m : info["markers"]) out.push_back(m["label"].get<std::string>());
@@ -215,6 +235,44 @@ TEST(Info, ARecordingMadeByCompressShowsWhatCompressAndDecodeReport) {
   }
 }
 
+// One ratio (docs/protocol.md §9.9): compress, info (text and JSON) and report print the same
+// figures for the same file, and they are raw float32 xyz (the source's frames x markers x 12)
+// over the file's size and over its knot payload.
+TEST(Ratio, CompressInfoAndReportPrintTheSameRatioOfTheFileSize) {
+  KNOTSTREAM_REQUIRE_CORPUS();
+  knotstream::test::watchdog w(120s, "Ratio.CompressInfoAndReport...");
+  temp_dir dir("ratio");
+  const auto source = knotstream::test::corpus_dir() / "kinematics_tennis_serve_nan.c3d";
+  const std::string ksr = dir / "out.ksr";
+  const auto c = run_tool(dir, {"compress", source.string(), "-o", ksr, "--err", "0.5cm"});
+  ASSERT_EQ(c.exit_code, 0) << c.out << c.err;
+  const auto src = parse_json(run_tool(dir, {"info", source.string(), "--json"}));
+  const double raw = src["frames"].get<double>() * src["marker_count"].get<double>() * 12.0;
+  const double file = double(fs::file_size(ksr));
+
+  const auto text = run_tool(dir, {"info", ksr});
+  ASSERT_EQ(text.exit_code, 0) << text.out << text.err;
+  const auto j = parse_json(run_tool(dir, {"info", ksr, "--json"}));
+  const double payload = j["details"]["knot_payload_bytes"].get<double>();
+  ASSERT_GT(payload, 0.0);
+  EXPECT_EQ(j["ratio"]["raw_bytes"].get<double>(), raw);
+  EXPECT_EQ(j["ratio"]["stored_bytes"].get<double>(), file);
+  EXPECT_DOUBLE_EQ(j["ratio"]["stored"].get<double>(), raw / file);
+  EXPECT_DOUBLE_EQ(j["ratio"]["payload"].get<double>(), raw / payload);
+  const std::string expected = one_decimal(raw / file) + " (payload " + one_decimal(raw / payload) + ")";
+  EXPECT_EQ(ratio_text(c.out), expected) << c.out;
+  EXPECT_EQ(ratio_text(text.out), expected) << text.out;
+
+  // report's stream column is that file: the same bytes, the same ratios.
+  const auto rep = run_tool(dir, {"report", source.string(), "--err", "0.5", "--no-sync", "--json"});
+  ASSERT_EQ(rep.exit_code, 0) << rep.err;
+  const auto b = parse_json(rep)["files"][0]["bounds"][0];
+  EXPECT_EQ(b["stream"]["file_bytes"].get<double>(), file);
+  EXPECT_EQ(b["stream"]["payload_bytes"].get<double>(), payload);
+  EXPECT_DOUBLE_EQ(b["stream"]["ratio"].get<double>(), raw / file);
+  EXPECT_DOUBLE_EQ(b["stream"]["payload_ratio"].get<double>(), raw / payload);
+}
+
 TEST(Info, ADamagedRecordingIsDescribedUpToTheDamageAndExitsFour) {
   knotstream::test::watchdog w(120s, "Info.ADamagedRecording...");
   temp_dir dir("damaged");
@@ -349,6 +407,10 @@ TEST(Live, RecordAndStatsAgreeWithTheSourceAndWithInfo) {
       << r.out;
   EXPECT_NE(r.out.find(std::to_string(fs::file_size(rec)) + " bytes"), std::string::npos) << r.out;
   EXPECT_GT(jd["knots"].get<std::uint64_t>(), 0u);
+  // The recorder's ratio is the file's, as info prints it.
+  const auto info_text = run_tool(dir, {"info", rec});
+  EXPECT_EQ(ratio_text(r.out), ratio_text(info_text.out)) << r.out << info_text.out;
+  EXPECT_DOUBLE_EQ(j["ratio"]["stored"].get<double>(), double(frames * labels_of(src).size() * 12) / double(fs::file_size(rec)));
 
   // --append to a recording that already holds the END: nothing to wait for, the file unchanged.
   const auto size = fs::file_size(rec);
@@ -367,7 +429,8 @@ TEST(Live, RecordAndStatsAgreeWithTheSourceAndWithInfo) {
   EXPECT_EQ(st["knot_records"].get<double>(), jd["records_by_type"]["KNOTS"].get<double>());
   EXPECT_LE(st["max_error_mm"].get<double>(), 3.0);
   EXPECT_GT(st["max_error_mm"].get<double>(), 0.0);
-  EXPECT_GT(st["compression_ratio"].get<double>(), 1.0);
+  // STATS compression_ratio is the payload ratio, over the same frames and payload as the file's.
+  EXPECT_DOUBLE_EQ(st["compression_ratio"].get<double>(), j["ratio"]["payload"].get<double>());
   // Text: one counter a line.
   const auto text = run_tool(dir, {"stats", d.endpoint}, 30s);
   ASSERT_EQ(text.exit_code, 0) << text.err;

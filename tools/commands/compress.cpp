@@ -20,6 +20,7 @@
 #include "knotstream/codec/compress.hpp"
 #include "knotstream/core/units.hpp"
 #include "knotstream/session/compress_to_recording.hpp"
+#include "knotstream/session/compression_ratio.hpp"
 #include "knotstream/formats/load.hpp"
 #include "knotstream/protocol/recording.hpp"
 #include "recording_io.hpp"
@@ -159,15 +160,14 @@ void run_compress(const compress_args& a) {
   auto decoded = read_recording_as_trajectory(a.output);
   const auto err = codec::compare(*t, decoded.trajectory, *bound);
   if (!a.quiet) {
-    const double raw = double(t->frames) * double(t->marker_count()) * 12.0;
+    const auto ratio = session::measure_ratio(t->frames, t->marker_count(), file.size(), w.payload_bytes);
     fmt::print("{}: {} frames x {} markers at {:.3f} Hz ({:.1f} s), ErrLim {} mm, mode {}{}\n", a.input,
                t->frames, t->marker_count(), t->rate_hz, t->duration_s(), *bound, a.mode,
                a.mode == "stream" ? ", max latency " + a.max_latency : std::string());
     fmt::print("  knots {}  records {}  syncs {}  gaps {}\n", w.knots, w.records, w.syncs, w.gaps);
-    // The ratio of what is stored (the file's bytes), with the codec's share beside it.
-    fmt::print("  {} bytes written: {:.1f}x smaller than float32 xyz ({:.0f} bytes); knot payload {} bytes ({:.1f}x)\n",
-               file.size(), raw / double(file.size()), raw, w.payload_bytes,
-               w.payload_bytes > 0 ? raw / double(w.payload_bytes) : 0.0);
+    // The ratio of what is stored (the file's bytes), with the knot payload's beside it.
+    fmt::print("  {} bytes written, {} of knot payload: ratio {} against {} bytes of float32 xyz\n", file.size(),
+               w.payload_bytes, session::describe(ratio), ratio.raw_bytes);
     fmt::print("  decoded back: max error {:.4f} mm, rms {:.4f} mm over {} valid samples, {} violations\n",
                err.max_mm, err.rms_mm, err.samples, err.violations);
   }

@@ -22,6 +22,7 @@
 #include "knotstream/codec/descriptor.hpp"
 #include "knotstream/formats/c3d.hpp"
 #include "knotstream/formats/trc.hpp"
+#include "knotstream/session/compression_ratio.hpp"
 #include "recording_io.hpp"
 
 namespace {
@@ -60,6 +61,7 @@ struct report {
   std::vector<marker_row> markers;
   std::vector<std::string> warnings;
   std::optional<std::string> incomplete;  // why the file is not whole: info exits 4
+  std::optional<knotstream::session::compression_ratio> ratio;  // a knotstream recording's
 };
 
 void add_trajectory(report& r, const knotstream::trajectory& t) {
@@ -219,14 +221,18 @@ knotstream::result<report> describe_recording(const fs::path& path) {
   } else {
     out.warnings.push_back("no DESCRIPTOR record: nothing to decode");
   }
-  const double raw = double(out.frames) * double(out.markers.size()) * 12.0;
   // Frames the KNOTS records declare final; `frames` above also counts the decoder's last,
   // provisional ones (what decode writes), which differ only in a file without END.
-  if (desc != nullptr) d["frames_complete"] = scan.frames_end - std::min(scan.frames_end, desc->first_frame);
+  const std::uint64_t frames_complete =
+      desc != nullptr ? scan.frames_end - std::min(scan.frames_end, desc->first_frame) : 0;
+  if (desc != nullptr) d["frames_complete"] = frames_complete;
   d["knots"] = scan.knots;
   d["knot_payload_bytes"] = scan.knot_payload_bytes;
   d["file_bytes"] = scan.file_size;
-  d["ratio_vs_float32"] = scan.file_size > 0 ? raw / double(scan.file_size) : 0.0;
+  if (desc != nullptr) {
+    out.ratio = knotstream::session::measure_ratio(frames_complete, desc->labels.size(), scan.file_size,
+                                                   scan.knot_payload_bytes);
+  }
   d["records"] = scan.records;
   json by_type = json::object();
   for (const auto& [type, n] : scan.records_by_type) by_type[proto::to_string(type)] = n;
@@ -358,6 +364,10 @@ json to_json(const fs::path& path, const report& r, bool with_parameters) {
   j["units"] = r.units;
   j["marker_count"] = r.markers.size();
   j["missing_share"] = share(samples - valid, samples);
+  if (r.ratio) {
+    j["ratio"] = {{"stored", r.ratio->stored()}, {"payload", r.ratio->payload()}, {"raw_bytes", r.ratio->raw_bytes},
+                  {"stored_bytes", r.ratio->bytes}, {"payload_bytes", r.ratio->payload_bytes}};
+  }
   j["details"] = r.details;
   for (const auto& sec : r.sections) j[sec.name] = sec.items;
   j["markers"] = json::array();
@@ -406,6 +416,10 @@ void print_text(const fs::path& path, const report& r, bool with_parameters) {
   fmt::print("markers:     {}{}\n", r.markers.size(),
              model > 0 ? fmt::format(" ({} model outputs)", model) : "");
   fmt::print("missing:     {:.1f}% of {} samples\n", 100.0 * share(samples - valid, samples), samples);
+  if (r.ratio) {
+    fmt::print("ratio:       {}: {} bytes of float32 xyz over {} stored, {} of knot payload\n",
+               knotstream::session::describe(*r.ratio), r.ratio->raw_bytes, r.ratio->bytes, r.ratio->payload_bytes);
+  }
   for (const auto& [key, value] : r.details.items()) fmt::print("  {:<28} {}\n", key, plain(value));
   for (const auto& sec : r.sections) {
     if (sec.lines.empty()) continue;

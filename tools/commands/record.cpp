@@ -13,6 +13,7 @@
 #include "client_session.hpp"
 #include "command.hpp"
 #include "knotstream/client/recording_file.hpp"
+#include "knotstream/session/compression_ratio.hpp"
 #include "knotstream/session/sample_decoder.hpp"
 #include "recording_io.hpp"
 
@@ -39,6 +40,7 @@ struct progress {
   std::uint64_t frames_end = 0;  // KNOTS frame_end of the newest batch
   std::uint64_t records = 0;
   std::uint64_t knot_records = 0;
+  std::uint64_t payload_bytes = 0;
   std::uint64_t skipped = 0;
   std::uint64_t dropped_frames = 0;
   std::uint64_t gaps = 0;
@@ -52,9 +54,9 @@ struct progress {
   [[nodiscard]] std::uint64_t frames() const { return frames_end - std::min(frames_end, first_frame); }
   [[nodiscard]] std::uint64_t knots() const { return decoder.stats().knots; }
   [[nodiscard]] double duration_s() const { return rate_hz > 0 ? double(frames()) / rate_hz : 0.0; }
-  // Raw float32 xyz over the bytes of the file (the figure `compress` prints).
-  [[nodiscard]] double ratio(std::uint64_t file_bytes) const {
-    return file_bytes == 0 ? 0.0 : double(frames()) * double(markers) * 12.0 / double(file_bytes);
+  // The file's ratio and its payload's (the figures `compress` and `info` print).
+  [[nodiscard]] session::compression_ratio ratio(std::uint64_t file_bytes) const {
+    return session::measure_ratio(frames(), markers, file_bytes, payload_bytes);
   }
 
   void account(const protocol::record& r) {
@@ -67,6 +69,7 @@ struct progress {
       have_descriptor = true;
     } else if (const auto* k = std::get_if<protocol::knots>(&m)) {
       ++knot_records;
+      payload_bytes += k->payload.size();
       frames_end = k->frame_end;
     } else if (const auto* s = std::get_if<protocol::skip>(&m)) {
       if (s->reason != protocol::skip_reason::late_join) skipped += s->seq_end - s->seq_begin;
@@ -142,7 +145,7 @@ void run_record(const record_args& a) {
       const std::string lag = server.empty() ? std::string("-") : fmt::format("{:.0f}", server.get("client.lag_ms"));
       const std::string line = fmt::format(
           "{}  {:7.1f} s  {:8} frames  {:6.0f} frames/s  {:7.0f} knots/s  ratio {:5.1f}  lag {:>5} ms{}", state,
-          p.duration_s(), p.frames(), fps, kps, p.ratio(file.size()), lag,
+          p.duration_s(), p.frames(), fps, kps, p.ratio(file.size()).stored(), lag,
           p.skipped > 0 ? fmt::format("  SKIPPED {}", p.skipped) : "");
       std::fprintf(stderr, "%s%s%s", rewind, line.c_str(), tty ? "" : "\n");
     }
@@ -154,11 +157,10 @@ void run_record(const record_args& a) {
   if (auto r = file.close(); !r && !failure) failure = "closing " + a.output + ": " + r.err().describe();
 
   std::printf("%s\n", fmt::format("{}: {} records, {} frames x {} markers ({:.1f} s at {:.1f} Hz), {} knots in {} KNOTS "
-                                  "records, {} gaps, {} device frames dropped, {} records skipped, {} bytes "
-                                  "({:.1f}x smaller than float32 xyz)",
+                                  "records, {} gaps, {} device frames dropped, {} records skipped, {} bytes: ratio {}",
                                   a.output, p.records, p.frames(), p.markers, p.duration_s(), p.rate_hz, p.knots(),
                                   p.knot_records, p.gaps, p.dropped_frames, p.skipped, file.size(),
-                                  p.ratio(file.size()))
+                                  session::describe(p.ratio(file.size())))
                           .c_str());
   if (p.end) {
     std::printf("%s\n", fmt::format("session ended ({}): {} frames in, {} dropped, {} KNOTS records, {} payload bytes",

@@ -1,23 +1,30 @@
 // `knotstream report FILES... [--err 0.1,0.5,1,1.5,2] [--latency 100ms] [--json]`: the paper's
 // Table 1 for the stream codec and the paper's offline and synchronous algorithms, per file and in
-// aggregate: knots, the paper's CR, bytes and byte ratio against float32 xyz, errors, latency and
-// speed. Bytes are codec::encoded_bytes (descriptor + batch payloads + sync points); for offline and
-// sync they are those of the offline file formats (knot values on the grid, range coded), whose
-// knots differ slightly from the paper's (the greedy measures the spline through rounded values);
-// the paper's CR columns are the faithful algorithms on the samples themselves.
+// aggregate: knots, the paper's CR, ratios against float32 xyz (session/compression_ratio.hpp),
+// errors, latency and speed. Stream: the file `knotstream compress` writes with its defaults (the
+// session pipeline, a SYNC every 10 s) gives the ratio (its size) and the payload ratio (its KNOTS
+// payloads); errors and speed are the codec's own run. Offline and sync: the payload ratio of
+// their file formats' knot records (knot values on the grid, range coded), whose knots differ
+// slightly from the paper's (the greedy measures the spline through rounded values); the paper's
+// CR columns are the faithful algorithms on the samples themselves.
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <string>
+#include <tuple>
+#include <utility>
 #include <vector>
 
 #include "command.hpp"
 #include "knotstream/codec/compress.hpp"
 #include "knotstream/codec/offline.hpp"
 #include "knotstream/formats/load.hpp"
+#include "knotstream/session/compress_to_recording.hpp"
+#include "knotstream/session/compression_ratio.hpp"
 
 namespace knotstream::tools {
 
@@ -70,19 +77,24 @@ struct report_args {
 };
 
 struct row {  // one file × bound
-  double raw_bytes = 0, frames = 0, markers = 0;
-  // stream
-  double s_knots = 0, s_bytes = 0, s_max = 0, s_rms2 = 0, s_samples = 0, s_lat_ms = 0, enc_s = 0, dec_s = 0;
+  double frames = 0, markers = 0;
+  std::uint64_t raw_bytes = 0;  // session::raw_xyz_bytes
+  // stream: the codec's run (knots, errors, speed) and the file compress writes (bytes)
+  double s_knots = 0, s_max = 0, s_rms2 = 0, s_samples = 0, s_lat_ms = 0, enc_s = 0, dec_s = 0;
+  std::uint64_t s_file = 0, s_payload = 0;
   std::size_t s_viol = 0;
   // offline / sync: the paper's algorithms (CR), and their file formats (bytes, decoded error)
   double o_knots = 0, o_max = 0, k_frames = 0, k_max = 0;
-  double o_bytes = 0, o_file_knots = 0, o_file_max = 0, k_bytes = 0, k_file_knots = 0, k_file_max = 0;
+  double o_file_knots = 0, o_file_max = 0, k_file_knots = 0, k_file_max = 0;
+  std::uint64_t o_payload = 0, k_payload = 0;
   std::size_t o_viol = 0, k_viol = 0;
 };
 
-// One offline file format run: bytes, knots, decoded max error and violations (bound, validity).
+// One offline file format run: payload bytes (its knot records, as compress stores them),
+// knots, decoded max error and violations (bound, validity).
 struct file_mode {
-  double bytes = 0, knots = 0, max_mm = 0;
+  std::uint64_t payload = 0;
+  double knots = 0, max_mm = 0;
   std::size_t violations = 0;
 };
 file_mode run_file_mode(const trajectory& t, double mm, codec::compress_mode mode) {
@@ -94,7 +106,32 @@ file_mode run_file_mode(const trajectory& t, double mm, codec::compress_mode mod
   auto d = codec::decompress_stream(*s, t.frames, t.labels);
   if (!d) throw tools::command_error(d.err().describe());
   const auto e = codec::compare(t, *d, mm);
-  return {double(codec::encoded_bytes(*s)), double(s->stats.knots), e.max_mm, e.violations + e.validity_mismatches};
+  std::uint64_t payload = 0;
+  for (const auto& r : s->records) payload += r.bytes.size();
+  return {payload, double(s->stats.knots), e.max_mm, e.violations + e.validity_mismatches};
+}
+
+// What `knotstream compress` writes in stream mode with its defaults (SYNC and seek points every
+// 10 s, version 2): file bytes and KNOTS payload bytes.
+std::pair<std::uint64_t, std::uint64_t> stream_file_bytes(const std::string& file, const trajectory& t, double mm,
+                                                          std::int64_t lat_us) {
+  session::pipeline_config pc;
+  pc.error_bound_mm = mm;
+  pc.max_latency = std::chrono::microseconds(lat_us);
+  pc.sync_interval = std::chrono::seconds(10);
+  pc.time_interval = pc.sync_interval;
+  session::source_identity id;
+  id.labels = t.labels;
+  id.rate_hz = t.rate_hz;
+  id.device_model = "file";
+  id.device_serial = std::filesystem::path(file).filename().string();
+  auto f = session::compress_to_recording(t, pc, id);
+  if (!f) throw tools::command_error("codec: " + f.err().describe());
+  return {f->bytes.size(), f->counters.payload_bytes};
+}
+
+session::compression_ratio ratio_of(std::uint64_t raw, std::uint64_t bytes, std::uint64_t payload) {
+  return {raw, bytes, payload};
 }
 
 double paper_cr_async(double markers, double frames, double units) { return units > 0 ? (markers + 1) * frames / units : 0; }
@@ -118,12 +155,12 @@ struct bound_result {
   double o_paper_cr = 0;         // the paper's greedy CR for this file
 };
 
-bound_result measure_bound(const trajectory& t, double mm, std::int64_t lat_us, bool no_sync) {
+bound_result measure_bound(const std::string& file, const trajectory& t, double mm, std::int64_t lat_us, bool no_sync) {
   bound_result out;
   row& r = out.r;
   r.frames = double(t.frames);
   r.markers = double(t.marker_count());
-  r.raw_bytes = r.frames * r.markers * 12;
+  r.raw_bytes = session::raw_xyz_bytes(t.frames, t.marker_count());
   codec::compress_options o;
   o.config.error_bound_mm = mm;
   o.config.max_latency = std::chrono::microseconds(lat_us);
@@ -136,7 +173,7 @@ bound_result measure_bound(const trajectory& t, double mm, std::int64_t lat_us, 
   if (!d) throw tools::command_error(d.err().describe());
   const auto e = codec::compare(t, *d, mm);
   r.s_knots = double(s->stats.knots);
-  r.s_bytes = double(codec::encoded_bytes(*s));
+  std::tie(r.s_file, r.s_payload) = stream_file_bytes(file, t, mm, lat_us);
   r.s_max = e.max_mm;
   r.s_rms2 = e.rms_mm * e.rms_mm * double(e.samples);
   r.s_samples = double(e.samples);
@@ -150,7 +187,7 @@ bound_result measure_bound(const trajectory& t, double mm, std::int64_t lat_us, 
   r.o_max = off.max_error_mm;
   out.o_paper_cr = off.paper_cr;
   const auto of = run_file_mode(t, mm, codec::compress_mode::offline);
-  r.o_bytes = of.bytes;
+  r.o_payload = of.payload;
   r.o_file_knots = of.knots;
   r.o_file_max = of.max_mm;
   r.o_viol = of.violations;
@@ -159,7 +196,7 @@ bound_result measure_bound(const trajectory& t, double mm, std::int64_t lat_us, 
     r.k_frames = double(sy.key_frames.size());
     r.k_max = sy.max_error_mm;
     const auto kf = run_file_mode(t, mm, codec::compress_mode::sync);
-    r.k_bytes = kf.bytes;
+    r.k_payload = kf.payload;
     r.k_file_knots = kf.knots;
     r.k_file_max = kf.max_mm;
     r.k_viol = kf.violations;
@@ -172,7 +209,8 @@ void accumulate(row& T, const row& r) {
   T.raw_bytes += r.raw_bytes;
   T.frames += r.frames;
   T.s_knots += r.s_knots;
-  T.s_bytes += r.s_bytes;
+  T.s_file += r.s_file;
+  T.s_payload += r.s_payload;
   T.s_max = std::max(T.s_max, r.s_max);
   T.s_rms2 += r.s_rms2;
   T.s_samples += r.s_samples;
@@ -183,11 +221,11 @@ void accumulate(row& T, const row& r) {
   T.o_knots += r.o_knots;
   T.o_max = std::max(T.o_max, r.o_max);
   T.k_frames += r.k_frames;
-  T.o_bytes += r.o_bytes;
+  T.o_payload += r.o_payload;
   T.o_file_knots += r.o_file_knots;
   T.o_file_max = std::max(T.o_file_max, r.o_file_max);
   T.o_viol += r.o_viol;
-  T.k_bytes += r.k_bytes;
+  T.k_payload += r.k_payload;
   T.k_file_knots += r.k_file_knots;
   T.k_file_max = std::max(T.k_file_max, r.k_file_max);
   T.k_viol += r.k_viol;
@@ -197,61 +235,72 @@ void accumulate(row& T, const row& r) {
 json bound_json(double err_cm, const bound_result& m) {
   const row& r = m.r;
   const double slots = r.frames * r.markers;
+  const auto s = ratio_of(r.raw_bytes, r.s_file, r.s_payload);
+  const auto o = ratio_of(r.raw_bytes, 0, r.o_payload);
+  const auto k = ratio_of(r.raw_bytes, 0, r.k_payload);
   return {{"err_cm", err_cm},
+          {"raw_bytes", r.raw_bytes},
           {"stream", {{"knots", r.s_knots}, {"paper_cr", paper_cr_async(r.markers, r.frames, 3 * r.s_knots)},
-                      {"bytes", r.s_bytes}, {"byte_ratio", r.raw_bytes / r.s_bytes},
+                      {"file_bytes", r.s_file}, {"ratio", s.stored()},
+                      {"payload_bytes", r.s_payload}, {"payload_ratio", s.payload()},
                       {"max_error_mm", r.s_max}, {"rms_error_mm", m.s_rms_mm}, {"violations", r.s_viol},
                       {"max_latency_ms", r.s_lat_ms}, {"encode_msamples_s", slots / r.enc_s / 1e6},
                       {"decode_msamples_s", slots / r.dec_s / 1e6}}},
           {"offline", {{"knots", r.o_knots}, {"paper_cr", m.o_paper_cr}, {"max_error_mm", r.o_max},
-                       {"file_knots", r.o_file_knots}, {"bytes", r.o_bytes},
-                       {"byte_ratio", r.raw_bytes / r.o_bytes}, {"file_max_error_mm", r.o_file_max},
+                       {"file_knots", r.o_file_knots}, {"payload_bytes", r.o_payload},
+                       {"payload_ratio", o.payload()}, {"file_max_error_mm", r.o_file_max},
                        {"violations", r.o_viol}}},
           {"sync", {{"key_frames", r.k_frames}, {"paper_cr", r.k_frames > 0 ? r.frames / r.k_frames : 0}, {"max_error_mm", r.k_max},
-                    {"file_knots", r.k_file_knots}, {"bytes", r.k_bytes},
-                    {"byte_ratio", r.k_bytes > 0 ? r.raw_bytes / r.k_bytes : 0}, {"file_max_error_mm", r.k_file_max},
+                    {"file_knots", r.k_file_knots}, {"payload_bytes", r.k_payload},
+                    {"payload_ratio", k.payload()}, {"file_max_error_mm", r.k_file_max},
                     {"violations", r.k_viol}}}};
 }
 
 void print_bound_line(double err_cm, const bound_result& m) {
   const row& r = m.r;
-  std::printf("  %4.1f cm  stream %7.0f knots CR %6.2f  %9.0f B %7.1fx  max %6.3f rms %6.3f mm  viol %zu  lat %5.1f ms | "
-              "offline CR %6.2f %7.1fx | sync CR %6.2f %7.1fx\n",
-              err_cm, r.s_knots, paper_cr_async(r.markers, r.frames, 3 * r.s_knots), r.s_bytes,
-              r.raw_bytes / r.s_bytes, r.s_max, m.s_rms_mm, r.s_viol, r.s_lat_ms, m.o_paper_cr,
-              r.raw_bytes / r.o_bytes, r.k_frames > 0 ? r.frames / r.k_frames : 0.0,
-              r.k_bytes > 0 ? r.raw_bytes / r.k_bytes : 0.0);
+  const auto s = ratio_of(r.raw_bytes, r.s_file, r.s_payload);
+  std::printf("  %4.1f cm  stream %7.0f knots CR %6.2f  file %9llu B %7.1fx payload %7.1fx  max %6.3f rms %6.3f mm  "
+              "viol %zu  lat %5.1f ms | offline CR %6.2f payload %7.1fx | sync CR %6.2f payload %7.1fx\n",
+              err_cm, r.s_knots, paper_cr_async(r.markers, r.frames, 3 * r.s_knots),
+              static_cast<unsigned long long>(r.s_file), s.stored(), s.payload(), r.s_max, m.s_rms_mm, r.s_viol,
+              r.s_lat_ms, m.o_paper_cr, ratio_of(r.raw_bytes, 0, r.o_payload).payload(),
+              r.k_frames > 0 ? r.frames / r.k_frames : 0.0, ratio_of(r.raw_bytes, 0, r.k_payload).payload());
 }
 
-// The aggregate of every file at one bound: a JSON entry, and a table line unless JSON only.
+// The aggregate of every file at one bound (Σ raw over Σ bytes): a JSON entry, and a table line
+// unless JSON only.
 json aggregate_bound(double err_cm, const row& T, bool print) {
   // Σ(N+1)·frames = Σ N·frames + Σ frames.
   const double units = T.markers + T.frames;
-  const double slots = T.raw_bytes / 12;
+  const double slots = double(T.raw_bytes / session::k_raw_sample_bytes);
   const double s_cr = T.s_knots > 0 ? units / (3 * T.s_knots) : 0;
   const double o_cr = T.o_knots > 0 ? units / (2 * T.o_knots) : 0;
   const double k_cr = T.k_frames > 0 ? T.frames / T.k_frames : 0;
   const double rms = T.s_samples > 0 ? std::sqrt(T.s_rms2 / T.s_samples) : 0;
+  const auto s = ratio_of(T.raw_bytes, T.s_file, T.s_payload);
+  const double o_payload = ratio_of(T.raw_bytes, 0, T.o_payload).payload();
+  const double k_payload = ratio_of(T.raw_bytes, 0, T.k_payload).payload();
   if (print)
-    std::printf("  %4.1f cm  %12.0f  %9.2f  %10.0f  %10.2fx  %10.3f  %6.3f  %4zu  %10.1f  %8.1f  %8.1f  %10.2f  %7.2f"
-                "  %13.0f  %6.2fx  %7.3f  %4zu  %10.0f  %6.2fx  %7.3f  %4zu\n",
-                err_cm, T.s_knots, s_cr, T.s_bytes, T.raw_bytes / T.s_bytes, T.s_max, rms, T.s_viol,
-                T.s_lat_ms, slots / T.enc_s / 1e6, slots / T.dec_s / 1e6, o_cr, k_cr, T.o_bytes,
-                T.raw_bytes / T.o_bytes, T.o_file_max, T.o_viol, T.k_bytes,
-                T.k_bytes > 0 ? T.raw_bytes / T.k_bytes : 0.0, T.k_file_max, T.k_viol);
-  return {{"err_cm", err_cm}, {"stream_knots", T.s_knots}, {"stream_paper_cr", s_cr},
-          {"bytes", T.s_bytes}, {"byte_ratio", T.raw_bytes / T.s_bytes}, {"max_error_mm", T.s_max},
+    std::printf("  %4.1f cm  %12.0f  %9.2f  %10llu  %7.2fx  %10llu  %8.2fx  %10.3f  %6.3f  %4zu  %10.1f  %8.1f  %8.1f"
+                "  %10.2f  %7.2f  %15llu  %8.2fx  %7.3f  %4zu  %12llu  %8.2fx  %7.3f  %4zu\n",
+                err_cm, T.s_knots, s_cr, static_cast<unsigned long long>(T.s_file), s.stored(),
+                static_cast<unsigned long long>(T.s_payload), s.payload(), T.s_max, rms, T.s_viol, T.s_lat_ms,
+                slots / T.enc_s / 1e6, slots / T.dec_s / 1e6, o_cr, k_cr,
+                static_cast<unsigned long long>(T.o_payload), o_payload, T.o_file_max, T.o_viol,
+                static_cast<unsigned long long>(T.k_payload), k_payload, T.k_file_max, T.k_viol);
+  return {{"err_cm", err_cm}, {"raw_bytes", T.raw_bytes}, {"stream_knots", T.s_knots}, {"stream_paper_cr", s_cr},
+          {"file_bytes", T.s_file}, {"ratio", s.stored()},
+          {"payload_bytes", T.s_payload}, {"payload_ratio", s.payload()}, {"max_error_mm", T.s_max},
           {"rms_error_mm", rms}, {"violations", T.s_viol}, {"max_latency_ms", T.s_lat_ms},
           {"encode_msamples_s", slots / T.enc_s / 1e6}, {"decode_msamples_s", slots / T.dec_s / 1e6},
           {"offline_paper_cr", o_cr}, {"sync_paper_cr", k_cr},
-          {"offline_bytes", T.o_bytes}, {"offline_byte_ratio", T.raw_bytes / T.o_bytes},
+          {"offline_payload_bytes", T.o_payload}, {"offline_payload_ratio", o_payload},
           {"offline_file_knots", T.o_file_knots}, {"offline_max_error_mm", T.o_file_max},
-          {"offline_violations", T.o_viol}, {"sync_bytes", T.k_bytes},
-          {"sync_byte_ratio", T.k_bytes > 0 ? T.raw_bytes / T.k_bytes : 0},
+          {"offline_violations", T.o_viol}, {"sync_payload_bytes", T.k_payload},
+          {"sync_payload_ratio", k_payload},
           {"sync_file_knots", T.k_file_knots}, {"sync_max_error_mm", T.k_file_max},
           {"sync_violations", T.k_viol}};
 }
-
 void run_report(const report_args& a) {
   const std::vector<double> bounds_cm = parse_bounds_cm(a.err);
   const std::int64_t lat_us = tools::parse_latency_us(a.latency);
@@ -264,7 +313,7 @@ void run_report(const report_args& a) {
     if (!t) throw tools::command_error(t.err().describe());
     json jf = {{"file", file}, {"frames", t->frames}, {"markers", t->marker_count()}, {"rate_hz", t->rate_hz}, {"bounds", json::array()}};
     for (std::size_t b = 0; b < bounds_cm.size(); ++b) {
-      const auto m = measure_bound(*t, bounds_cm[b] * 10, lat_us, a.no_sync);
+      const auto m = measure_bound(file, *t, bounds_cm[b] * 10, lat_us, a.no_sync);
       accumulate(total[b], m.r);
       jf["bounds"].push_back(bound_json(bounds_cm[b], m));
       if (!a.json_out) {
@@ -277,8 +326,9 @@ void run_report(const report_args& a) {
   out["aggregate"] = json::array();
   if (!a.json_out) {
     std::printf("\nAggregate over %zu files (latency %lld us)\n", a.files.size(), static_cast<long long>(lat_us));
-    std::printf("  bound   stream knots  stream CR  bytes       byte ratio  max err mm  rms mm  viol  max lat ms  enc Ms/s  dec Ms/s  offline CR  sync CR"
-                "  offline bytes  ratio    max mm  viol  sync bytes  ratio    max mm  viol\n");
+    std::printf("  bound   stream knots  stream CR  file bytes   ratio   payload B  payload ratio  max err mm  rms mm  viol  max lat ms"
+                "  enc Ms/s  dec Ms/s  offline CR  sync CR  offline payload B  payload   max mm  viol  sync payload B"
+                "  payload   max mm  viol\n");
   }
   for (std::size_t b = 0; b < bounds_cm.size(); ++b)
     out["aggregate"].push_back(aggregate_bound(bounds_cm[b], total[b], !a.json_out));

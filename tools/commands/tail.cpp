@@ -1,5 +1,5 @@
 // `knotstream tail HOST:PORT`: a live view of a knotstreamd session in the terminal: per-marker
-// last reconstructed position, knots/s, compression ratio, latency.
+// last reconstructed position, knots/s, the ratio of what it received, latency.
 #include <fmt/format.h>
 
 #include <chrono>
@@ -10,6 +10,7 @@
 
 #include "client_session.hpp"
 #include "command.hpp"
+#include "knotstream/session/compression_ratio.hpp"
 #include "knotstream/session/sample_decoder.hpp"
 
 namespace {
@@ -40,9 +41,10 @@ void run_tail(const tail_args& a) {
   std::vector<session::decoded_frame> frames;
   std::vector<std::string> labels;
   std::vector<std::optional<last_seen>> last;
-  std::optional<std::uint64_t> newest_frame;
+  std::optional<std::uint64_t> first_frame, newest_frame;
   double rate_hz = 0;
   std::uint64_t skips = 0;
+  std::uint64_t payload_bytes = 0;
   std::string state = "connecting";
 
   client::client_handler h;
@@ -61,7 +63,9 @@ void run_tail(const tail_args& a) {
       // The decoder waits for the next SYNC; a live view goes on.
       std::fprintf(stderr, "knotstream: warning: %s\n", ok.err().describe().c_str());
     }
+    if (const auto* k = std::get_if<protocol::knots>(&m)) payload_bytes += k->payload.size();
     for (const auto& f : frames) {
+      if (!first_frame) first_frame = f.frame;
       newest_frame = f.frame;
       for (std::size_t c = 0; c < last.size() && c < f.valid.size(); ++c) {
         if (f.valid[c]) last[c] = last_seen{f.positions_mm[c], f.frame};
@@ -79,9 +83,12 @@ void run_tail(const tail_args& a) {
     session.request_stats();
     const double kps = knot_rate.per_second(decoder.stats().knots, clock_type::now());
     std::string out = a.plain ? "" : "\033[H\033[2J";
-    out += fmt::format("{}  frame {}  {:.0f} Hz  {:.0f} knots/s  payload ratio {:.1f}  latency {:.0f} ms  skips {}\n",
+    // What this view received (its channels, since it joined) against the bytes it was sent.
+    const std::uint64_t span = newest_frame ? *newest_frame + 1 - *first_frame : 0;
+    const auto ratio = session::measure_ratio(span, labels.size(), session.bytes_received(), payload_bytes);
+    out += fmt::format("{}  frame {}  {:.0f} Hz  {:.0f} knots/s  ratio {} as received  latency {:.0f} ms  skips {}\n",
                        a.server.endpoint, newest_frame ? std::to_string(*newest_frame) : std::string("-"), rate_hz, kps,
-                       server.get("compression_ratio"), server.get("client.latency_ms"), skips);
+                       session::describe(ratio), server.get("client.latency_ms"), skips);
     out += "  " + state + "\n";
     std::size_t width = 5;
     for (const auto& l : labels) width = std::max(width, l.size());
