@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # What the files a user gets cost (docs/protocol.md §9.9): every corpus recording through
 # `knotstream compress`, then `knotstream info --json`; prints the sum of raw float32 bytes over the
-# sum of file sizes and of knot payloads, and the bytes of each record type, summed.
+# sum of file sizes (the ratio) and of knot payloads (the payload ratio), from info's "ratio", and
+# the bytes of each record type, summed.
 #   bench/protocol/corpus_file_bytes.sh [-k KNOTSTREAM] [-c CORPUS_DIR] ERRLIM [compress options...]
 #   e.g. bench/protocol/corpus_file_bytes.sh 2cm
 #        bench/protocol/corpus_file_bytes.sh 2cm --file-version 1 --sync-interval 1s
@@ -34,11 +35,13 @@ by_type, raw, payload, files = collections.Counter(), 0, 0, 0
 for path in sorted(glob.glob(sys.argv[1] + "/*.json")):
     d = json.load(open(path))
     x = d["details"]
-    files += x["file_bytes"]
-    payload += x["knot_payload_bytes"]
-    raw += d["frames"] * d["marker_count"] * 12
+    # info's ratio (docs/protocol.md §9.9): raw float32 xyz of the frame span x channels.
+    r = d["ratio"]
+    files += r["stored_bytes"]
+    payload += r["payload_bytes"]
+    raw += r["raw_bytes"]
     by_type.update(x["bytes_by_type"])
-print(f"files {raw / files:.2f}x  payload {raw / payload:.2f}x  file/payload {files / payload:.3f}"
+print(f"ratio {raw / files:.2f}x  payload {raw / payload:.2f}x  file/payload {files / payload:.3f}"
       f"  ({files} file bytes, {payload} payload bytes, {raw} raw)")
 for name, n in by_type.most_common():
     print(f"  {name:12s} {n:9d}  {100 * n / files:5.1f}%")

@@ -109,7 +109,7 @@ void session_state::end_session(protocol::end_reason reason) {
     const auto& c = pipeline_->counters();
     // The ratio over what the spool stores (version 1 records; docs/protocol.md §9.9).
     log_->info("session ended: {} frames, {} dropped, {} knots in {} KNOTS records, {} payload bytes, "
-               "{} record bytes (version 1), ratio {} over those records",
+               "{} record bytes (version 1, as spooled): ratio {}",
                c.frames_in, c.frames_dropped, c.knots, c.knot_records, c.payload_bytes, c.record_bytes,
                session::describe({c.raw_bytes, c.record_bytes, c.payload_bytes}));
   }
