@@ -259,10 +259,10 @@ json bound_json(double err_cm, const bound_result& m) {
 void print_bound_line(double err_cm, const bound_result& m) {
   const row& r = m.r;
   const auto s = ratio_of(r.raw_bytes, r.s_file, r.s_payload);
-  std::printf("  %4.1f cm  stream %7.0f knots CR %6.2f  file %9llu B %7.1fx payload %7.1fx  max %6.3f rms %6.3f mm  "
+  std::printf("  %4.1f cm  stream %7.0f knots CR %6.2f  file %9llu B ratio %-22s  max %6.3f rms %6.3f mm  "
               "viol %zu  lat %5.1f ms | offline CR %6.2f payload %7.1fx | sync CR %6.2f payload %7.1fx\n",
               err_cm, r.s_knots, paper_cr_async(r.markers, r.frames, 3 * r.s_knots),
-              static_cast<unsigned long long>(r.s_file), s.stored(), s.payload(), r.s_max, m.s_rms_mm, r.s_viol,
+              static_cast<unsigned long long>(r.s_file), session::describe(s).c_str(), r.s_max, m.s_rms_mm, r.s_viol,
               r.s_lat_ms, m.o_paper_cr, ratio_of(r.raw_bytes, 0, r.o_payload).payload(),
               r.k_frames > 0 ? r.frames / r.k_frames : 0.0, ratio_of(r.raw_bytes, 0, r.k_payload).payload());
 }
