@@ -63,10 +63,6 @@ struct decoder {
 
 // ---- parameter section -----------------------------------------------------------------------
 
-struct parsed_parameters {
-  std::vector<c3d_group> groups;
-};
-
 std::size_t element_size(std::int8_t type) {
   switch (type) {
     case -1: return 1;
@@ -77,118 +73,137 @@ std::size_t element_size(std::int8_t type) {
   }
 }
 
-// Walk the group/parameter chain from `start` up to `limit` (exclusive). Records are linked by a
-// signed 16-bit forward offset; a zero offset or a zero name length ends the chain. Every link
-// must move forward, so the walk ends after at most (limit - start) steps.
-result<parsed_parameters> parse_parameters(std::span<const std::uint8_t> in, const decoder& dec,
-                                           std::size_t start, std::size_t limit,
-                                           std::vector<std::string>& warnings) {
-  struct pending {
-    std::int8_t group_id;
-    c3d_parameter parameter;
-  };
-  parsed_parameters out;
-  std::vector<pending> params;
-  std::size_t pos = start;
+struct pending_parameter {
+  std::int8_t group_id;
+  c3d_parameter parameter;
+};
+
+// One group or parameter record at `pos` (its name length and group id are non-zero), appended
+// to `groups` or `params`. Returns where the next record starts, or 0 when this one ends the
+// chain (link 0). Errors say what in the record does not fit, at which byte.
+result<std::size_t> parse_record(std::span<const std::uint8_t> in, const decoder& dec,
+                                 std::size_t pos, std::size_t limit, std::vector<c3d_group>& groups,
+                                 std::vector<pending_parameter>& params) {
   auto need = [&](std::size_t at, std::size_t n, const char* what) -> result<void> {
     if (at > limit || n > limit - at) {
-      return make_error(std::string("parameter record at byte ") + num(pos) + ": " + what +
-                            " runs past the end of the parameter section (byte " + num(limit) +
-                            ")",
+      return make_error(std::string(what) + " runs past the end of the parameter section (byte " +
+                            num(limit) + ")",
                         at);
     }
     return {};
   };
+  const std::uint8_t* rec = in.data() + pos;
+  const int name_len = std::abs(int(static_cast<std::int8_t>(rec[0])));  // < 0: locked
+  const auto id = static_cast<std::int8_t>(rec[1]);
+  if (auto r = need(pos + 2, std::size_t(name_len) + 2, "the name"); !r) return r.err();
+  std::string name(reinterpret_cast<const char*>(rec + 2), std::size_t(name_len));
+  const std::size_t link_at = pos + 2 + std::size_t(name_len);
+  const std::int16_t link = dec.i16(in.data() + link_at);
+  std::size_t body = link_at + 2;
+  if (id < 0) {
+    if (auto r = need(body, 1, "the description length"); !r) return r.err();
+    const std::size_t desc_len = in[body];  // unsigned: 163-byte descriptions exist (BKIN)
+    if (auto r = need(body + 1, desc_len, "the group description"); !r) return r.err();
+    c3d_group g;
+    g.name = std::string(detail::trim(name));
+    g.description.assign(reinterpret_cast<const char*>(in.data() + body + 1), desc_len);
+    g.id = static_cast<std::int8_t>(-id);
+    groups.push_back(std::move(g));
+  } else {
+    if (auto r = need(body, 2, "the type and dimension count"); !r) return r.err();
+    const auto type = static_cast<std::int8_t>(in[body]);
+    const std::size_t ndims = in[body + 1];
+    const std::size_t esize = element_size(type);
+    if (esize == 0) {
+      return make_error("parameter " + name + " has unknown element type " + num(std::uint64_t(
+                            std::uint8_t(type))) + " (expected -1, 1, 2 or 4)",
+                        body);
+    }
+    if (auto r = need(body + 2, ndims, "the dimensions"); !r) return r.err();
+    c3d_parameter p;
+    p.name = std::string(detail::trim(name));
+    p.type = static_cast<c3d_parameter_type>(type);
+    p.offset = pos;
+    p.dims.assign(in.data() + body + 2, in.data() + body + 2 + ndims);
+    // Up to 255 dimensions of up to 255: check against the bytes left as we multiply, so the
+    // product never overflows (count <= room before each multiply by at most 255).
+    const std::size_t data_at = body + 2 + ndims;
+    const std::uint64_t room = data_at <= limit ? (limit - data_at) / esize : 0;
+    const bool empty = std::find(p.dims.begin(), p.dims.end(), 0) != p.dims.end();
+    std::uint64_t count = empty ? 0 : 1;
+    // A scalar (no dimensions) still needs room for its one element.
+    for (std::size_t k = 0; k <= p.dims.size() && !empty; ++k) {
+      if (k < p.dims.size()) count *= p.dims[k];
+      if (count > room) {
+        return make_error("parameter " + name + " declares more data than the parameter " +
+                              "section holds (it ends at byte " + num(limit) + ")",
+                          body + 2);
+      }
+    }
+    const std::uint8_t* data = in.data() + data_at;
+    if (type == -1) {
+      const std::size_t len = p.dims.empty() ? 1 : p.dims[0];
+      const std::size_t n = len == 0 ? 0 : count / len;
+      p.strings.reserve(n);
+      for (std::size_t i = 0; i < n; ++i) {
+        p.strings.emplace_back(
+            detail::trim({reinterpret_cast<const char*>(data + i * len), len}));
+      }
+    } else {
+      p.numbers.resize(count);
+      for (std::size_t i = 0; i < count; ++i) {
+        const std::uint8_t* e = data + i * esize;
+        p.numbers[i] = type == 1 ? double(e[0]) : type == 2 ? double(dec.i16(e)) : double(dec.f32(e));
+      }
+    }
+    const std::size_t desc_at = data_at + count * esize;
+    if (auto r = need(desc_at, 1, "the description length"); !r) return r.err();
+    const std::size_t desc_len = in[desc_at];
+    if (auto r = need(desc_at + 1, desc_len, "the parameter description"); !r) return r.err();
+    p.description.assign(reinterpret_cast<const char*>(in.data() + desc_at + 1), desc_len);
+    params.push_back({id, std::move(p)});
+  }
+  if (link == 0) return std::size_t(0);
+  if (link < 0) {
+    return make_error("parameter " + name + " links backwards (offset " +
+                          std::to_string(int(link)) + "): the parameter chain would not end",
+                      link_at);
+  }
+  return link_at + std::size_t(link);
+}
+
+// Walk the group/parameter chain from `start` up to `limit` (exclusive). Records are linked by a
+// signed 16-bit forward offset; a zero offset or a zero name length ends the chain. Every link
+// must move forward, so the walk ends after at most (limit - start) steps. A record that does
+// not fit (it runs past `limit`, declares more data than there is, has an unknown type or links
+// backwards) ends the chain with a warning: the records before it are kept, as tolerant readers
+// do (c3d.org sample18 runs its last group into the data section).
+std::vector<c3d_group> parse_parameters(std::span<const std::uint8_t> in, const decoder& dec,
+                                        std::size_t start, std::size_t limit,
+                                        std::vector<std::string>& warnings) {
+  std::vector<c3d_group> groups;
+  std::vector<pending_parameter> params;
+  std::size_t pos = start;
   while (pos + 2 <= limit) {
-    const std::uint8_t* rec = in.data() + pos;
-    const int name_len = std::abs(int(static_cast<std::int8_t>(rec[0])));  // < 0: locked
-    const auto id = static_cast<std::int8_t>(rec[1]);
-    if (name_len == 0) break;
-    if (id == 0) {
+    if (in[pos] == 0) break;  // name length 0: the end marker
+    if (in[pos + 1] == 0) {
       warnings.push_back("parameter record at byte " + num(pos) +
                          " has group id 0; parameter section ends there");
       break;
     }
-    if (auto r = need(pos + 2, std::size_t(name_len) + 2, "the name"); !r) return r.err();
-    std::string name(reinterpret_cast<const char*>(rec + 2), std::size_t(name_len));
-    const std::size_t link_at = pos + 2 + std::size_t(name_len);
-    const std::int16_t link = dec.i16(in.data() + link_at);
-    std::size_t body = link_at + 2;
-    if (id < 0) {
-      if (auto r = need(body, 1, "the description length"); !r) return r.err();
-      const std::size_t desc_len = in[body];  // unsigned: 163-byte descriptions exist (BKIN)
-      if (auto r = need(body + 1, desc_len, "the group description"); !r) return r.err();
-      c3d_group g;
-      g.name = std::string(detail::trim(name));
-      g.description.assign(reinterpret_cast<const char*>(in.data() + body + 1), desc_len);
-      g.id = static_cast<std::int8_t>(-id);
-      out.groups.push_back(std::move(g));
-    } else {
-      if (auto r = need(body, 2, "the type and dimension count"); !r) return r.err();
-      const auto type = static_cast<std::int8_t>(in[body]);
-      const std::size_t ndims = in[body + 1];
-      const std::size_t esize = element_size(type);
-      if (esize == 0) {
-        return make_error("parameter " + name + " has unknown element type " + num(std::uint64_t(
-                              std::uint8_t(type))) + " (expected -1, 1, 2 or 4)",
-                          body);
-      }
-      if (auto r = need(body + 2, ndims, "the dimensions"); !r) return r.err();
-      c3d_parameter p;
-      p.name = std::string(detail::trim(name));
-      p.type = static_cast<c3d_parameter_type>(type);
-      p.offset = pos;
-      p.dims.assign(in.data() + body + 2, in.data() + body + 2 + ndims);
-      // Up to 255 dimensions of up to 255: check against the bytes left as we multiply, so the
-      // product never overflows (count <= room before each multiply by at most 255).
-      const std::size_t data_at = body + 2 + ndims;
-      const std::uint64_t room = data_at <= limit ? (limit - data_at) / esize : 0;
-      const bool empty = std::find(p.dims.begin(), p.dims.end(), 0) != p.dims.end();
-      std::uint64_t count = empty ? 0 : 1;
-      // A scalar (no dimensions) still needs room for its one element.
-      for (std::size_t k = 0; k <= p.dims.size() && !empty; ++k) {
-        if (k < p.dims.size()) count *= p.dims[k];
-        if (count > room) {
-          return make_error("parameter " + name + " declares more data than the parameter " +
-                                "section holds (dimensions at byte " + num(body + 2) + ")",
-                            body + 2);
-        }
-      }
-      const std::uint8_t* data = in.data() + data_at;
-      if (type == -1) {
-        const std::size_t len = p.dims.empty() ? 1 : p.dims[0];
-        const std::size_t n = len == 0 ? 0 : count / len;
-        p.strings.reserve(n);
-        for (std::size_t i = 0; i < n; ++i) {
-          p.strings.emplace_back(
-              detail::trim({reinterpret_cast<const char*>(data + i * len), len}));
-        }
-      } else {
-        p.numbers.resize(count);
-        for (std::size_t i = 0; i < count; ++i) {
-          const std::uint8_t* e = data + i * esize;
-          p.numbers[i] = type == 1 ? double(e[0]) : type == 2 ? double(dec.i16(e)) : double(dec.f32(e));
-        }
-      }
-      const std::size_t desc_at = data_at + count * esize;
-      if (auto r = need(desc_at, 1, "the description length"); !r) return r.err();
-      const std::size_t desc_len = in[desc_at];
-      if (auto r = need(desc_at + 1, desc_len, "the parameter description"); !r) return r.err();
-      p.description.assign(reinterpret_cast<const char*>(in.data() + desc_at + 1), desc_len);
-      params.push_back({id, std::move(p)});
+    auto next = parse_record(in, dec, pos, limit, groups, params);
+    if (!next) {
+      warnings.push_back("parameter record at byte " + num(pos) + ": " + next.err().describe() +
+                         "; the parameter section is read up to that record, the rest ignored");
+      break;
     }
-    if (link == 0) break;
-    if (link < 0) {
-      return make_error("parameter " + name + " links backwards (offset " +
-                            std::to_string(int(link)) + "): the parameter chain would not end",
-                        link_at);
-    }
-    pos = link_at + std::size_t(link);
+    if (*next == 0) break;
+    pos = *next;
   }
   for (auto& p : params) {
-    auto it = std::find_if(out.groups.begin(), out.groups.end(),
+    auto it = std::find_if(groups.begin(), groups.end(),
                            [&](const c3d_group& g) { return g.id == p.group_id; });
-    if (it == out.groups.end()) {
+    if (it == groups.end()) {
       warnings.push_back("parameter " + p.parameter.name + " at byte " + num(p.parameter.offset) +
                          " belongs to undefined group " + std::to_string(int(p.group_id)) +
                          "; ignored");
@@ -196,7 +211,7 @@ result<parsed_parameters> parse_parameters(std::span<const std::uint8_t> in, con
     }
     it->parameters.push_back(std::move(p.parameter));
   }
-  return out;
+  return groups;
 }
 
 // A count stored as int16 is unsigned in practice (frame counts above 32767).
@@ -293,7 +308,8 @@ struct header_fields {
 };
 
 // The 512-byte header and the parameter section's 4-byte prefix (which gives the processor type).
-result<header_fields> read_header(std::span<const std::uint8_t> in, c3d_info& info) {
+result<header_fields> read_header(std::span<const std::uint8_t> in, c3d_info& info,
+                                  std::vector<std::string>& warn) {
   if (in.empty()) return make_error("empty input: a C3D file holds at least a 512-byte header", 0);
   if (in.size() < k_block) {
     return make_error("truncated C3D header: " + num(in.size()) + " bytes, need 512", in.size());
@@ -314,12 +330,18 @@ result<header_fields> read_header(std::span<const std::uint8_t> in, c3d_info& in
                       0);
   }
   const std::uint8_t proc_byte = in[hf.param_at + 3];
-  if (proc_byte < 84 || proc_byte > 86) {
+  if (proc_byte == 0) {
+    // Left unset by a writer (c3dio's examples/simple.c3d): Intel is what such writers run on
+    // and the default of the standard's own software; the byte says nothing else.
+    warn.push_back("processor type byte is 0 (unset); reading the file as Intel (84)");
+    info.processor = c3d_processor::intel;
+  } else if (proc_byte < 84 || proc_byte > 86) {
     return make_error("unknown processor type " + num(proc_byte) +
                           " (expected 84 Intel, 85 DEC or 86 MIPS)",
                       hf.param_at + 3);
+  } else {
+    info.processor = static_cast<c3d_processor>(proc_byte);
   }
-  info.processor = static_cast<c3d_processor>(proc_byte);
   info.parameter_blocks = in[hf.param_at + 2];
   const decoder dec{info.processor};
 
@@ -334,9 +356,10 @@ result<header_fields> read_header(std::span<const std::uint8_t> in, c3d_info& in
   return hf;
 }
 
-// The group/parameter chain into info.groups; a file without a POINT group is refused.
-result<void> read_parameter_section(std::span<const std::uint8_t> in, const header_fields& hf,
-                                    c3d_info& info, std::vector<std::string>& warn) {
+// The group/parameter chain into info.groups. Without a POINT group (an empty parameter section:
+// c3d.org sample20) the header alone describes the points, with a warning.
+void read_parameter_section(std::span<const std::uint8_t> in, const header_fields& hf,
+                            c3d_info& info, std::vector<std::string>& warn) {
   // The chain ends where the data starts. The section's declared block count is not a bound:
   // Dance1 declares 3 blocks and uses 10, walkingOptiTrack declares 8 and uses 2.
   std::size_t limit = in.size();
@@ -344,25 +367,23 @@ result<void> read_parameter_section(std::span<const std::uint8_t> in, const head
       (std::size_t(info.header_data_start) - 1) * k_block <= in.size()) {
     limit = (std::size_t(info.header_data_start) - 1) * k_block;
   }
-  auto parsed = parse_parameters(in, decoder{info.processor}, hf.param_at + 4, limit, warn);
-  if (!parsed) return parsed.err();
-  info.groups = std::move(parsed->groups);
+  info.groups = parse_parameters(in, decoder{info.processor}, hf.param_at + 4, limit, warn);
   if (info.group("POINT") == nullptr) {
-    return make_error("no POINT group in the parameter section", hf.param_at);
+    std::string rate;
+    detail::append_number(rate, double(hf.rate));
+    warn.push_back("no POINT group in the parameter section (at byte " + num(hf.param_at) +
+                   "): the header alone describes the points (" + num(hf.points) +
+                   " points, frames " + num(info.header_first_frame) + " to " +
+                   num(info.header_last_frame) + ", " + rate + " Hz); labels are generated");
   }
-  return {};
 }
 
 // Point count, scale and storage, frame rate and the analog figures: the parameters, reconciled
 // with the header.
 result<void> reconcile_point_parameters(const header_fields& hf, c3d_info& info, trajectory& t) {
   std::vector<std::string>& warn = t.warnings;
-  const auto used = count_value(info.parameter("POINT", "USED"));
-  info.point_count = used.value_or(hf.points);
-  if (used && *used != hf.points) {
-    warn.push_back("POINT:USED is " + num(*used) + " but header word 2 says " +
-                   num(hf.points) + "; using POINT:USED");
-  }
+  // POINT:USED, unless it disagrees with the header: choose_point_count settles that.
+  info.point_count = count_value(info.parameter("POINT", "USED")).value_or(hf.points);
   const auto scale_param = real_value(info.parameter("POINT", "SCALE"));
   info.point_scale = scale_param.value_or(hf.scale);
   if (!std::isfinite(info.point_scale)) {
@@ -370,7 +391,7 @@ result<void> reconcile_point_parameters(const header_fields& hf, c3d_info& info,
                       info.parameter("POINT", "SCALE")->offset : 12);
   }
   info.storage = info.point_scale < 0 ? c3d_storage::float32 : c3d_storage::int16;
-  if (info.storage == c3d_storage::int16 && info.point_scale == 0) {
+  if (info.storage == c3d_storage::int16 && info.point_scale == 0 && info.point_count > 0) {
     warn.push_back("POINT:SCALE is 0: every int16 sample decodes to 0 and is missing");
   }
   const auto rate_param = real_value(info.parameter("POINT", "RATE"));
@@ -442,6 +463,12 @@ result<std::size_t> resolve_data_start(std::span<const std::uint8_t> in, c3d_inf
   auto usable_start = [&](std::uint64_t block) {
     return block > info.parameter_block && (block - 1) * k_block <= in.size();
   };
+  if (info.point_count == 0 && info.analog_words_per_frame == 0) {
+    // No point and no analog values per frame: there is no data section to find (c3dio's
+    // examples/simple.c3d has data start 0). Frames of nothing need no bytes.
+    info.data_start_block = usable_start(info.header_data_start) ? info.header_data_start : 0;
+    return in.size();
+  }
   if (usable_start(info.header_data_start)) {
     info.data_start_block = info.header_data_start;
     if (info.parameter_data_start && *info.parameter_data_start != info.header_data_start) {
@@ -461,6 +488,31 @@ result<std::size_t> resolve_data_start(std::span<const std::uint8_t> in, c3d_inf
                       16);
   }
   return (std::size_t(info.data_start_block) - 1) * k_block;
+}
+
+// POINT:USED against header word 2, once the data section is known: POINT:USED, unless the
+// declared frames fit in the data with the header's count and not with POINT:USED's
+// (kyowadengyo.c3d, c3d.org sample27: POINT:USED 12, header 11, 11 labels, and 12 points would
+// turn its smooth int16 tracks into noise).
+void choose_point_count(std::span<const std::uint8_t> in, std::size_t data_at, std::size_t header_points,
+                        c3d_info& info, std::vector<std::string>& warn) {
+  const std::size_t used = info.point_count;
+  if (used == header_points) return;
+  const std::uint64_t word_bytes = info.storage == c3d_storage::float32 ? 4 : 2;
+  const std::uint64_t available = in.size() - data_at;
+  auto fits = [&](std::uint64_t points) {
+    const std::uint64_t frame_bytes = (4 * points + info.analog_words_per_frame) * word_bytes;
+    return frame_bytes == 0 || info.declared_frames <= available / frame_bytes;
+  };
+  if (!fits(used) && fits(header_points)) {
+    info.point_count = header_points;
+    warn.push_back("POINT:USED is " + num(used) + " but header word 2 says " + num(header_points) +
+                   "; using the header: only with " + num(header_points) + " points do the " +
+                   num(info.declared_frames) + " declared frames fit in the data section");
+  } else {
+    warn.push_back("POINT:USED is " + num(used) + " but header word 2 says " +
+                   num(header_points) + "; using POINT:USED");
+  }
 }
 
 // Frames to read: never trust a count the data section cannot hold.
@@ -585,13 +637,14 @@ result<c3d_file> read_c3d(std::span<const std::uint8_t> in) {
   c3d_info& info = file.info;
   trajectory& t = file.points;
   info.file_bytes = in.size();
-  auto header = read_header(in, info);
+  auto header = read_header(in, info, t.warnings);
   if (!header) return header.err();
-  if (auto r = read_parameter_section(in, *header, info, t.warnings); !r) return r.err();
+  read_parameter_section(in, *header, info, t.warnings);
   if (auto r = reconcile_point_parameters(*header, info, t); !r) return r.err();
   if (auto r = resolve_frame_range(info, t); !r) return r.err();
   auto data_at = resolve_data_start(in, info, t.warnings);
   if (!data_at) return data_at.err();
+  choose_point_count(in, *data_at, header->points, info, t.warnings);
   auto frames = frames_to_read(in, *data_at, info, t.warnings);
   if (!frames) return frames.err();
   read_labels(info, t);

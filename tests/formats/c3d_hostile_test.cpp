@@ -3,6 +3,7 @@
 // build runs these too).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstring>
 #include <string>
 #include <vector>
@@ -60,6 +61,18 @@ std::string expect_error(const bytes_t& b, const std::string& needle) {
   return r.err().describe();
 }
 
+// Reads, with a warning that mentions `needle` (a tolerant path, not an error).
+c3d_file expect_warning(const bytes_t& b, const std::string& needle) {
+  auto r = read_c3d(b);
+  EXPECT_TRUE(r.ok()) << "expected a warning mentioning '" << needle << "': " << r.err().describe();
+  if (!r.ok()) return {};
+  const auto& w = r->points.warnings;
+  EXPECT_TRUE(std::any_of(w.begin(), w.end(),
+                          [&](const std::string& s) { return s.find(needle) != std::string::npos; }))
+      << "no warning mentions '" << needle << "'";
+  return std::move(r.value());
+}
+
 TEST(C3dHostile, SampleIsValid) {
   auto r = read_c3d(sample());
   ASSERT_TRUE(r.ok()) << r.err().describe();
@@ -97,6 +110,16 @@ TEST(C3dHostile, UnknownProcessor) {
   EXPECT_EQ(read_c3d(b).ok(), false);
   auto r = read_c3d(b);
   EXPECT_EQ(r.err().offset, 512U + 3);
+}
+
+TEST(C3dHostile, UnsetProcessorByteReadsAsIntel) {
+  auto b = sample();
+  b[512 + 3] = 0;
+  const auto f = expect_warning(b, "processor type byte is 0");
+  EXPECT_EQ(f.info.processor, knotstream::formats::c3d_processor::intel);
+  const auto original = read_c3d(sample()).value();
+  EXPECT_EQ(f.points.labels, original.points.labels);
+  EXPECT_EQ(f.points.positions_mm, original.points.positions_mm);
 }
 
 TEST(C3dHostile, DataStartPastTheEnd) {
@@ -141,13 +164,19 @@ TEST(C3dHostile, HugeFrameCountIsClampedToTheData) {
   EXPECT_FALSE(r->points.warnings.empty());
 }
 
-TEST(C3dHostile, HugeParameterDimensions) {
+// A record that does not fit ends the parameter section: the records before it are kept, the
+// points still read (here POINT:LABELS is lost, so the labels are generated).
+TEST(C3dHostile, HugeParameterDimensionsEndTheParameterSection) {
   auto b = sample();
   const auto& p = param(b, "POINT", "LABELS");
   const std::size_t dims_at = p.offset + 2 + p.name.size() + 2 + 2;
   b[dims_at] = 255;
   b[dims_at + 1] = 255;
-  expect_error(b, "declares more data");
+  const auto f = expect_warning(b, "declares more data");
+  EXPECT_EQ(f.points.frames, 20U);
+  EXPECT_EQ(f.points.labels, (std::vector<std::string>{"point_1", "point_2", "point_3"}));
+  EXPECT_EQ(f.info.parameter("POINT", "LABELS"), nullptr);
+  EXPECT_NE(f.info.parameter("POINT", "USED"), nullptr);
 }
 
 TEST(C3dHostile, NegativeDimensionCountAndType) {
@@ -165,7 +194,9 @@ TEST(C3dHostile, NegativeDimensionCountAndType) {
   }
   c = b;
   c[type_at] = 3;  // not a C3D element type
-  expect_error(c, "unknown element type");
+  const auto f = expect_warning(c, "unknown element type");
+  EXPECT_EQ(f.points.frames, 20U);
+  EXPECT_EQ(f.points.labels[0], "point_1");
 }
 
 TEST(C3dHostile, NegativeFrameRange) {
@@ -189,7 +220,11 @@ TEST(C3dHostile, EndlessParameterChain) {
   const std::size_t link_at = last.offset + 2 + last.name.size();
   const auto back = std::int16_t(-(std::int64_t(link_at) - 516));
   put16(b, link_at, std::uint16_t(back));
-  expect_error(b, "links backwards");
+  // The backward link ends the chain; that last record itself is whole and kept.
+  const auto g = expect_warning(b, "links backwards");
+  EXPECT_EQ(g.info.groups.size(), f.info.groups.size());
+  EXPECT_EQ(g.info.groups.back().parameters.size(), f.info.groups.back().parameters.size());
+  EXPECT_EQ(g.points.labels, f.points.labels);
 }
 
 TEST(C3dHostile, ParameterChainRunningOffTheSection) {
@@ -202,16 +237,36 @@ TEST(C3dHostile, ParameterChainRunningOffTheSection) {
   put16(b, link_at, std::uint16_t(data_at - 3 - link_at));
   b[data_at - 3] = 50;  // name length 50
   b[data_at - 2] = 1;
-  expect_error(b, "runs past the end of the parameter section");
+  const auto g = expect_warning(b, "runs past the end of the parameter section");
+  EXPECT_EQ(g.points.labels, f.points.labels);
+  EXPECT_EQ(g.points.frames, 20U);
 }
 
-TEST(C3dHostile, NoPointGroup) {
+// Without a POINT group the header alone gives point count, scale, rate, frames and data start.
+TEST(C3dHostile, NoPointGroupFallsBackToTheHeader) {
   auto b = sample();
   const auto f = read_c3d(b).value();
   const std::size_t at = 516;  // first record: the POINT group
   ASSERT_EQ(f.info.groups.front().name, "POINT");
   b[at + 2] = 'Q';
-  expect_error(b, "no POINT group");
+  const auto g = expect_warning(b, "no POINT group");
+  EXPECT_EQ(g.points.labels, (std::vector<std::string>{"point_1", "point_2", "point_3"}));
+  EXPECT_EQ(g.points.frames, f.points.frames);
+  EXPECT_EQ(g.points.rate_hz, f.points.rate_hz);
+  EXPECT_EQ(g.points.positions_mm, f.points.positions_mm);
+  EXPECT_EQ(g.points.valid, f.points.valid);
+}
+
+TEST(C3dHostile, EmptyParameterSectionWithoutPointsIsAnEmptyRecording) {
+  // Header and an all-zero parameter block: no points, no analog, no data start (the layout of
+  // c3dio's examples/simple.c3d).
+  bytes_t b(1024, 0);
+  b[0] = 2;
+  b[1] = 0x50;
+  b[512 + 2] = 1;
+  const auto f = expect_warning(b, "processor type byte is 0");
+  EXPECT_EQ(f.points.marker_count(), 0U);
+  EXPECT_TRUE(f.points.positions_mm.empty());
 }
 
 TEST(C3dHostile, EveryTruncationIsHandled) {

@@ -81,6 +81,14 @@ def main():
         "self_link_parameter_chain.c3d": patch(good, find_param(good, "LABELS") + 2 + 6, "<h", 1),
         "mips_flag_on_intel_bytes.c3d": valid_c3d(processor=86),
         "not_c3d.c3d": b"PK\x03\x04" + b"\0" * 600,
+        # The c3d.org oddities the reader tolerates, rebuilt small: an empty parameter section
+        # (sample20: the header alone), processor byte 0 and nothing else (c3dio simple.c3d), a
+        # last record running into the data (sample18), POINT:USED above the header (sample27).
+        "empty_parameter_section.c3d": good[:512] + bytes([1, 0x50, 1, 84]) + b"\0" * 508 + good[1024:],
+        "processor_zero.c3d": patch(good, 512 + 3, "<B", 0),
+        "only_signature_bytes.c3d": bytes([2, 0x50]) + b"\0" * 512 + bytes([1]) + b"\0" * 509,
+        "record_runs_into_data.c3d": patch(good, find_param(good, "LABELS") + 2 + 6 + 2 + 2, "<BB", 4, 200),
+        "point_used_above_header.c3d": patch(good, find_param(good, "USED") + 2 + 4 + 2 + 2, "<H", 3),
     }
     os.makedirs(os.path.join(HERE, "c3d"), exist_ok=True)
     for name, data in cases.items():
