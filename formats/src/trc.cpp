@@ -1,6 +1,7 @@
 // TRC reader and writer. The format has no formal specification; this follows the layout
 // Motion Analysis and OpenSim write: five header lines, an optional blank line, then one row per
 // frame of Frame#, Time and X/Y/Z per marker, tab-separated, empty cells for missing samples.
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <string>
@@ -123,20 +124,48 @@ result<trc_file> read_trc(std::string_view text) {
     const auto label = detail::trim(f[i]);
     if (!label.empty()) t.labels.emplace_back(label);
   }
-  if (t.labels.empty() && info.declared_markers > 0) {
-    return make_error("TRC line 4 names no markers but NumMarkers is " +
-                          std::to_string(info.declared_markers),
+
+  // The data rows decide how many markers there are: a file may name fewer markers than it holds
+  // (NumMarkers 66 over 33 names, with coordinates in the unnamed columns). Those are kept, named
+  // as unnamed C3D points are (point_<n>), rather than dropped.
+  std::size_t rows = 0, widest = 0;  // widest: one past the last non-empty column of any row
+  for (std::size_t p = pos; next_line(text, p, l);) {
+    const std::size_t last = l.text.find_last_not_of(std::string_view{" \t\r\0", 4});
+    if (last == std::string_view::npos) continue;
+    ++rows;
+    if (l.text.find('\t') != std::string_view::npos) {
+      widest = std::max(widest, std::size_t(std::count(l.text.begin(), l.text.begin() + std::ptrdiff_t(last), '\t')) + 1);
+    } else {
+      split(l.text, f);
+      widest = std::max(widest, f.size());
+    }
+  }
+  const std::size_t named = t.labels.size();
+  const std::size_t in_data = widest > 2 ? (widest - 2 + 2) / 3 : 0;
+  if (in_data > named) {
+    for (std::size_t m = named; m < in_data; ++m) t.labels.push_back("point_" + std::to_string(m + 1));
+    t.warnings.push_back("NumMarkers is " + std::to_string(info.declared_markers) + " but line 4 names " +
+                         std::to_string(named) + " markers; the data rows hold " + std::to_string(in_data) +
+                         ": the " + std::to_string(in_data - named) + " unnamed markers are kept as point_" +
+                         std::to_string(named + 1) + " to point_" + std::to_string(in_data));
+  } else if (info.declared_markers != named) {
+    t.warnings.push_back("NumMarkers is " + std::to_string(info.declared_markers) + " but line 4 names " +
+                         std::to_string(named) + " markers; using the names");
+  }
+  const std::size_t markers = t.labels.size();
+  // Rows without cells still cost a sample per marker: bound that by the input, as the C3D reader
+  // bounds its frames by the data section (a wide line 4 over many bare rows would not fit memory).
+  if (markers > 0 && rows > text.size() / markers) {
+    return make_error("TRC holds " + std::to_string(rows) + " rows of " + std::to_string(markers) +
+                          " markers, more samples than its " + std::to_string(text.size()) +
+                          " bytes can describe",
                       names.offset);
   }
-  if (info.declared_markers != t.labels.size()) {
-    t.warnings.push_back("NumMarkers is " + std::to_string(info.declared_markers) + " but line 4 names " +
-                         std::to_string(t.labels.size()) + " markers; using the names");
-  }
 
-  const std::size_t markers = t.labels.size();
   const double nan = std::numeric_limits<double>::quiet_NaN();
   bool first_row = true;
-  std::size_t extra_cells = 0;
+  t.positions_mm.reserve(rows * markers);
+  t.valid.reserve(rows * markers);
   while (next_line(text, pos, l)) {
     if (detail::trim(l.text).empty()) continue;
     split(l.text, f);
@@ -165,16 +194,9 @@ result<trc_file> read_trc(std::string_view text) {
         t.valid.push_back(0);
       }
     }
-    for (std::size_t col = 2 + 3 * markers; col < f.size(); ++col) {
-      if (!detail::trim(f[col]).empty()) ++extra_cells;
-    }
     ++t.frames;
   }
   info.data_rows = t.frames;
-  if (extra_cells > 0) {
-    t.warnings.push_back(std::to_string(extra_cells) +
-                         " non-empty cells beyond the named markers' columns were ignored");
-  }
   if (info.declared_frames != t.frames) {
     t.warnings.push_back("NumFrames is " + std::to_string(info.declared_frames) + " but the file holds " +
                          std::to_string(t.frames) + " rows; using the rows");

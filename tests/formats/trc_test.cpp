@@ -116,6 +116,62 @@ TEST(Trc, MismatchedCountsAreWarnings) {
   EXPECT_EQ(r->points.warnings.size(), 2U);
 }
 
+// SprintMotion.trc with line 4 naming only its first 30 of 59 markers (the layout of a file
+// whose header says NumMarkers 66 over 33 names): the unnamed columns are kept, not dropped.
+TEST(Trc, UnnamedColumnsAreKeptWithGeneratedLabels) {
+  KNOTSTREAM_REQUIRE_CORPUS();
+  const std::string full = read_text("SprintMotion.trc");
+  auto original = read_trc(full);
+  ASSERT_TRUE(original.ok());
+  // Cut line 4 after the 30th label (each label is followed by three tabs).
+  const std::size_t line4 = full.find("Frame#");
+  const std::size_t end4 = full.find('\n', line4);
+  std::size_t cut = line4;
+  for (int tabs = 0; tabs < 2 + 3 * 30; ++tabs) cut = full.find('\t', cut) + 1;
+  const std::string text = full.substr(0, cut - 1) + "\r" + full.substr(end4);
+  auto r = read_trc(text);
+  ASSERT_TRUE(r.ok()) << r.err().describe();
+  const auto& t = r->points;
+  ASSERT_EQ(t.marker_count(), 59U);
+  for (std::size_t m = 0; m < 30; ++m) EXPECT_EQ(t.labels[m], original->points.labels[m]);
+  EXPECT_EQ(t.labels[30], "point_31");
+  EXPECT_EQ(t.labels[58], "point_59");
+  ASSERT_EQ(t.warnings.size(), 1U);
+  EXPECT_NE(t.warnings[0].find("29 unnamed markers are kept as point_31 to point_59"), std::string::npos)
+      << t.warnings[0];
+  EXPECT_EQ(t.valid, original->points.valid);
+  for (std::size_t i = 0; i < t.positions_mm.size(); ++i) {
+    ASSERT_EQ(t.positions_mm[i], original->points.positions_mm[i]) << "sample " << i;
+  }
+}
+
+TEST(Trc, MoreDataColumnsThanNumMarkersAndNames) {
+  // NumMarkers 2 and two names, but three markers of data (the third partly empty).
+  std::string s = k_small;
+  const std::string row = "11\t0.017\t1.25\t2\t3\t4\t5\t6";
+  s.replace(s.find(row), row.size(), row + "\t7\t8\t9");
+  auto r = read_trc(s);
+  ASSERT_TRUE(r.ok()) << r.err().describe();
+  const auto& t = r->points;
+  EXPECT_EQ(t.labels, (std::vector<std::string>{"A", "B", "point_3"}));
+  EXPECT_FALSE(t.is_valid(0, 2));
+  ASSERT_TRUE(t.is_valid(1, 2));
+  EXPECT_EQ(t.at(1, 2), (vec3{7000, 8000, 9000}));
+  ASSERT_EQ(t.warnings.size(), 1U);
+  EXPECT_NE(t.warnings[0].find("kept as point_3"), std::string::npos) << t.warnings[0];
+}
+
+TEST(Trc, BareRowsUnderAWideHeaderAreRefused) {
+  // 2000 names over 200 rows that hold only a frame number: 400 000 samples from ~6 KB.
+  std::string s = "PathFileType\t4\nDataRate\tNumMarkers\n100\t2000\nFrame#\tTime";
+  for (int m = 0; m < 2000; ++m) s += "\tm" + std::to_string(m) + "\t\t";
+  s += "\n\n";
+  for (int f = 1; f <= 200; ++f) s += std::to_string(f) + "\n";
+  auto r = read_trc(s);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.err().message.find("more samples than"), std::string::npos) << r.err().describe();
+}
+
 TEST(Trc, BrokenInputIsAnError) {
   EXPECT_FALSE(read_trc("").ok());
   EXPECT_FALSE(read_trc("hello\nworld\n").ok());
