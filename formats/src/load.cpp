@@ -55,9 +55,9 @@ result<std::vector<std::uint8_t>> read_file(const std::filesystem::path& path) {
 
 result<trajectory> load_recording(const std::filesystem::path& path) {
   const std::string ext = lower_extension(path);
-  if (ext != ".c3d" && ext != ".trc") {
+  if (ext != ".c3d" && ext != ".trc" && ext != ".csv") {
     return make_error(path.string() + ": unsupported extension '" + ext +
-                      "' (readable: .c3d, .trc)");
+                      "' (readable: .c3d, .trc, .csv)");
   }
   auto bytes = read_file(path);
   if (!bytes) return bytes.err();
@@ -66,7 +66,13 @@ result<trajectory> load_recording(const std::filesystem::path& path) {
     if (!r) return prefixed(path, r.err());
     return std::move(r->points);
   }
-  auto r = read_trc({reinterpret_cast<const char*>(bytes->data()), bytes->size()});
+  const std::string_view text{reinterpret_cast<const char*>(bytes->data()), bytes->size()};
+  if (ext == ".csv") {
+    auto r = read_csv(text);
+    if (!r) return prefixed(path, r.err());
+    return std::move(*r);
+  }
+  auto r = read_trc(text);
   if (!r) return prefixed(path, r.err());
   return std::move(r->points);
 }

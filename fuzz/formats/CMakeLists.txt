@@ -1,4 +1,4 @@
-# libFuzzer targets for the C3D and TRC readers. Seeds: the real corpus and the hand-made broken
+# libFuzzer targets for the C3D, TRC and CSV readers. Seeds: the real corpus and the hand-made broken
 # inputs in regressions/ (see regressions/README.md). Under GCC each target replays them as a test.
 # The c3d.org files that take the reader's tolerant paths (an empty parameter section, a bad one,
 # processor byte 0, POINT:USED against the header) seed it too.
@@ -17,3 +17,8 @@ knotstream_add_fuzzer(fuzz_trc_reader
   LIBS knotstream::formats
   REGRESSIONS ${CMAKE_CURRENT_SOURCE_DIR}/regressions/trc
   INPUTS ${KNOTSTREAM_CORPUS_DIR}/SprintMotion.trc)
+knotstream_add_fuzzer(fuzz_csv_reader
+  SOURCES csv_reader_fuzz.cpp
+  LIBS knotstream::formats
+  REGRESSIONS ${CMAKE_CURRENT_SOURCE_DIR}/regressions/csv
+  INPUTS ${CMAKE_CURRENT_SOURCE_DIR}/regressions/csv)

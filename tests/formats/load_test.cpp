@@ -31,11 +31,17 @@ TEST(Load, ConvertsBetweenAllFormats) {
     auto s = save_recording(*t, out);
     ASSERT_TRUE(s.ok()) << s.err().describe();
     ASSERT_GT(fs::file_size(out), 1000U);
-    if (std::string(ext) == ".csv") continue;
     auto back = load_recording(out);
     ASSERT_TRUE(back.ok()) << back.err().describe();
     EXPECT_EQ(back->frames, t->frames);
+    EXPECT_EQ(back->labels, t->labels);
+    EXPECT_EQ(back->rate_hz, t->rate_hz);
     EXPECT_EQ(back->valid, t->valid);
+    for (std::size_t i = 0; i < t->valid.size(); ++i) {
+      if (t->valid[i]) {
+        ASSERT_EQ(back->positions_mm[i], t->positions_mm[i]) << ext << " sample " << i;
+      }
+    }
   }
   fs::remove_all(dir);
 }

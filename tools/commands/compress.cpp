@@ -179,8 +179,8 @@ void run_compress(const compress_args& a) {
 
 void setup_compress(CLI::App& app) {
   auto a = std::make_shared<compress_args>();
-  auto* cmd = app.add_subcommand("compress", "Compress a C3D or TRC recording into a knotstream recording file");
-  cmd->add_option("input", a->input, "C3D or TRC recording")->required()->check(CLI::ExistingFile);
+  auto* cmd = app.add_subcommand("compress", "Compress a C3D, TRC or CSV recording into a knotstream recording file");
+  cmd->add_option("input", a->input, "C3D, TRC or CSV recording")->required()->check(CLI::ExistingFile);
   cmd->add_option("-o,--output", a->output, "knotstream recording file to write (.ksr)")->required();
   cmd->add_option("--err", a->error_bound, "error bound ErrLim: 0.5cm, 5mm (a bare number is cm)")->capture_default_str();
   cmd->add_option("--mode", a->mode,

@@ -70,9 +70,9 @@ void setup_convert(CLI::App& app) {
   };
   auto opt = std::make_shared<options>();
   auto* cmd = app.add_subcommand(
-      "convert", "Convert a recording by extension: .c3d or .trc in; .c3d, .trc or .csv out; or a knotstream "
+      "convert", "Convert a recording by extension: .c3d, .trc or .csv in; .c3d, .trc or .csv out; or a knotstream "
                  "recording (.ksr) into another format version");
-  cmd->add_option("in", opt->in, "recording to read (.c3d, .trc, or .ksr)")->required()->check(CLI::ExistingFile);
+  cmd->add_option("in", opt->in, "recording to read (.c3d, .trc, .csv, or .ksr)")->required()->check(CLI::ExistingFile);
   cmd->add_option("out", opt->out, "file to write (.c3d, .trc, .csv, or .ksr for a .ksr); replaced if it exists")->required();
   cmd->add_option("--file-version", opt->file_version, ".ksr to .ksr: the format version to write (2, or 1)")
       ->check(CLI::IsMember({1, 2}))

@@ -21,6 +21,7 @@
 #include "command.hpp"
 #include "knotstream/codec/descriptor.hpp"
 #include "knotstream/formats/c3d.hpp"
+#include "knotstream/formats/csv.hpp"
 #include "knotstream/formats/trc.hpp"
 #include "recording_io.hpp"
 
@@ -185,6 +186,16 @@ std::string utc_text(std::int64_t utc_ns) {
 
 // A knotstream recording (docs/protocol.md §7): its session, source, codec, what it holds and
 // whether it is whole. Read with the same decoder as `decode`.
+knotstream::result<report> describe_csv(const fs::path& path) {
+  const auto bytes = read_all(path);
+  auto r = fmts::read_csv({reinterpret_cast<const char*>(bytes.data()), bytes.size()});
+  if (!r) return r.err();
+  report out;
+  out.format = "CSV";
+  add_trajectory(out, *r);
+  return out;
+}
+
 knotstream::result<report> describe_recording(const fs::path& path) {
   namespace proto = knotstream::protocol;
   using knotstream::tools::to_text;
@@ -333,6 +344,7 @@ struct describer {
 constexpr describer k_describers[] = {
     {".c3d", describe_c3d},
     {".trc", describe_trc},
+    {".csv", describe_csv},
     {".ksr", describe_recording},
     {".knrec", describe_recording},  // the daemon's spool files
 };
@@ -448,7 +460,7 @@ void setup_info(CLI::App& app) {
     bool parameters = false;
   };
   auto opt = std::make_shared<options>();
-  auto* cmd = app.add_subcommand("info", "Describe a recording (.c3d, .trc, or a knotstream recording .ksr/.knrec): "
+  auto* cmd = app.add_subcommand("info", "Describe a recording (.c3d, .trc, .csv, or a knotstream recording .ksr/.knrec): "
                                          "rate, frames, markers and their gaps, storage, units, codec, warnings");
   cmd->add_option("file", opt->file, "recording to describe")->required();
   cmd->add_flag("--json", opt->json, "print JSON instead of text");
@@ -468,7 +480,7 @@ void setup_info(CLI::App& app) {
     }
     if (d == nullptr) {
       throw knotstream::tools::command_error(path.string() + ": unknown file type '" + ext +
-                                             "' (known: .c3d, .trc, .ksr, .knrec)");
+                                             "' (known: .c3d, .trc, .csv, .ksr, .knrec)");
     }
     if (!fs::is_regular_file(path)) throw knotstream::tools::command_error(path.string() + ": cannot open");
     auto r = d->describe(path);

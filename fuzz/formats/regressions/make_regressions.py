@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Write the hand-made broken C3D and TRC inputs in c3d/ and trc/ (BTK-style broken samples).
+"""Write the hand-made broken C3D, TRC and CSV inputs in c3d/, trc/ and csv/ (BTK-style broken samples).
 
 Each input starts from a tiny valid file built here from the c3d.org layout (no corpus bytes), then
 breaks one thing. Run from anywhere; the outputs are committed, so this only needs rerunning when
@@ -117,6 +117,35 @@ def main():
     os.makedirs(os.path.join(HERE, "trc"), exist_ok=True)
     for name, text in trc_cases.items():
         with open(os.path.join(HERE, "trc", name), "w", newline="") as f:
+            f.write(text)
+
+    # CSV: the layout write_csv writes, then each way of breaking it the reader must name.
+    csv_ok = ("frame,time_s,A_x,A_y,A_z,\"B,1_x\",\"B,1_y\",\"B,1_z\"\n"
+              "1,0,1.5,-2,3,,,\n"
+              "2,0.01,1,2,3,4,5,6\n"
+              "3,0.02,,,,1e-07,123456.75,-0\n")
+    csv_cases = {
+        "valid_small.csv": csv_ok,
+        "zero_length.csv": "",
+        "header_only.csv": csv_ok.split("\n")[0] + "\n",
+        "crlf.csv": csv_ok.replace("\n", "\r\n"),
+        "quoted_line_break.csv": "frame,time_s,\"a\nb_x\",\"a\nb_y\",\"a\nb_z\"\n1,,1,2,3\n",
+        "ragged_row.csv": csv_ok + "4,0.03,1,2\n",
+        "non_numeric.csv": csv_ok + "4,0.03,1,two,3,4,5,6\n",
+        "time_backwards.csv": csv_ok + "4,0.015,1,2,3,4,5,6\n",
+        "frame_gap.csv": csv_ok + "9,0.03,1,2,3,4,5,6\n",
+        "partial_marker.csv": csv_ok + "4,0.03,1,,3,4,5,6\n",
+        "unterminated_quote.csv": csv_ok + "4,0.03,\"1,2,3\n",
+        "nan_and_inf.csv": csv_ok + "4,0.03,nan,nan,nan,inf,1,1\n",
+        "fixed_decimals.csv": "frame,time_s,A_x,A_y,A_z\n" + "".join(
+            f"{f + 1},{f / 240:.6f},{f * 0.125:.3f},2.000,3.000\n" for f in range(12)),
+        "uneven_times.csv": "frame,time_s,A_x,A_y,A_z\n1,0,1,2,3\n2,0.01,1,2,3\n3,0.5,1,2,3\n",
+        "tiny_time_steps.csv": "frame,time_s,A_x,A_y,A_z\n1,0,1,2,3\n2,4e-324,1,2,3\n",
+        "huge_frame_number.csv": "frame,time_s,A_x,A_y,A_z\n9007199254740991,0,1,2,3\n",
+    }
+    os.makedirs(os.path.join(HERE, "csv"), exist_ok=True)
+    for name, text in csv_cases.items():
+        with open(os.path.join(HERE, "csv", name), "w", newline="") as f:
             f.write(text)
 
 

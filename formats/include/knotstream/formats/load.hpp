@@ -15,7 +15,8 @@ namespace knotstream::formats {
 /// Read a whole file into memory. Errors name the file (missing, unreadable, short read).
 result<std::vector<std::uint8_t>> read_file(const std::filesystem::path& path);
 
-/// Read a C3D (.c3d) or TRC (.trc) file, chosen by extension (case-insensitive).
+/// Read a C3D (.c3d), TRC (.trc) or CSV (.csv, the layout write_csv writes) file, chosen by
+/// extension (case-insensitive).
 /// Errors name the file and what is wrong; never throws.
 result<trajectory> load_recording(const std::filesystem::path& path);
 
