@@ -196,6 +196,7 @@ TEST(C3dHostile, NegativeDimensionCountAndType) {
   c[type_at] = 3;  // not a C3D element type
   const auto f = expect_warning(c, "unknown element type");
   EXPECT_EQ(f.points.frames, 20U);
+  ASSERT_FALSE(f.points.labels.empty());
   EXPECT_EQ(f.points.labels[0], "point_1");
 }
 
@@ -222,7 +223,7 @@ TEST(C3dHostile, EndlessParameterChain) {
   put16(b, link_at, std::uint16_t(back));
   // The backward link ends the chain; that last record itself is whole and kept.
   const auto g = expect_warning(b, "links backwards");
-  EXPECT_EQ(g.info.groups.size(), f.info.groups.size());
+  ASSERT_EQ(g.info.groups.size(), f.info.groups.size());
   EXPECT_EQ(g.info.groups.back().parameters.size(), f.info.groups.back().parameters.size());
   EXPECT_EQ(g.points.labels, f.points.labels);
 }

@@ -216,8 +216,8 @@ TEST(C3dOrgSuite, PhasespaceEmptyParameterSectionReadsFromTheHeader) {
   const std::string name = "sample_20__phasespace_sample.c3d";
   const auto f = read_suite_file(name);
   const auto& t = f.points;
-  EXPECT_EQ(t.marker_count(), 40U);
-  EXPECT_EQ(t.frames, 701U);
+  ASSERT_EQ(t.marker_count(), 40U);
+  ASSERT_EQ(t.frames, 701U);
   EXPECT_EQ(t.rate_hz, 30.0);
   EXPECT_EQ(t.labels.front(), "point_1");
   EXPECT_EQ(t.labels.back(), "point_40");
