@@ -15,3 +15,5 @@ knotstream_add_test(formats_test
 knotstream_add_test(formats_alloc_test
   SOURCES alloc_test.cpp test_files.cpp
   LIBS knotstream::formats)
+# The CSV test reads back the CSV test vectors of docs/test-vectors/.
+target_compile_definitions(formats_test PRIVATE KNOTSTREAM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdlib>
+#include <filesystem>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -99,6 +100,26 @@ TEST(Csv, CorpusRecordingsRoundTripAsWritten) {
     ++files;
   }
   EXPECT_GT(files, 20U);
+}
+
+// The CSV test vectors (docs/test-vectors/*.csv, written to the byte rules of docs/formats.md)
+// read back, and write_csv gives the same bytes again.
+TEST(Csv, TestVectorsReadBackToTheSameBytes) {
+  const std::filesystem::path dir = std::filesystem::path(KNOTSTREAM_SOURCE_DIR) / "docs" / "test-vectors";
+  std::size_t files = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+    if (entry.path().extension() != ".csv") continue;
+    const auto bytes = knotstream::test::read_bytes(entry.path());
+    const std::string text(bytes.begin(), bytes.end());
+    auto r = read_csv(text);
+    ASSERT_TRUE(r.ok()) << entry.path() << ": " << r.err().describe();
+    EXPECT_TRUE(r->warnings.empty()) << entry.path() << ": " << r->warnings.front();
+    EXPECT_EQ(r->rate_hz, 100.0) << entry.path();
+    EXPECT_GT(r->frames, 0U);
+    EXPECT_EQ(write_csv(*r), text) << entry.path();
+    ++files;
+  }
+  EXPECT_GE(files, 5U);
 }
 
 TEST(Csv, QuotedLabelsAndLineEndingsReadBack) {
