@@ -155,7 +155,8 @@ rate_fit fit_rate(const std::vector<double>& times, const std::vector<double>& h
   for (double c : candidates) {
     bool within = true;
     for (std::size_t i = 0; i < n && within; ++i) {
-      const double slack = half_units[i] + first_slack + 4 * std::numeric_limits<double>::epsilon() * std::abs(times[i]);
+      const double ulps = 4 * std::numeric_limits<double>::epsilon() * std::abs(times[i]);
+      const double slack = half_units[i] + first_slack + ulps;
       within = std::abs(offset(i, c)) <= slack;
     }
     if (within) return {c, true, 0};

@@ -134,7 +134,8 @@ result<trc_file> read_trc(std::string_view text) {
     if (last == std::string_view::npos) continue;
     ++rows;
     if (l.text.find('\t') != std::string_view::npos) {
-      widest = std::max(widest, std::size_t(std::count(l.text.begin(), l.text.begin() + std::ptrdiff_t(last), '\t')) + 1);
+      const auto tabs = std::count(l.text.begin(), l.text.begin() + std::ptrdiff_t(last), '\t');
+      widest = std::max(widest, std::size_t(tabs) + 1);
     } else {
       split(l.text, f);
       widest = std::max(widest, f.size());
