@@ -4,6 +4,7 @@ knotstream_add_test(formats_test
     c3d_corpus_test.cpp
     c3d_hostile_test.cpp
     c3d_roundtrip_test.cpp
+    c3d_org_suite_test.cpp
     trc_test.cpp
     csv_test.cpp
     load_test.cpp
@@ -14,3 +15,5 @@ knotstream_add_test(formats_test
 knotstream_add_test(formats_alloc_test
   SOURCES alloc_test.cpp test_files.cpp
   LIBS knotstream::formats)
+# The CSV test reads back the CSV test vectors of docs/test-vectors/.
+target_compile_definitions(formats_test PRIVATE KNOTSTREAM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
