@@ -12,6 +12,7 @@
 #include "knotstream/session/compress_to_recording.hpp"
 #include "knotstream/session/session_pipeline.hpp"
 #include "knotstream/test/corpus.hpp"
+#include "knotstream/test/frames.hpp"
 
 namespace knotstream::session {
 namespace {
@@ -32,17 +33,7 @@ TEST(CompressionRatio, IsRawFloat32XyzOverStoredAndOverPayloadBytes) {
 
 source_identity identity_of(const trajectory& t) { return {t.labels, t.rate_hz, "replay", "test"}; }
 
-frame frame_of(const trajectory& t, std::size_t i, std::uint64_t counter) {
-  frame f;
-  f.counter = counter;
-  f.device_time_us = counter * 1000;
-  f.host_time_ns = static_cast<std::int64_t>(counter) * 1'000'000;
-  for (std::size_t m = 0; m < t.marker_count(); ++m) {
-    f.positions_mm.push_back(t.at(i, m));
-    f.status.push_back(t.is_valid(i, m) ? marker_status::visible : marker_status::occluded);
-  }
-  return f;
-}
+using test::frame_of;
 
 // The frame span and channel count as a reader of the records finds them.
 struct span {

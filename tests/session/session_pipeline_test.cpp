@@ -6,6 +6,7 @@
 #include "knotstream/protocol/record_decoder.hpp"
 #include "knotstream/test/corpus.hpp"
 #include "knotstream/test/session_check.hpp"
+#include "knotstream/test/frames.hpp"
 
 namespace knotstream::session {
 namespace {
@@ -14,17 +15,7 @@ source_identity identity_of(const trajectory& t) {
   return source_identity{t.labels, t.rate_hz, "replay", "test"};
 }
 
-frame frame_of(const trajectory& t, std::size_t i, std::uint64_t counter) {
-  frame f;
-  f.counter = counter;
-  f.device_time_us = counter * 1000;
-  f.host_time_ns = static_cast<std::int64_t>(counter) * 1'000'000;
-  for (std::size_t m = 0; m < t.marker_count(); ++m) {
-    f.positions_mm.push_back(t.at(i, m));
-    f.status.push_back(t.is_valid(i, m) ? marker_status::visible : marker_status::occluded);
-  }
-  return f;
-}
+using test::frame_of;
 
 // The wire bytes of the pipeline's records, decoded as a client would.
 std::vector<protocol::record> parse(const std::vector<logged_record>& recs) {
