@@ -175,7 +175,10 @@ result<std::uint32_t> knot_decoder::decode_batch(std::span<const std::uint8_t> i
   const std::int64_t first = m.expected + std::int64_t(delta);
   const std::int64_t last = first + std::int64_t(frames) - 1;
   if (last > (std::int64_t(1) << 53)) return make_error("batch: frame index out of range", 0);
-  if (head & 1) m.models = detail::models{};
+  if (head & 1) {
+    m.models = detail::models{};
+    for (auto& s : m.st) s.anchor = s.p;
+  }
   detail::rc_decoder rc(in.subspan(pos));
   const std::size_t max_events = std::size_t(frames) + 2 * std::size_t(m.d.max_latency_frames) + 8;
   std::uint32_t knots = 0;

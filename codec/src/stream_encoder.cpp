@@ -382,6 +382,7 @@ struct stream_encoder::impl {
     c.st.last_frame = frame;
     c.st.p = p;
     c.st.v = v;
+    c.st.anchor = p;
     c.last = knot(frame, p, v);
     ++stats.runs;
     ++stats.knots;
@@ -392,6 +393,7 @@ struct stream_encoder::impl {
     c.st.last_frame = frame;
     c.st.p = p;
     c.st.v = v;
+    if (grammar.dense_step) detail::follow_anchor(c.st);
     c.last = knot(frame, p, v);
     ++stats.knots;
     ++batch_knots;
@@ -472,11 +474,15 @@ struct stream_encoder::impl {
       grid3 np{}, nv{};
       double e = 0;
       const std::int64_t reach = longest(knot(c.st.last_frame + 1, p, cv), s + 1, avail - 1, np, nv, e);
-      int cost = 0;
+      // The next knot, one frame on, is predicted by this one's tangent or by the anchor (the
+      // grammar takes the shorter): the anchor's prediction does not depend on the tangent.
+      int own = 0, lin = 0, anc = 0;
       for (std::size_t a = 0; a < 3; ++a) {
-        cost += bits(cv[a] - c.st.v[a]);
-        if (reach == 1) cost += bits(np[a] - (p[a] + divisor(cv[a])));
+        own += bits(cv[a] - c.st.v[a]);
+        lin += bits(np[a] - (p[a] + divisor(cv[a])));
+        anc += bits(np[a] - (c.st.anchor[a] + ((p[a] - c.st.anchor[a]) >> detail::k_anchor_shift)));
       }
+      const int cost = own + (reach == 1 ? std::min(lin, anc) : 0);
       if (reach > best_reach || (reach == best_reach && cost < best_cost)) {
         best_reach = reach;
         best_cost = cost;
@@ -587,6 +593,8 @@ struct stream_encoder::impl {
     const std::int64_t must = final ? now : now + batch_len - latency - 1;
     batch_knots = 0;
     batch_gaps.clear();
+    if (reset_next)  // the models and anchors restart with this batch (mirrored at its coding)
+      for (auto& c : ch) c.st.anchor = c.st.p;
     // Batches shorter than the latency: a channel only has to commit every `latency` frames, and
     // channels whose segments fill the window would all do so on the same batch (they started
     // together), making that batch's work the whole window's. So each channel also has a turn,
@@ -614,7 +622,10 @@ struct stream_encoder::impl {
     auto& pl = b.payload;
     detail::put_varint(pl, std::uint64_t(batch_first - decoder_expected));
     detail::put_varint(pl, (std::uint64_t(now - batch_first + 1) << 1) | (reset_next ? 1u : 0u));
-    if (reset_next) models = detail::models{};
+    if (reset_next) {
+      models = detail::models{};
+      for (auto& c : ch) c.coded.anchor = c.coded.p;
+    }
     detail::rc_encoder rc(pl);
     rc.set_start(pl.size());
     for (auto& c : ch) {

@@ -51,7 +51,17 @@ struct channel_state {
   std::array<std::int64_t, 3> p{};
   std::array<std::int64_t, 3> v{};
   std::uint8_t act_p = 0, act_v = 0;     // activity classes (context selection)
+  // Version 3: a slow running mean of the knot positions (anchor_step), the other prediction of a
+  // knot after a one-frame step. Set to p at a run start and at every batch that resets the models.
+  std::array<std::int64_t, 3> anchor{};
 };
+
+/// Version 3: the anchor moves 1/2^k of the way to each knot (an arithmetic shift, so the same on
+/// every machine).
+inline constexpr unsigned k_anchor_shift = 3;
+inline void follow_anchor(channel_state& st) {
+  for (int a = 0; a < 3; ++a) st.anchor[a] += (st.p[a] - st.anchor[a]) >> k_anchor_shift;
+}
 
 /// Adaptive models; reset to this initial state at every sync point.
 struct models {
@@ -59,6 +69,7 @@ struct models {
   bit_model is_end{};
   std::array<uint_model, 2> knot_back{};  // [not first event of the channel in this batch]
   uint_model knot_step{};  // version 3: frames after the channel's last knot − 1, after a one-frame step
+  bit_model anchored{};    // version 3: a knot after a one-frame step is predicted by the anchor
   uint_model back{};
   std::array<std::array<int_model, 3>, k_activity_classes> pos{};  // [activity][axis]
   std::array<std::array<int_model, 3>, k_activity_classes> tan{};  // version 1
@@ -201,6 +212,7 @@ template <class RC>
       st.last_frame = e.frame;
       st.p = e.p;
       st.v = e.v;
+      st.anchor = e.p;
       prev_dense = false;
       continue;
     }
@@ -235,9 +247,26 @@ template <class RC>
       }
     }
     const std::int64_t dt = e.frame - st.last_frame;
-    prev_dense = dt == 1;
     std::array<std::int64_t, 3> pp{}, pv{};
     predict(st, dt, divisor, pp, pv);
+    // Version 3, a knot one frame after the last: the bit `anchored` chooses the anchor as the
+    // position's prediction (noise around a place: a running mean predicts it better than the
+    // last knot, whose noise the prediction would add). The encoder takes it when the residuals'
+    // bit lengths sum shorter.
+    if (g.dense_step && dt == 1) {
+      unsigned anchored = 0;
+      if constexpr (RC::encoding) {
+        int lin = 0, anc = 0;
+        for (int a = 0; a < 3; ++a) {
+          lin += 64 - __builtin_clzll(std::uint64_t(abs64(e.p[a] - pp[a])) | 1);
+          anc += 64 - __builtin_clzll(std::uint64_t(abs64(e.p[a] - st.anchor[a])) | 1);
+        }
+        anchored = unsigned(anc < lin);
+      }
+      rc.bit(m.anchored, anchored);
+      if (anchored) pp = st.anchor;
+    }
+    prev_dense = dt == 1;
     // Tried and measured worse: predicting these residuals from the previous channel's at the same
     // knot (53.0x against 55.4x at 0.5 cm), or using them as context (55.0x); docs/notes/codec-measurements.md.
     unsigned prev_zero = 2;
@@ -276,6 +305,7 @@ template <class RC>
     st.v = e.v;
     st.act_p = activity(rp);
     st.act_v = activity(rv);
+    if (g.dense_step) follow_anchor(st);
   }
 }
 

@@ -116,6 +116,7 @@ class Models:
         self.start_time = UIntModel()
         self.knot_time = [UIntModel(), UIntModel()]
         self.knot_step = UIntModel()  # version 3
+        self.anchored = bit_model()  # version 3
         self.pos = [grid(3, IntModel) for _ in range(8)]
         self.tan = [grid(3, IntModel) for _ in range(8)]  # version 1
         self.tan_flags = [[grid(7, Flags) for _ in range(3)] for _ in range(8)]  # version 2
@@ -146,6 +147,7 @@ class Channel:
         self.in_run = False
         self.last = None  # (frame, P, V) in grid units
         self.act_p = self.act_v = 0
+        self.anchor = [0, 0, 0]  # version 3: the running mean of the knot positions
         self.runs = []  # each a list of knots (frame, P, V); the last one may still grow
 
 
@@ -215,6 +217,8 @@ class Decoder:
         last = first + (head >> 1) - 1
         if head & 1:
             self.models = Models()
+            for c in self.ch:
+                c.anchor = list(c.last[1]) if c.last is not None else [0, 0, 0]
         rc, m = RangeDecoder(payload[pos:]), self.models
         for c in self.ch:
             i, dense = 0, False  # dense: the previous event in this batch was a one-frame step
@@ -247,6 +251,7 @@ class Decoder:
             v.append(r)
             ctx = 1 if r == 0 else 0
         c.in_run, c.last = True, (t0, p, v)
+        c.anchor = list(p)
         c.runs.append([c.last])
 
     def _knot(self, rc, m, c, last, i, dense):
@@ -256,12 +261,15 @@ class Decoder:
         else:
             t = last - m.knot_time[0 if i == 0 else 1].decode(rc)
         dt = t - t_last
+        pred = [p0[a] + div_round(v0[a] * dt, self.divisor) for a in range(3)]
+        if self.version >= 3 and dt == 1 and rc.bit(m.anchored):
+            pred = list(c.anchor)
         p, rp, ctx = [], [], 2
         for a in range(3):
             pm = m.pos[c.act_p][a]
             r = decode_int(rc, pm, pm.magnitude, ctx)
             rp.append(r)
-            p.append(p0[a] + div_round(v0[a] * dt, self.divisor) + r)
+            p.append(pred[a] + r)
             ctx = 1 if r == 0 else 0
         v, rv, ctx = [], [], 2
         for a in range(3):
@@ -278,6 +286,8 @@ class Decoder:
         c.last = (t, p, v)
         c.runs[-1].append(c.last)
         c.act_p, c.act_v = activity(rp), activity(rv)
+        if self.version >= 3:
+            c.anchor = [c.anchor[a] + ((p[a] - c.anchor[a]) >> 3) for a in range(3)]
         return dt == 1
 
     def sample(self, ci, f):
