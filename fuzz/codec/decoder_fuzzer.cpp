@@ -1,5 +1,6 @@
 // Fuzz the stream decoder: the first byte picks a channel count (low 3 bits), the layout version
-// (bit 3 clear: version 1, as the seeds were written; set: the current version) and the spline kind
+// (bits 3-4: 0 version 1, as the first seeds were written, 1 version 2, 2 and 3 version 3; capped at
+// the current version) and the spline kind
 // (bit 7 clear: the Hermite stream; set: the offline file formats, bit 6 choosing sync), the rest
 // is split into records (2-byte little-endian length + bytes); odd records are sync points, even
 // ones batches (offline payloads). Every decoded sample is then evaluated, so malformed knots must
@@ -18,7 +19,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   d.tangent_divisor = 3;
   d.rate_hz = 100;
   d.channel_count = 1u + data[0] % 8u;
-  d.version = (data[0] & 0x08u) ? knotstream::codec::k_codec_version : std::uint8_t(1);
+  const unsigned v = 1u + ((data[0] >> 3) & 3u);
+  d.version = std::uint8_t(v < knotstream::codec::k_codec_version ? v : knotstream::codec::k_codec_version);
   d.max_latency_frames = 10;
   d.batch_frames = 10;
   if (data[0] & 0x80u) {
