@@ -287,6 +287,7 @@ void device_source::run() {
     last_error.clear();
     decoder_.reconnected();  // a partial packet of the old connection must not join the new one
     replies_.clear();
+    const std::uint64_t frames_before = frames_;
     const session_end end = session();
     link_->close();
     publish_stats();
@@ -295,7 +296,9 @@ void device_source::run() {
       failed_.store(true);
       break;
     }
-    if (frames_ > 0) backoff = options_.backoff_min;  // it worked once: retry quickly
+    // It streamed: retry quickly. A device that answers but sends nothing (it refuses start, or
+    // stays silent) is retried with the backoff growing, as a device that cannot be opened.
+    if (frames_ > frames_before) backoff = options_.backoff_min;
     if (!wait()) break;
   }
   link_->close();

@@ -102,7 +102,14 @@ int main(int argc, char** argv) {
                          : encoding == "float32" ? knotstream::packets::encoding::float32_mm
                                                  : knotstream::packets::encoding::int32_centi_mm;
     knotstream::sim::device_model model(std::move(rec).value(), cfg, faults);
-    knotstream::sim::pty_server server(model, {link});
+    knotstream::sim::pty_options options{link, {}};
+    if (!quiet) {
+      options.on_end = [&] {
+        std::cerr << "knotstream-sim: the recording ended after " << model.recording().frames
+                  << " frames (--no-loop): nothing more is streamed, start is refused" << std::endl;
+      };
+    }
+    knotstream::sim::pty_server server(model, std::move(options));
     g_server = &server;
     std::signal(SIGINT, on_signal);
     std::signal(SIGTERM, on_signal);

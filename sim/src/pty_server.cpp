@@ -86,6 +86,7 @@ void pty_server::run() {
   std::uint64_t hold_until_us = 0;     // stall: nothing is written before this
   std::vector<std::uint8_t> in(4096);
   std::vector<std::uint8_t> scratch;
+  bool end_reported = false;
 
   while (!stop_.load()) {
     const std::uint64_t now = now_us();
@@ -109,6 +110,11 @@ void pty_server::run() {
         pending.clear();
         pending_pos = 0;
       }
+    }
+
+    if (model_.ended() && !end_reported) {
+      end_reported = true;
+      if (options_.on_end) options_.on_end();
     }
 
     // Wait for host bytes, room to write, or the next frame.

@@ -133,6 +133,22 @@ TEST(DeviceUnplug, TheSessionContinuesTheGapIsExplicitAndEveryLostFrameIsCounted
       60s, 100ms);
   ASSERT_TRUE(all_in) << "frames_in " << stats["frames_in"] << ", dropped " << stats["frames_dropped"] << "\n"
                       << read_text(log);
+  // The recording ended (--no-loop): the driver restarts the silent stream after 2 s, and the
+  // emulator refuses each start, so no frame follows (it used to send frame 0 once more each time).
+  const auto refusals = [&] {
+    const auto text = read_text(log);
+    std::size_t k = 0;
+    for (auto at = text.find("the recording ended"); at != std::string::npos; at = text.find("the recording ended", at + 1))
+      ++k;
+    return k;
+  };
+  ASSERT_TRUE(eventually([&] { return refusals() >= 2; }, 20s)) << read_text(log);
+  stats = query_stats(port);
+  EXPECT_EQ(stats["frames_in"] + stats["frames_dropped"], double(n)) << "frames after the end of the recording";
+  EXPECT_NE(read_text(log).find("device refused start: not ready: the recording ended after " + std::to_string(n) +
+                                " frames"),
+            std::string::npos)
+      << read_text(log);
   daemon.process().signal(SIGTERM);  // END to the recorder
   EXPECT_EQ(daemon.process().wait_exit(15s), 0) << read_text(log);
   const auto records = reading.get();
@@ -140,6 +156,9 @@ TEST(DeviceUnplug, TheSessionContinuesTheGapIsExplicitAndEveryLostFrameIsCounted
   EXPECT_EQ(sim.wait_exit(10s), 0);
   const auto faults = parse_fault_log(read_text(faults_path));
   const auto sim_summary = read_text(sim_err);
+  EXPECT_NE(sim_summary.find("the recording ended after " + std::to_string(n) + " frames (--no-loop)"),
+            std::string::npos)
+      << sim_summary;
   ASSERT_EQ(faults.unplugs.size(), 2u) << sim_summary;
   ASSERT_TRUE(faults.other.empty());
 
@@ -221,11 +240,10 @@ TEST(DeviceUnplug, TheSessionContinuesTheGapIsExplicitAndEveryLostFrameIsCounted
   }
   EXPECT_EQ(unexplained, 0u) << "frames reported lost that the emulator sent";
   // Nothing lost silently: every frame of the session was delivered or is in a DROP, and the
-  // counters say the same as the records. (The session may run a frame past n: if the daemon
-  // took over 2 s to stop, its driver restarted the silent emulator, which sends one more.)
+  // counters say the same as the records; the session is the recording's n frames, no more.
   EXPECT_EQ(end->frames_dropped, dropped.size());
   EXPECT_EQ(end->frames_in + end->frames_dropped, frame_end - first_frame);
-  EXPECT_GE(frame_end, n);
+  EXPECT_EQ(frame_end, n);
   EXPECT_EQ(stats["frames_dropped"], double(dropped.size()));
   // The driver's own counters reached STATS: the dropped frames its decoder counted, and one CRC
   // error per bit flip it received (a flipped frame still in the pty when it was pulled never

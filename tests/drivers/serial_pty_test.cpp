@@ -31,7 +31,7 @@ class sim_fixture {
                                                        std::to_string(next_id_++))),
         model_(std::move(rec), cfg, faults) {
     std::filesystem::create_directories(dir_);
-    server_ = std::make_unique<ks::pty_server>(model_, ks::pty_options{dir_ / "tty"});
+    server_ = std::make_unique<ks::pty_server>(model_, ks::pty_options{dir_ / "tty", {}});
     thread_ = std::thread([this] { server_->run(); });
   }
   ~sim_fixture() {
@@ -248,4 +248,52 @@ TEST(SerialPty, AnUnplugOfTheTtyIsSurvived) {
   for (const auto& e : sink.events)
     said_missing |= e.kind == kd::source_event_kind::error && e.message.find("no serial device at") != std::string::npos;
   EXPECT_TRUE(said_missing);
+}
+
+// knotstream-sim --no-loop (issue #18, item 16): once the recording's last frame is out, the
+// device streams nothing more. The driver restarts a silent stream (stall_timeout), and each
+// restart's start is refused ("the recording ended"), so the host never sees a frame past the
+// recording's last one (it used to get the recording's frame 0 once more per restart).
+TEST(SerialPty, AnEndedRecordingSendsNothingMoreWhateverTheDriverRestarts) {
+  auto rec = knotstream::test::bundled_trajectory();
+  const std::size_t n = 60;  // a quarter second at 240 Hz
+  ASSERT_GT(rec.frames, n);
+  rec.frames = n;
+  rec.positions_mm.resize(n * rec.marker_count());
+  rec.valid.resize(n * rec.marker_count());
+  ks::device_config cfg;
+  cfg.link_baud = 921'600;
+  cfg.loop = false;
+  sim_fixture sim(rec, cfg, {});
+  auto opts = options(240);
+  opts.stall_timeout = std::chrono::milliseconds(150);  // restart soon after the end
+  knotstream::test::recording_sink sink;
+  kd::device_source src(kd::make_serial_link({sim.path(), 921'600}), opts);
+  src.start(sink);
+  auto refusals = [&] {
+    std::size_t k = 0;
+    for (const auto& e : sink.events)
+      k += e.kind == kd::source_event_kind::error && e.message.find("the recording ended") != std::string::npos;
+    return k;
+  };
+  // Two refused restarts after the end, or (the fault) frames past the recording's end.
+  const bool settled = sink.wait_for([&] { return refusals() >= 2 || sink.frames.size() > n + 1; },
+                                     std::chrono::seconds(20));
+  src.stop();
+  sim.stop();
+  ASSERT_TRUE(settled) << "the driver neither restarted twice nor got more frames";
+  std::lock_guard lock(sink.mutex());
+  ASSERT_EQ(sink.frames.size(), n) << "frames after the end of a --no-loop recording";
+  for (std::size_t i = 0; i < n; ++i) EXPECT_EQ(sink.frames[i].counter, i);
+  expect_frames_match(sink, rec, cfg.frame_encoding, 0);
+  EXPECT_GE(refusals(), 2u);
+  for (const auto& e : sink.events) {
+    if (e.kind != kd::source_event_kind::error) continue;
+    EXPECT_NE(e.message.find("device refused start: not ready: the recording ended after 60 frames"),
+              std::string::npos)
+        << e.message;
+  }
+  EXPECT_TRUE(sim.model().ended());
+  EXPECT_EQ(sim.model().counters().frames_sent, n);
+  EXPECT_EQ(sink.count(kd::source_event_kind::connected), 1u);
 }

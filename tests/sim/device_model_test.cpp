@@ -169,6 +169,38 @@ TEST(DeviceModel, DecoderYieldsExactlyTheRecordingInEveryChunking) {
   }
 }
 
+// --no-loop: after the last frame the device streams nothing more; a start (a driver restarting
+// the silent stream) is refused, a stop and a start too, and the status says it is not streaming.
+TEST(DeviceModel, ANonLoopingRecordingRefusesStartAfterItsEnd) {
+  const auto rec = bundled();
+  ks::device_config cfg;
+  cfg.loop = false;
+  ks::device_model dev(rec, cfg, {});
+  (void)stream_bytes(dev, rec.frames + 10);
+  EXPECT_FALSE(dev.streaming());
+  EXPECT_TRUE(dev.ended());
+  EXPECT_EQ(dev.counters().frames_sent, rec.frames);
+  for (std::uint8_t seq : {2, 4}) {
+    auto c = command(dev, kp::msg_id::start, seq);
+    ASSERT_EQ(c.replies.size(), 1u);
+    ASSERT_EQ(c.replies[0].id, kp::msg_id::error);
+    auto e = kp::parse_error(c.reply_payloads[0]);
+    ASSERT_TRUE(e.ok());
+    EXPECT_EQ(e->code, kp::error_code::not_ready);
+    EXPECT_EQ(e->text, "the recording ended after " + std::to_string(rec.frames) +
+                           " frames and does not loop: nothing more to stream");
+    EXPECT_FALSE(dev.streaming());
+    EXPECT_EQ(command(dev, kp::msg_id::stop, static_cast<std::uint8_t>(seq + 1)).replies[0].id, kp::msg_id::ack);
+  }
+  auto st = command(dev, kp::msg_id::status, 9);
+  ASSERT_EQ(st.replies[0].id, kp::msg_id::status_reply);
+  auto s = kp::parse_status_reply(st.reply_payloads[0]);
+  ASSERT_TRUE(s.ok());
+  EXPECT_FALSE(s->streaming);
+  EXPECT_EQ(dev.counters().frames_sent, rec.frames);
+  EXPECT_EQ(dev.counters().frames_generated, rec.frames);
+}
+
 TEST(DeviceModel, EveryInjectedFaultIsCountedAndNoBadFrameGetsThrough) {
   const auto rec = bundled();
   ks::fault_config faults;

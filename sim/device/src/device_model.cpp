@@ -118,6 +118,9 @@ void device_model::handle(const kp::packet& p, std::uint64_t now_us, std::vector
     }
     case kp::msg_id::start: {
       if (!p.payload.empty()) return refuse(kp::error_code::bad_length, "start takes no payload");
+      if (ended_)
+        return refuse(kp::error_code::not_ready, "the recording ended after " + std::to_string(rec_.frames) +
+                                                     " frames and does not loop: nothing more to stream");
       if (auto ok = link_ok(rate_hz_); !ok) return refuse(kp::error_code::link_capacity, ok.err().message);
       if (!streaming_) {
         streaming_ = true;
@@ -187,7 +190,10 @@ emit_action device_model::emit_next(std::vector<std::uint8_t>& out) {
   fill_frame(counter);
   auto advance = [&] {
     next_due_us_ += period_us;
-    if (++index_ >= rec_.frames && !cfg_.loop) streaming_ = false;
+    if (++index_ >= rec_.frames && !cfg_.loop) {
+      streaming_ = false;
+      ended_ = true;
+    }
   };
 
   if (due < unplugged_until_us_) {

@@ -7,6 +7,7 @@
 #include <atomic>
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <mutex>
 #include <string>
 
@@ -16,6 +17,8 @@ namespace knotstream::sim {
 
 struct pty_options {
   std::filesystem::path link;  ///< symlink kept pointing at the current tty (empty: none)
+  /// Called once on run()'s thread when a non-looping recording has sent its last frame.
+  std::function<void()> on_end;
 };
 
 class pty_server {
@@ -30,8 +33,9 @@ class pty_server {
   [[nodiscard]] std::string tty_path() const;
   /// The path a driver should open: the link when there is one, else tty_path().
   [[nodiscard]] std::string device_path() const;
-  /// Serve until stop() (from any thread) or, with a non-looping recording, the end of it.
-  /// Only this thread touches the model while it runs.
+  /// Serve until stop() (from any thread). After the end of a non-looping recording it goes on
+  /// answering commands (start is refused: device_model::ended()). Only this thread touches the
+  /// model while it runs.
   void run();
   /// Ask run() to return; thread-safe.
   void stop() { stop_.store(true); }

@@ -43,7 +43,8 @@ struct device_config {
   std::uint32_t link_baud = 12'000'000;  ///< claimed line rate (0: USB, no limit)
   std::uint16_t rate_hz = 0;             ///< initial rate; 0: the recording's, clamped to 60…1000
   std::uint64_t counter_start = 0;       ///< counter of the first frame (the wire carries the low 32 bits)
-  bool loop = true;                      ///< replay the recording from the start at its end
+  bool loop = true;                      ///< replay the recording from the start at its end; without
+                                         ///< it the device refuses start after the last frame
   bool autostart = false;                ///< stream without waiting for a start command
 };
 
@@ -102,6 +103,9 @@ class device_model {
 
   /// True while frames are due (started and not at the end of a non-looping recording).
   [[nodiscard]] bool streaming() const { return streaming_; }
+  /// True once a non-looping recording sent its last frame: from then on nothing is streamed and
+  /// start is refused (error not_ready, "the recording ended ...").
+  [[nodiscard]] bool ended() const { return ended_; }
   /// Device time of the next frame, microseconds.
   [[nodiscard]] std::uint64_t next_due_us() const;
   /// Generate the next frame (with its faults): bytes appended to `out` unless it is dropped or
@@ -136,6 +140,7 @@ class device_model {
   packets::packet_decoder commands_;
   std::uint16_t rate_hz_ = 100;
   bool streaming_ = false;
+  bool ended_ = false;
   double next_due_us_ = 0;
   std::uint64_t next_counter_ = 0;
   std::uint64_t index_ = 0;             // recording frame played next
