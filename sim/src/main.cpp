@@ -27,7 +27,8 @@ void write_fault_log(const knotstream::sim::device_model& model, const std::stri
     switch (f.kind) {
       case knotstream::sim::fault_kind::garbage: out << "bytes=" << f.detail; break;
       case knotstream::sim::fault_kind::bitflip: out << "bit=" << f.detail; break;
-      case knotstream::sim::fault_kind::drop: out << '-'; break;
+      case knotstream::sim::fault_kind::drop:
+      case knotstream::sim::fault_kind::undelivered: out << '-'; break;
       case knotstream::sim::fault_kind::low_quality: out << "marker=" << (f.markers.empty() ? 0 : f.markers[0]); break;
       case knotstream::sim::fault_kind::occlusion: {
         out << "markers=";
@@ -126,7 +127,8 @@ int main(int argc, char** argv) {
       std::cerr << "knotstream-sim: sent " << c.frames_sent << " frames; faults: garbage " << c.garbage_bytes
                 << " bytes, bitflips " << c.bitflips << ", drops " << c.drops << ", occlusion bursts "
                 << c.occlusion_bursts << ", stalls " << c.stalls << ", disconnects " << c.disconnects << " ("
-                << c.frames_lost_unplugged << " frames lost unplugged)\n";
+                << c.frames_lost_unplugged << " frames lost unplugged); " << c.frames_undelivered
+                << " frames written to the tty but not read from it (lost when it was pulled, or at exit)\n";
     }
     if (!fault_log.empty()) write_fault_log(model, fault_log);
     return 0;

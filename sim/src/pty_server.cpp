@@ -20,7 +20,56 @@ namespace {
 
 constexpr std::size_t k_max_pending = 4u << 20;  // beyond this the host is not reading: drop output
 
+// More than a tty ever holds unread (the kernel's pty buffer limit is 640 KiB plus the line
+// discipline's 4 KiB): a frame this far behind the bytes written has been read.
+constexpr std::uint64_t k_tty_capacity = 1u << 20;
+
+// Read everything the host has not read from the tty (before it is pulled): returns how many
+// bytes that was. The kernel moves a write to the reader's queue asynchronously, so this reads
+// until the tty stays empty for a moment.
+std::uint64_t take_unread(int slave) {
+  const int flags = ::fcntl(slave, F_GETFL);
+  ::fcntl(slave, F_SETFL, flags | O_NONBLOCK);
+  std::uint64_t taken = 0;
+  std::uint8_t buf[4096];
+  for (;;) {
+    const ssize_t n = ::read(slave, buf, sizeof buf);
+    if (n > 0) {
+      taken += static_cast<std::uint64_t>(n);
+      continue;
+    }
+    if (n < 0 && errno == EINTR) continue;
+    pollfd p{slave, POLLIN, 0};
+    if (::poll(&p, 1, 10) <= 0 || !(p.revents & POLLIN)) break;
+  }
+  ::fcntl(slave, F_SETFL, flags);
+  return taken;
+}
+
 }  // namespace
+
+void pty_server::frame_queued(std::uint64_t stream_end, std::uint64_t counter) {
+  in_flight_.push_back({stream_end, counter});
+}
+
+void pty_server::confirm_read() {
+  // (Not FIONREAD: it sees only the line discipline's queue, not the bytes still on their way
+  // to it, so it would call frames read that are not.)
+  while (!in_flight_.empty() && in_flight_.front().stream_end + k_tty_capacity <= written_) in_flight_.pop_front();
+}
+
+void pty_server::settle_tty() {
+  // What the host has not read is taken out of the tty, so that it cannot read it any more: the
+  // frames whose bytes were not all read before that point never reached it.
+  const std::uint64_t unread = slave_ >= 0 ? take_unread(slave_) : 0;
+  const std::uint64_t read = written_ > unread ? written_ - unread : 0;
+  std::vector<std::uint64_t> lost;
+  for (const auto& f : in_flight_)
+    if (f.stream_end > read) lost.push_back(f.counter);
+  if (!lost.empty()) model_.undelivered(lost);
+  in_flight_.clear();
+  queued_ = written_ = 0;
+}
 
 pty_server::pty_server(device_model& model, pty_options options) : model_(model), options_(std::move(options)) {
   open_pty();
@@ -101,11 +150,20 @@ void pty_server::run() {
     // Frames due: generate them (they are lost while unplugged; see device_model).
     while (model_.streaming() && model_.next_due_us() <= now) {
       scratch.clear();
+      const std::uint64_t sent_before = model_.counters().frames_sent;
       const emit_action a = model_.emit_next(scratch);
-      if (master_ >= 0 && pending.size() - pending_pos + scratch.size() <= k_max_pending)
+      const bool sent = model_.counters().frames_sent != sent_before;
+      if (master_ >= 0 && pending.size() - pending_pos + scratch.size() <= k_max_pending) {
         pending.insert(pending.end(), scratch.begin(), scratch.end());
+        queued_ += scratch.size();
+        if (sent) frame_queued(queued_, model_.last_frame().counter);
+      } else if (sent) {
+        const std::uint64_t c = model_.last_frame().counter;  // the host does not read: not delivered
+        model_.undelivered(std::span(&c, 1));
+      }
       if (a.stall_ms > 0) hold_until_us = now + std::uint64_t(a.stall_ms) * 1000;
       if (a.disconnect_ms > 0 && master_ >= 0) {
+        settle_tty();
         close_pty();
         pending.clear();
         pending_pos = 0;
@@ -137,11 +195,16 @@ void pty_server::run() {
         scratch.clear();
         model_.receive(std::span(in.data(), static_cast<std::size_t>(n)), now_us(), scratch);
         pending.insert(pending.end(), scratch.begin(), scratch.end());  // replies queue behind frames
+        queued_ += scratch.size();
       }
     }
     if ((pfd.revents & POLLOUT) && pending_pos < pending.size()) {
       const ssize_t n = ::write(master_, pending.data() + pending_pos, pending.size() - pending_pos);
-      if (n > 0) pending_pos += static_cast<std::size_t>(n);
+      if (n > 0) {
+        pending_pos += static_cast<std::size_t>(n);
+        written_ += static_cast<std::uint64_t>(n);
+        confirm_read();
+      }
       if (pending_pos == pending.size()) {
         pending.clear();
         pending_pos = 0;
@@ -151,6 +214,8 @@ void pty_server::run() {
       }
     }
   }
+  // Stopped: what the host has not read by now it never will.
+  if (master_ >= 0) settle_tty();
 }
 
 }  // namespace knotstream::sim

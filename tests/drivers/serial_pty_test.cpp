@@ -14,6 +14,7 @@
 #include "knotstream/drivers/serial_link.hpp"
 #include "knotstream/packets/link_budget.hpp"
 #include "knotstream/sim/pty_server.hpp"
+#include "knotstream/test/wait.hpp"
 #include "test_sink.hpp"
 
 namespace kd = knotstream::drivers;
@@ -243,11 +244,57 @@ TEST(SerialPty, AnUnplugOfTheTtyIsSurvived) {
     ++lost_checked;
   }
   EXPECT_GE(lost_checked, 2u * 40u);  // ≥ 250 ms at 200 Hz per unplug
+  // The emulator's counters say what the host really got (issue #18, item 21c): a frame still in
+  // the tty when it was pulled (or when the emulator stopped, after the driver) is not sent but
+  // undelivered, and is among the missing frames; so within the span the host received, the
+  // frames it was told are lost are exactly the emulator's missing ones.
+  const auto& c = sim.model().counters();
+  EXPECT_EQ(sink.frames.size(), c.frames_sent);
+  EXPECT_EQ(c.frames_sent + c.frames_undelivered + c.frames_lost_unplugged, c.frames_generated);
+  std::set<std::uint64_t> missing_in_span;
+  for (std::uint64_t m : sim.model().missing())
+    if (m >= sink.frames.front().counter && m <= sink.frames.back().counter) missing_in_span.insert(m);
+  EXPECT_EQ(reported, missing_in_span);
   // While unplugged the tty path is gone: the driver said so.
   bool said_missing = false;
   for (const auto& e : sink.events)
     said_missing |= e.kind == kd::source_event_kind::error && e.message.find("no serial device at") != std::string::npos;
   EXPECT_TRUE(said_missing);
+}
+
+// Nobody reads the tty: the emulator streams (autostart) and is unplugged twice, and none of its
+// frames counts as sent; each is undelivered (in the tty when it was pulled or at the stop) or
+// lost unplugged, and each is missing. (It used to count every frame written to the pty as sent.)
+TEST(SerialPty, FramesTheHostNeverReadAreNotCountedAsSent) {
+  const auto rec = knotstream::test::bundled_trajectory();
+  ks::device_config cfg;
+  cfg.autostart = true;
+  ks::fault_config faults;
+  faults.fault_after = 0;
+  faults.disconnect_every_s = 0.1;
+  faults.disconnect_ms = 100;
+  sim_fixture sim(rec, cfg, faults);
+  // The link is gone while the tty is unplugged: wait until it came back twice.
+  bool present = true;
+  int returns = 0;
+  ASSERT_TRUE(knotstream::test::wait_until(
+      [&] {
+        const bool now = std::filesystem::is_symlink(sim.path());
+        returns += now && !present;
+        present = now;
+        return returns >= 2;
+      },
+      std::chrono::seconds(10), "two unplugs of the tty", std::chrono::milliseconds(2)));
+  sim.stop();
+  const auto& c = sim.model().counters();
+  EXPECT_GE(c.disconnects, 2u);
+  EXPECT_EQ(c.frames_sent, 0u) << c.frames_undelivered << " undelivered";
+  EXPECT_GT(c.frames_undelivered, 0u);
+  EXPECT_EQ(c.frames_undelivered + c.frames_lost_unplugged, c.frames_generated);
+  EXPECT_EQ(sim.model().missing().size(), c.frames_generated);
+  std::size_t logged = 0;
+  for (const auto& f : sim.model().faults()) logged += f.kind == ks::fault_kind::undelivered;
+  EXPECT_EQ(logged, c.frames_undelivered);
 }
 
 // knotstream-sim --no-loop (issue #18, item 16): once the recording's last frame is out, the

@@ -43,6 +43,7 @@ const char* fault_name(fault_kind k) {
     case fault_kind::stall: return "stall";
     case fault_kind::disconnect: return "disconnect";
     case fault_kind::low_quality: return "low_quality";
+    case fault_kind::undelivered: return "undelivered";
   }
   return "unknown";
 }
@@ -158,6 +159,17 @@ void device_model::handle(const kp::packet& p, std::uint64_t now_us, std::vector
     }
     default:
       return refuse(kp::error_code::unknown_command, "not a command");
+  }
+}
+
+void device_model::undelivered(std::span<const std::uint64_t> counters) {
+  for (const std::uint64_t c : counters) {
+    assert(counters_.frames_sent > 0);
+    --counters_.frames_sent;
+    ++counters_.frames_undelivered;
+    log_.push_back({fault_kind::undelivered, c, 0, {}});
+    const auto at = std::lower_bound(missing_.begin(), missing_.end(), c);
+    if (at == missing_.end() || *at != c) missing_.insert(at, c);  // a bit-flipped one is there already
   }
 }
 

@@ -6,6 +6,7 @@
 
 #include <atomic>
 #include <cstdint>
+#include <deque>
 #include <filesystem>
 #include <functional>
 #include <mutex>
@@ -44,6 +45,19 @@ class pty_server {
  private:
   void open_pty();
   void close_pty();
+  // Delivery accounting of the current tty: a frame is delivered once the host has read all of
+  // its bytes. Offsets count the bytes queued for this tty (frames and replies) from its opening.
+  void frame_queued(std::uint64_t stream_end, std::uint64_t counter);
+  void confirm_read();   // after a write: forget the frames the host has surely read
+  void settle_tty();     // before the tty goes: the frames it did not read are undelivered
+
+  struct queued_frame {
+    std::uint64_t stream_end;  // offset just past its bytes
+    std::uint64_t counter;
+  };
+  std::deque<queued_frame> in_flight_;  // sent on this tty, not yet known to be read
+  std::uint64_t queued_ = 0;             // bytes queued for this tty
+  std::uint64_t written_ = 0;            // of which written to it
 
   device_model& model_;
   pty_options options_;

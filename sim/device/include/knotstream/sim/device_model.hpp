@@ -51,6 +51,7 @@ struct device_config {
 /// Kinds of fault. Values appear in fault logs: never renumbered.
 enum class fault_kind : std::uint8_t {
   garbage = 0, bitflip = 1, drop = 2, occlusion = 3, stall = 4, disconnect = 5, low_quality = 6,
+  undelivered = 7,  ///< not injected: a frame sent but lost in the tty (device_model::undelivered)
 };
 
 /// "garbage", "bitflip", ...
@@ -74,7 +75,8 @@ struct emit_action {
 /// Totals, for the status line and the tests.
 struct device_counters {
   std::uint64_t frames_generated = 0;  ///< counters used (sent or lost)
-  std::uint64_t frames_sent = 0;
+  std::uint64_t frames_sent = 0;       ///< handed to the transport, less those it did not deliver
+  std::uint64_t frames_undelivered = 0;  ///< handed to the transport but never read by the host
   std::uint64_t garbage_bytes = 0;
   std::uint64_t bitflips = 0;
   std::uint64_t drops = 0;
@@ -111,6 +113,11 @@ class device_model {
   /// Generate the next frame (with its faults): bytes appended to `out` unless it is dropped or
   /// the device is unplugged. Call only while streaming().
   emit_action emit_next(std::vector<std::uint8_t>& out);
+  /// The shell could not deliver these frames, which emit_next() handed out: they were still
+  /// queued, or unread in the tty, when it was pulled (or the emulator stopped), or did not fit
+  /// its queue. Each counts as undelivered instead of sent, joins missing() and the fault log
+  /// (kind undelivered). The shell reports each frame it sent at most once.
+  void undelivered(std::span<const std::uint64_t> counters);
   /// True while an unplug is in progress at device time `now_us`.
   [[nodiscard]] bool unplugged(std::uint64_t now_us) const { return now_us < unplugged_until_us_; }
 
@@ -119,7 +126,7 @@ class device_model {
   [[nodiscard]] const std::vector<fault_event>& faults() const { return log_; }
   [[nodiscard]] const device_counters& counters() const { return counters_; }
   /// Counters of every frame the host cannot receive (dropped, bit-flipped, lost while
-  /// unplugged), in order: what a correct driver reports as dropped ranges.
+  /// unplugged, undelivered), in order: what a correct driver reports as dropped ranges.
   [[nodiscard]] const std::vector<std::uint64_t>& missing() const { return missing_; }
   /// The frame (positions as stored in the recording, occlusion faults applied) for a counter
   /// that was generated; for tests that compare what arrived.
