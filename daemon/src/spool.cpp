@@ -87,7 +87,7 @@ void spool::open_new(const logged_record& sync_record, clock::time_point now) {
   }
   status_.files += 1;
   status_.current_file = path;
-  files_.push_back(file_index{path, fd, sync_record.seq, {}, {}, 0});
+  files_.push_back(file_index{path, fd, sync_record.seq, {}, {}, 0, 0, 0});
   open_ = true;
   opened_at_ = now;
   file_size_ = 0;
@@ -118,7 +118,10 @@ void spool::open_new(const logged_record& sync_record, clock::time_point now) {
       }
     }
   }
-  status_.healthy = true;
+  f.head_bytes = file_size_;
+  f.head_records = f.offsets.size();
+  // Still unhealthy after a failure until this file's first write goes through (write_buffer):
+  // on a full disk the new file is created, but nothing can be written to it.
 }
 
 void spool::write_buffer() {
@@ -143,6 +146,7 @@ void spool::write_buffer() {
   f.flushed += done;
   status_.bytes_written += done;
   buffer_.clear();
+  status_.healthy = true;
 }
 
 void spool::fail(int err) {
@@ -160,6 +164,16 @@ void spool::fail(int err) {
     f.offsets.resize(keep);
     f.sizes.resize(keep);
     open_ = false;
+    if (f.flushed < f.head_bytes || keep <= f.head_records) {
+      // Not one record of its own reached the disk (a new file on a full disk): an empty file,
+      // or a header and DESCRIPTOR alone, is not left behind.
+      status_.records_lost += keep;
+      ::close(f.fd);
+      ::unlink(f.path.c_str());
+      files_.pop_back();
+      status_.files -= 1;
+      status_.current_file.clear();
+    }
   }
 }
 
@@ -190,6 +204,7 @@ std::uint64_t spool::read(std::uint64_t seq, std::uint64_t max_bytes, std::vecto
     // that is not on disk.
     if (open_ && i + 1 == files_.size() && !buffer_.empty()) {
       write_buffer();
+      if (i >= files_.size()) return seq;  // the write failed and the file was removed
       if (seq >= f.first_seq + f.offsets.size()) return seq;
     }
     const std::size_t first = static_cast<std::size_t>(seq - f.first_seq);

@@ -5,6 +5,7 @@
 #include <sys/resource.h>
 
 #include <filesystem>
+#include <set>
 
 #include "knotstream/protocol/encoder.hpp"
 #include "knotstream/protocol/recording.hpp"
@@ -134,6 +135,84 @@ TEST(Spool, DiskFullIsReportedCaptureGoesOnAndTheSpoolRecoversAtTheNextSync) {
     ++files;
   }
   EXPECT_EQ(files, 2u);
+  std::filesystem::remove_all(dir);
+}
+
+// A disk that stays full (issue #18, item 17): each SYNC opens a new file, but nothing can be
+// written to it. The spool stays unhealthy until a write succeeds (it used to report healthy,
+// and the daemon "writing again", as soon as the new file was created), and no file without a
+// record of its own is left behind (it left one empty file per SYNC). What it lost is counted.
+TEST(Spool, AFullDiskLeavesNoEmptyFileAndStaysUnhealthyUntilAWriteSucceeds) {
+  const auto dir = temp_dir("stays-full");
+  ::signal(SIGXFSZ, SIG_IGN);
+  rlimit old{};
+  ::getrlimit(RLIMIT_FSIZE, &old);
+  std::uint64_t appended = 0;
+  std::set<std::uint64_t> on_disk_expected;
+  {
+    spool s(dir, 1u << 30, 3600s, "t");
+    fake_session f;
+    const auto now = std::chrono::steady_clock::now();
+    auto add = [&](const logged_record& r) {
+      s.append(r, now);
+      ++appended;
+    };
+    add(f.descriptor());
+    add(f.sync());
+    for (int j = 0; j < 5; ++j) add(f.knots(100));
+    s.flush();
+    ASSERT_TRUE(s.status().healthy);
+    for (std::uint64_t q = 0; q < appended; ++q) on_disk_expected.insert(q);
+    // The disk is full: not a byte more (a new file's header does not fit; 10 bytes: a few do).
+    for (const rlim_t limit : {rlim_t{0}, rlim_t{10}, rlim_t{0}}) {
+      rlimit full = old;
+      full.rlim_cur = limit;
+      ASSERT_EQ(::setrlimit(RLIMIT_FSIZE, &full), 0);
+      add(f.sync());
+      for (int j = 0; j < 3; ++j) add(f.knots(100));
+      s.flush();
+      EXPECT_FALSE(s.status().healthy) << "limit " << limit;
+      ASSERT_EQ(::setrlimit(RLIMIT_FSIZE, &old), 0);
+      // Between flushes (STATS, the daemon's sweep): still unhealthy.
+      add(f.knots(100));
+      EXPECT_FALSE(s.status().healthy) << "limit " << limit;
+    }
+    EXPECT_EQ(s.status().files, 1u);
+    EXPECT_GE(s.status().write_errors, 3u);
+    EXPECT_EQ(s.status().records_lost, appended - on_disk_expected.size());
+    // Room again: healthy at the next SYNC's first write, not before.
+    const auto sync_seq = f.seq;
+    add(f.sync());
+    EXPECT_FALSE(s.status().healthy);
+    for (int j = 0; j < 3; ++j) add(f.knots(100));
+    for (std::uint64_t q = sync_seq; q < appended; ++q) on_disk_expected.insert(q);
+    s.flush();
+    EXPECT_TRUE(s.status().healthy);
+    EXPECT_EQ(s.status().files, 2u);
+    EXPECT_EQ(s.status().records_lost, appended - on_disk_expected.size());
+    s.close();
+  }
+  // Two files, each with its DESCRIPTOR and records of its own; together exactly the records
+  // not reported lost.
+  std::size_t files = 0;
+  std::set<std::uint64_t> on_disk;
+  for (const auto& e : std::filesystem::directory_iterator(dir)) {
+    ++files;
+    auto c = read_file(e.path());
+    EXPECT_FALSE(c.failure.has_value()) << e.path() << ": " << c.failure->describe();
+    EXPECT_EQ(c.discarded_bytes, 0u) << e.path();
+    bool descriptor = false;
+    std::size_t own = 0;
+    for (const auto& r : c.records) {
+      descriptor |= std::holds_alternative<protocol::descriptor>(r.body);
+      own += std::holds_alternative<protocol::knots>(r.body);
+      if (auto q = protocol::session_seq(r.body)) on_disk.insert(*q);
+    }
+    EXPECT_TRUE(descriptor) << e.path() << " has no DESCRIPTOR";
+    EXPECT_GT(own, 0u) << e.path() << " holds no record of its own";
+  }
+  EXPECT_EQ(files, 2u);
+  EXPECT_EQ(on_disk, on_disk_expected);
   std::filesystem::remove_all(dir);
 }
 

@@ -1,7 +1,8 @@
 // (e) The spool directory's disk fills up mid-session (a 128 KiB tmpfs), then gets room again
 // (remounted larger). Capture goes on throughout: the recorder's recording is complete. STATS,
 // STATUS= and the log say the spool failed; the spool's records are all the session's except
-// exactly as many as the daemon reports lost (knotstream_spool_records_lost_total).
+// exactly as many as the daemon reports lost (knotstream_spool_records_lost_total), and every
+// spool file left reads as a session (no empty file per SYNC tried on the full disk).
 #include <gtest/gtest.h>
 #include <sys/mount.h>
 
@@ -82,8 +83,8 @@ TEST(DiskFull, CaptureContinuesAndTheSpoolReportsExactlyWhatItLost) {
       },
       10s, "capture to go on with the disk full", 100ms))
       << "capture stalled on the full disk at " << st["frames_in"] << " frames";
-  // (spool.healthy may already be 1 here: a small SYNC can still fit in the last bytes of the
-  // full tmpfs, and the spool takes up writing at the next SYNC that fits.)
+  // (spool.healthy may already be 1 here: a small SYNC can still fit in the last free page of the
+  // full tmpfs, and the spool is healthy again once a write has gone through.)
   // Room again: the spool writes again at the next SYNC.
   ASSERT_TRUE(fs.resize("16m"));
   EXPECT_TRUE(eventually(
@@ -126,6 +127,10 @@ TEST(DiskFull, CaptureContinuesAndTheSpoolReportsExactlyWhatItLost) {
     auto c = protocol::read_recording(read_bytes(f.path()));
     EXPECT_FALSE(c.failure.has_value()) << f.path() << ": " << c.failure->describe();
     torn += c.discarded_bytes;
+    // No file is left that reads as nothing: each one the spool opened on the full disk and could
+    // not write to is removed (issue #18, item 17).
+    EXPECT_TRUE(!c.records.empty() && std::holds_alternative<protocol::descriptor>(c.records.front().body))
+        << f.path() << " (" << std::filesystem::file_size(f.path()) << " bytes) does not start with a DESCRIPTOR";
     for (const auto& r : c.records) {
       if (auto s = protocol::session_seq(r.body)) {
         spooled.insert(*s);

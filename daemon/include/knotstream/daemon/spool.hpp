@@ -7,7 +7,9 @@
 /// Files rotate by size and age, always at a SYNC, and each file starts with the DESCRIPTOR in
 /// force (and a SKIP up to the SYNC) so that it reads on its own. Records are buffered and
 /// written at the flush interval; a write error (disk full) is reported through status() and
-/// the spool goes on with a new file at the next SYNC. Capture never waits for it. Not
+/// the spool goes on with a new file at the next SYNC; a file that got none of its records onto
+/// the disk is removed, and the spool is healthy again only once a write succeeds. Capture never
+/// waits for it. Not
 /// thread-safe: owned by the io_context thread. File I/O is plain POSIX, synchronous.
 
 #include <chrono>
@@ -22,12 +24,12 @@ namespace knotstream::daemon {
 
 /// What the spool reports for STATUS=, STATS and metrics.
 struct spool_status {
-  bool healthy = true;           ///< false after a write error, until a new file is open
+  bool healthy = true;           ///< false after a write error, until a write succeeds again
   std::string last_error;        ///< e.g. "No space left on device" (empty: none)
   std::uint64_t write_errors = 0;
   std::uint64_t bytes_written = 0;
   std::uint64_t records_lost = 0;  ///< records never written because of errors
-  std::uint64_t files = 0;
+  std::uint64_t files = 0;         ///< files written (those removed again not counted)
   std::filesystem::path current_file;
 };
 
@@ -67,6 +69,8 @@ class spool {
     std::vector<std::uint64_t> offsets;  // file offset of each consecutive record
     std::vector<std::uint32_t> sizes;
     std::uint64_t flushed = 0;         // bytes of the file on disk
+    std::uint64_t head_bytes = 0;      // file header, DESCRIPTOR (and SKIP): what every file starts with
+    std::size_t head_records = 0;      // of offsets, those in the head (the session's DESCRIPTOR)
   };
   void open_new(const logged_record& sync_record, clock::time_point now);
   void fail(int err);
