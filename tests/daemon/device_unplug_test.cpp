@@ -36,7 +36,6 @@ namespace {
 using namespace std::chrono_literals;
 
 constexpr double k_bound_mm = 1.0;
-constexpr std::uint64_t k_lost_in_flight = 64;  // frames a pty may still hold when it is pulled
 
 using test::eventually;
 using test::read_text;
@@ -64,6 +63,7 @@ struct fault_log {
   std::vector<std::uint64_t> unplugs;  // counter of the first frame each unplug swallowed
   std::set<std::uint64_t> bitflips;    // frames sent with a corrupt CRC
   std::set<std::uint64_t> other;       // any other fault that loses a frame (none expected)
+  std::set<std::uint64_t> undelivered;  // sent, but still in the pty when it was pulled (or at exit)
 };
 
 fault_log parse_fault_log(const std::string& text) {
@@ -75,6 +75,7 @@ fault_log parse_fault_log(const std::string& text) {
     if (kind == "disconnect") f.unplugs.push_back(counter);
     else if (kind == "bitflip") f.bitflips.insert(counter);
     else if (kind == "drop") f.other.insert(counter);
+    else if (kind == "undelivered") f.undelivered.insert(counter);
   }
   return f;
 }
@@ -214,6 +215,8 @@ TEST(DeviceUnplug, TheSessionContinuesTheGapIsExplicitAndEveryLostFrameIsCounted
   ASSERT_GE(unplugged, faults.unplugs.size() * per_unplug) << sim_summary;
   ASSERT_LE(unplugged, faults.unplugs.size() * per_unplug_max) << sim_summary;
   std::set<std::uint64_t> not_sent = faults.bitflips;
+  for (auto c : faults.undelivered)
+    if (c < n) not_sent.insert(c);  // (those after the last frame: at exit, none is)
   for (auto c : faults.unplugs) {
     for (std::uint64_t f = c; f < c + per_unplug; ++f) not_sent.insert(f);
   }
@@ -227,16 +230,15 @@ TEST(DeviceUnplug, TheSessionContinuesTheGapIsExplicitAndEveryLostFrameIsCounted
   std::size_t unreported = 0;
   for (auto f : not_sent) unreported += dropped.count(f) == 0;
   EXPECT_EQ(unreported, 0u) << "frames the emulator did not send but the stream does not say so";
-  // ...and a DROP names no other frame, except the last few the pty held when it was pulled.
+  // ...and a DROP names no other frame: the last few the pty held when it was pulled are the
+  // emulator's undelivered ones (it no longer counts them as sent).
   std::size_t in_flight = 0, unexplained = 0;
   for (auto f : dropped) {
+    if (faults.undelivered.count(f)) ++in_flight;
     if (not_sent.count(f)) continue;
     bool in_unplug = false;
     for (auto c : faults.unplugs) in_unplug |= f >= c && f < c + per_unplug_max;  // counted above
-    if (in_unplug) continue;
-    bool before_unplug = false;
-    for (auto c : faults.unplugs) before_unplug |= f < c && f + k_lost_in_flight >= c;
-    (before_unplug ? in_flight : unexplained) += 1;
+    if (!in_unplug) ++unexplained;
   }
   EXPECT_EQ(unexplained, 0u) << "frames reported lost that the emulator sent";
   // Nothing lost silently: every frame of the session was delivered or is in a DROP, and the
@@ -251,12 +253,9 @@ TEST(DeviceUnplug, TheSessionContinuesTheGapIsExplicitAndEveryLostFrameIsCounted
   EXPECT_EQ(stats["device.frames_dropped"] + stats["host_overflow_frames"], double(dropped.size()));
   std::size_t flips_received = 0;
   for (auto f : faults.bitflips) {
-    bool maybe_lost = false;
-    for (auto c : faults.unplugs) maybe_lost |= f < c && f + k_lost_in_flight >= c;
-    flips_received += !maybe_lost;
+    flips_received += !faults.undelivered.count(f);
   }
-  EXPECT_GE(stats["crc_errors"], double(flips_received));
-  EXPECT_LE(stats["crc_errors"], double(faults.bitflips.size()));
+  EXPECT_EQ(stats["crc_errors"], double(flips_received));
   EXPECT_GE(stats["device.disconnects"], 2.0);
   EXPECT_GE(stats["device.connects"], 3.0);
   EXPECT_EQ(stats["error_bound_mm"], k_bound_mm);

@@ -18,7 +18,7 @@ constexpr std::uint64_t k_fault_before = 5000;  // faults in the first 5 s of fr
 constexpr std::uint64_t k_stop_after = 6500;    // frames the daemon has seen when the test stops it
 
 struct fault_log {
-  std::set<std::uint64_t> dropped, bitflipped;
+  std::set<std::uint64_t> dropped, bitflipped, undelivered;
   std::vector<std::pair<std::uint64_t, std::uint64_t>> unplugs;  // counter, ms
   std::uint64_t garbage_bytes = 0, stalls = 0;
 };
@@ -34,6 +34,8 @@ fault_log parse_fault_log(const std::string& path) {
       f.dropped.insert(counter);
     else if (kind == "bitflip")
       f.bitflipped.insert(counter);
+    else if (kind == "undelivered")
+      f.undelivered.insert(counter);
     else if (kind == "disconnect")
       f.unplugs.emplace_back(counter, value());
     else if (kind == "garbage")
@@ -154,22 +156,23 @@ TEST(EmulatorFaults, EveryInjectedLossIsReportedAndEveryDeliveredSampleIsWithinT
   // ...and every other reported loss lies in an unplug: from the frame the unplug began with to
   // the first frame after the tty came back (the emulator counts on while unplugged).
   const auto per_ms = double(k_rate_hz) / 1000.0;
-  // The emulator counts a frame as sent once written to the pty; the last few still in the
-  // kernel's buffer when the tty is pulled are lost with it (the same allowance as
-  // tests/daemon/device_unplug_test.cpp): they may be reported lost just before an unplug.
-  constexpr std::uint64_t k_lost_in_flight = 64;
+  // The last few frames still in the pty when it was pulled are lost with it: the emulator counts
+  // them undelivered (not sent), one fault log line each.
   std::size_t unexplained = 0, in_unplugs = 0, in_flight = 0;
   for (auto f : a.dropped) {
     if (faults.dropped.count(f) || faults.bitflipped.count(f)) continue;
-    bool in = false, before = false;
-    for (const auto& [c, ms] : faults.unplugs) {
-      in |= f >= c && f < c + std::uint64_t(double(ms) * per_ms) + 1;
-      before |= f < c && f + k_lost_in_flight >= c;
+    if (faults.undelivered.count(f)) {
+      ++in_flight;
+      continue;
     }
-    (in ? in_unplugs : before ? in_flight : unexplained) += 1;
+    bool in = false;
+    for (const auto& [c, ms] : faults.unplugs) in |= f >= c && f < c + std::uint64_t(double(ms) * per_ms) + 1;
+    (in ? in_unplugs : unexplained) += 1;
   }
-  EXPECT_EQ(unexplained, 0u) << "frames reported lost that the emulator did not lose ("
-                             << in_flight << " more were still in the pty when it was pulled)";
+  EXPECT_EQ(unexplained, 0u) << "frames reported lost that the emulator did not lose";
+  std::size_t undelivered_unreported = 0;
+  for (auto c : faults.undelivered) undelivered_unreported += c >= a.first_frame && c < a.frame_end && !a.dropped.count(c);
+  EXPECT_EQ(undelivered_unreported, 0u) << "frames the emulator did not deliver but the stream does not say so";
   std::uint64_t unplugged = 0;
   for (const auto& [c, ms] : faults.unplugs) unplugged += std::uint64_t(double(ms) * per_ms);
   EXPECT_EQ(in_unplugs, unplugged) << "the frames of each unplug are reported";
