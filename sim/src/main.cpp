@@ -64,7 +64,7 @@ int main(int argc, char** argv) {
   app.add_option("--link", link, "symlink kept pointing at the current tty");
   app.add_option("--counter-start", cfg.counter_start, "first frame counter");
   app.add_option("--serial", cfg.serial, "serial number reported by identify");
-  app.add_flag("--no-loop", no_loop, "stop streaming after the last frame");
+  app.add_flag("--no-loop", no_loop, "stop streaming after the last frame, for good (start is then refused)");
   app.add_flag("--autostart", cfg.autostart, "stream without waiting for start");
   app.add_option("--seed", faults.seed, "seed of every fault");
   app.add_option("--fault-after", faults.fault_after, "no fault before this many frames");
