@@ -27,7 +27,8 @@ void write_fault_log(const knotstream::sim::device_model& model, const std::stri
     switch (f.kind) {
       case knotstream::sim::fault_kind::garbage: out << "bytes=" << f.detail; break;
       case knotstream::sim::fault_kind::bitflip: out << "bit=" << f.detail; break;
-      case knotstream::sim::fault_kind::drop: out << '-'; break;
+      case knotstream::sim::fault_kind::drop:
+      case knotstream::sim::fault_kind::undelivered: out << '-'; break;
       case knotstream::sim::fault_kind::low_quality: out << "marker=" << (f.markers.empty() ? 0 : f.markers[0]); break;
       case knotstream::sim::fault_kind::occlusion: {
         out << "markers=";
@@ -63,7 +64,7 @@ int main(int argc, char** argv) {
   app.add_option("--link", link, "symlink kept pointing at the current tty");
   app.add_option("--counter-start", cfg.counter_start, "first frame counter");
   app.add_option("--serial", cfg.serial, "serial number reported by identify");
-  app.add_flag("--no-loop", no_loop, "stop streaming after the last frame");
+  app.add_flag("--no-loop", no_loop, "stop streaming after the last frame, for good (start is then refused)");
   app.add_flag("--autostart", cfg.autostart, "stream without waiting for start");
   app.add_option("--seed", faults.seed, "seed of every fault");
   app.add_option("--fault-after", faults.fault_after, "no fault before this many frames");
@@ -102,7 +103,14 @@ int main(int argc, char** argv) {
                          : encoding == "float32" ? knotstream::packets::encoding::float32_mm
                                                  : knotstream::packets::encoding::int32_centi_mm;
     knotstream::sim::device_model model(std::move(rec).value(), cfg, faults);
-    knotstream::sim::pty_server server(model, {link});
+    knotstream::sim::pty_options options{link, {}};
+    if (!quiet) {
+      options.on_end = [&] {
+        std::cerr << "knotstream-sim: the recording ended after " << model.recording().frames
+                  << " frames (--no-loop): nothing more is streamed, start is refused" << std::endl;
+      };
+    }
+    knotstream::sim::pty_server server(model, std::move(options));
     g_server = &server;
     std::signal(SIGINT, on_signal);
     std::signal(SIGTERM, on_signal);
@@ -119,7 +127,8 @@ int main(int argc, char** argv) {
       std::cerr << "knotstream-sim: sent " << c.frames_sent << " frames; faults: garbage " << c.garbage_bytes
                 << " bytes, bitflips " << c.bitflips << ", drops " << c.drops << ", occlusion bursts "
                 << c.occlusion_bursts << ", stalls " << c.stalls << ", disconnects " << c.disconnects << " ("
-                << c.frames_lost_unplugged << " frames lost unplugged)\n";
+                << c.frames_lost_unplugged << " frames lost unplugged); " << c.frames_undelivered
+                << " frames written to the tty but not read from it (lost when it was pulled, or at exit)\n";
     }
     if (!fault_log.empty()) write_fault_log(model, fault_log);
     return 0;

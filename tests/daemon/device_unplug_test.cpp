@@ -36,7 +36,6 @@ namespace {
 using namespace std::chrono_literals;
 
 constexpr double k_bound_mm = 1.0;
-constexpr std::uint64_t k_lost_in_flight = 64;  // frames a pty may still hold when it is pulled
 
 using test::eventually;
 using test::read_text;
@@ -64,6 +63,7 @@ struct fault_log {
   std::vector<std::uint64_t> unplugs;  // counter of the first frame each unplug swallowed
   std::set<std::uint64_t> bitflips;    // frames sent with a corrupt CRC
   std::set<std::uint64_t> other;       // any other fault that loses a frame (none expected)
+  std::set<std::uint64_t> undelivered;  // sent, but still in the pty when it was pulled (or at exit)
 };
 
 fault_log parse_fault_log(const std::string& text) {
@@ -75,6 +75,7 @@ fault_log parse_fault_log(const std::string& text) {
     if (kind == "disconnect") f.unplugs.push_back(counter);
     else if (kind == "bitflip") f.bitflips.insert(counter);
     else if (kind == "drop") f.other.insert(counter);
+    else if (kind == "undelivered") f.undelivered.insert(counter);
   }
   return f;
 }
@@ -133,6 +134,22 @@ TEST(DeviceUnplug, TheSessionContinuesTheGapIsExplicitAndEveryLostFrameIsCounted
       60s, 100ms);
   ASSERT_TRUE(all_in) << "frames_in " << stats["frames_in"] << ", dropped " << stats["frames_dropped"] << "\n"
                       << read_text(log);
+  // The recording ended (--no-loop): the driver restarts the silent stream after 2 s, and the
+  // emulator refuses each start, so no frame follows (it used to send frame 0 once more each time).
+  const auto refusals = [&] {
+    const auto text = read_text(log);
+    std::size_t k = 0;
+    for (auto at = text.find("the recording ended"); at != std::string::npos; at = text.find("the recording ended", at + 1))
+      ++k;
+    return k;
+  };
+  ASSERT_TRUE(eventually([&] { return refusals() >= 2; }, 20s)) << read_text(log);
+  stats = query_stats(port);
+  EXPECT_EQ(stats["frames_in"] + stats["frames_dropped"], double(n)) << "frames after the end of the recording";
+  EXPECT_NE(read_text(log).find("device refused start: not ready: the recording ended after " + std::to_string(n) +
+                                " frames"),
+            std::string::npos)
+      << read_text(log);
   daemon.process().signal(SIGTERM);  // END to the recorder
   EXPECT_EQ(daemon.process().wait_exit(15s), 0) << read_text(log);
   const auto records = reading.get();
@@ -140,6 +157,9 @@ TEST(DeviceUnplug, TheSessionContinuesTheGapIsExplicitAndEveryLostFrameIsCounted
   EXPECT_EQ(sim.wait_exit(10s), 0);
   const auto faults = parse_fault_log(read_text(faults_path));
   const auto sim_summary = read_text(sim_err);
+  EXPECT_NE(sim_summary.find("the recording ended after " + std::to_string(n) + " frames (--no-loop)"),
+            std::string::npos)
+      << sim_summary;
   ASSERT_EQ(faults.unplugs.size(), 2u) << sim_summary;
   ASSERT_TRUE(faults.other.empty());
 
@@ -195,6 +215,8 @@ TEST(DeviceUnplug, TheSessionContinuesTheGapIsExplicitAndEveryLostFrameIsCounted
   ASSERT_GE(unplugged, faults.unplugs.size() * per_unplug) << sim_summary;
   ASSERT_LE(unplugged, faults.unplugs.size() * per_unplug_max) << sim_summary;
   std::set<std::uint64_t> not_sent = faults.bitflips;
+  for (auto c : faults.undelivered)
+    if (c < n) not_sent.insert(c);  // (those after the last frame: at exit, none is)
   for (auto c : faults.unplugs) {
     for (std::uint64_t f = c; f < c + per_unplug; ++f) not_sent.insert(f);
   }
@@ -208,24 +230,22 @@ TEST(DeviceUnplug, TheSessionContinuesTheGapIsExplicitAndEveryLostFrameIsCounted
   std::size_t unreported = 0;
   for (auto f : not_sent) unreported += dropped.count(f) == 0;
   EXPECT_EQ(unreported, 0u) << "frames the emulator did not send but the stream does not say so";
-  // ...and a DROP names no other frame, except the last few the pty held when it was pulled.
+  // ...and a DROP names no other frame: the last few the pty held when it was pulled are the
+  // emulator's undelivered ones (it no longer counts them as sent).
   std::size_t in_flight = 0, unexplained = 0;
   for (auto f : dropped) {
+    if (faults.undelivered.count(f)) ++in_flight;
     if (not_sent.count(f)) continue;
     bool in_unplug = false;
     for (auto c : faults.unplugs) in_unplug |= f >= c && f < c + per_unplug_max;  // counted above
-    if (in_unplug) continue;
-    bool before_unplug = false;
-    for (auto c : faults.unplugs) before_unplug |= f < c && f + k_lost_in_flight >= c;
-    (before_unplug ? in_flight : unexplained) += 1;
+    if (!in_unplug) ++unexplained;
   }
   EXPECT_EQ(unexplained, 0u) << "frames reported lost that the emulator sent";
   // Nothing lost silently: every frame of the session was delivered or is in a DROP, and the
-  // counters say the same as the records. (The session may run a frame past n: if the daemon
-  // took over 2 s to stop, its driver restarted the silent emulator, which sends one more.)
+  // counters say the same as the records; the session is the recording's n frames, no more.
   EXPECT_EQ(end->frames_dropped, dropped.size());
   EXPECT_EQ(end->frames_in + end->frames_dropped, frame_end - first_frame);
-  EXPECT_GE(frame_end, n);
+  EXPECT_EQ(frame_end, n);
   EXPECT_EQ(stats["frames_dropped"], double(dropped.size()));
   // The driver's own counters reached STATS: the dropped frames its decoder counted, and one CRC
   // error per bit flip it received (a flipped frame still in the pty when it was pulled never
@@ -233,12 +253,9 @@ TEST(DeviceUnplug, TheSessionContinuesTheGapIsExplicitAndEveryLostFrameIsCounted
   EXPECT_EQ(stats["device.frames_dropped"] + stats["host_overflow_frames"], double(dropped.size()));
   std::size_t flips_received = 0;
   for (auto f : faults.bitflips) {
-    bool maybe_lost = false;
-    for (auto c : faults.unplugs) maybe_lost |= f < c && f + k_lost_in_flight >= c;
-    flips_received += !maybe_lost;
+    flips_received += !faults.undelivered.count(f);
   }
-  EXPECT_GE(stats["crc_errors"], double(flips_received));
-  EXPECT_LE(stats["crc_errors"], double(faults.bitflips.size()));
+  EXPECT_EQ(stats["crc_errors"], double(flips_received));
   EXPECT_GE(stats["device.disconnects"], 2.0);
   EXPECT_GE(stats["device.connects"], 3.0);
   EXPECT_EQ(stats["error_bound_mm"], k_bound_mm);

@@ -14,6 +14,7 @@
 #include "knotstream/drivers/serial_link.hpp"
 #include "knotstream/packets/link_budget.hpp"
 #include "knotstream/sim/pty_server.hpp"
+#include "knotstream/test/wait.hpp"
 #include "test_sink.hpp"
 
 namespace kd = knotstream::drivers;
@@ -31,7 +32,7 @@ class sim_fixture {
                                                        std::to_string(next_id_++))),
         model_(std::move(rec), cfg, faults) {
     std::filesystem::create_directories(dir_);
-    server_ = std::make_unique<ks::pty_server>(model_, ks::pty_options{dir_ / "tty"});
+    server_ = std::make_unique<ks::pty_server>(model_, ks::pty_options{dir_ / "tty", {}});
     thread_ = std::thread([this] { server_->run(); });
   }
   ~sim_fixture() {
@@ -243,9 +244,103 @@ TEST(SerialPty, AnUnplugOfTheTtyIsSurvived) {
     ++lost_checked;
   }
   EXPECT_GE(lost_checked, 2u * 40u);  // ≥ 250 ms at 200 Hz per unplug
+  // The emulator's counters say what the host really got (issue #18, item 21c): a frame still in
+  // the tty when it was pulled (or when the emulator stopped, after the driver) is not sent but
+  // undelivered, and is among the missing frames; so within the span the host received, the
+  // frames it was told are lost are exactly the emulator's missing ones.
+  const auto& c = sim.model().counters();
+  EXPECT_EQ(sink.frames.size(), c.frames_sent);
+  EXPECT_EQ(c.frames_sent + c.frames_undelivered + c.frames_lost_unplugged, c.frames_generated);
+  std::set<std::uint64_t> missing_in_span;
+  for (std::uint64_t m : sim.model().missing())
+    if (m >= sink.frames.front().counter && m <= sink.frames.back().counter) missing_in_span.insert(m);
+  EXPECT_EQ(reported, missing_in_span);
   // While unplugged the tty path is gone: the driver said so.
   bool said_missing = false;
   for (const auto& e : sink.events)
     said_missing |= e.kind == kd::source_event_kind::error && e.message.find("no serial device at") != std::string::npos;
   EXPECT_TRUE(said_missing);
+}
+
+// Nobody reads the tty: the emulator streams (autostart) and is unplugged twice, and none of its
+// frames counts as sent; each is undelivered (in the tty when it was pulled or at the stop) or
+// lost unplugged, and each is missing. (It used to count every frame written to the pty as sent.)
+TEST(SerialPty, FramesTheHostNeverReadAreNotCountedAsSent) {
+  const auto rec = knotstream::test::bundled_trajectory();
+  ks::device_config cfg;
+  cfg.autostart = true;
+  ks::fault_config faults;
+  faults.fault_after = 0;
+  faults.disconnect_every_s = 0.1;
+  faults.disconnect_ms = 100;
+  sim_fixture sim(rec, cfg, faults);
+  // The link is gone while the tty is unplugged: wait until it came back twice.
+  bool present = true;
+  int returns = 0;
+  ASSERT_TRUE(knotstream::test::wait_until(
+      [&] {
+        const bool now = std::filesystem::is_symlink(sim.path());
+        returns += now && !present;
+        present = now;
+        return returns >= 2;
+      },
+      std::chrono::seconds(10), "two unplugs of the tty", std::chrono::milliseconds(2)));
+  sim.stop();
+  const auto& c = sim.model().counters();
+  EXPECT_GE(c.disconnects, 2u);
+  EXPECT_EQ(c.frames_sent, 0u) << c.frames_undelivered << " undelivered";
+  EXPECT_GT(c.frames_undelivered, 0u);
+  EXPECT_EQ(c.frames_undelivered + c.frames_lost_unplugged, c.frames_generated);
+  EXPECT_EQ(sim.model().missing().size(), c.frames_generated);
+  std::size_t logged = 0;
+  for (const auto& f : sim.model().faults()) logged += f.kind == ks::fault_kind::undelivered;
+  EXPECT_EQ(logged, c.frames_undelivered);
+}
+
+// knotstream-sim --no-loop (issue #18, item 16): once the recording's last frame is out, the
+// device streams nothing more. The driver restarts a silent stream (stall_timeout), and each
+// restart's start is refused ("the recording ended"), so the host never sees a frame past the
+// recording's last one (it used to get the recording's frame 0 once more per restart).
+TEST(SerialPty, AnEndedRecordingSendsNothingMoreWhateverTheDriverRestarts) {
+  auto rec = knotstream::test::bundled_trajectory();
+  const std::size_t n = 60;  // a quarter second at 240 Hz
+  ASSERT_GT(rec.frames, n);
+  rec.frames = n;
+  rec.positions_mm.resize(n * rec.marker_count());
+  rec.valid.resize(n * rec.marker_count());
+  ks::device_config cfg;
+  cfg.link_baud = 921'600;
+  cfg.loop = false;
+  sim_fixture sim(rec, cfg, {});
+  auto opts = options(240);
+  opts.stall_timeout = std::chrono::milliseconds(150);  // restart soon after the end
+  knotstream::test::recording_sink sink;
+  kd::device_source src(kd::make_serial_link({sim.path(), 921'600}), opts);
+  src.start(sink);
+  auto refusals = [&] {
+    std::size_t k = 0;
+    for (const auto& e : sink.events)
+      k += e.kind == kd::source_event_kind::error && e.message.find("the recording ended") != std::string::npos;
+    return k;
+  };
+  // Two refused restarts after the end, or (the fault) frames past the recording's end.
+  const bool settled = sink.wait_for([&] { return refusals() >= 2 || sink.frames.size() > n + 1; },
+                                     std::chrono::seconds(20));
+  src.stop();
+  sim.stop();
+  ASSERT_TRUE(settled) << "the driver neither restarted twice nor got more frames";
+  std::lock_guard lock(sink.mutex());
+  ASSERT_EQ(sink.frames.size(), n) << "frames after the end of a --no-loop recording";
+  for (std::size_t i = 0; i < n; ++i) EXPECT_EQ(sink.frames[i].counter, i);
+  expect_frames_match(sink, rec, cfg.frame_encoding, 0);
+  EXPECT_GE(refusals(), 2u);
+  for (const auto& e : sink.events) {
+    if (e.kind != kd::source_event_kind::error) continue;
+    EXPECT_NE(e.message.find("device refused start: not ready: the recording ended after 60 frames"),
+              std::string::npos)
+        << e.message;
+  }
+  EXPECT_TRUE(sim.model().ended());
+  EXPECT_EQ(sim.model().counters().frames_sent, n);
+  EXPECT_EQ(sink.count(kd::source_event_kind::connected), 1u);
 }

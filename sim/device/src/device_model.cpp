@@ -43,6 +43,7 @@ const char* fault_name(fault_kind k) {
     case fault_kind::stall: return "stall";
     case fault_kind::disconnect: return "disconnect";
     case fault_kind::low_quality: return "low_quality";
+    case fault_kind::undelivered: return "undelivered";
   }
   return "unknown";
 }
@@ -118,6 +119,9 @@ void device_model::handle(const kp::packet& p, std::uint64_t now_us, std::vector
     }
     case kp::msg_id::start: {
       if (!p.payload.empty()) return refuse(kp::error_code::bad_length, "start takes no payload");
+      if (ended_)
+        return refuse(kp::error_code::not_ready, "the recording ended after " + std::to_string(rec_.frames) +
+                                                     " frames and does not loop: nothing more to stream");
       if (auto ok = link_ok(rate_hz_); !ok) return refuse(kp::error_code::link_capacity, ok.err().message);
       if (!streaming_) {
         streaming_ = true;
@@ -158,6 +162,17 @@ void device_model::handle(const kp::packet& p, std::uint64_t now_us, std::vector
   }
 }
 
+void device_model::undelivered(std::span<const std::uint64_t> counters) {
+  for (const std::uint64_t c : counters) {
+    assert(counters_.frames_sent > 0);
+    --counters_.frames_sent;
+    ++counters_.frames_undelivered;
+    log_.push_back({fault_kind::undelivered, c, 0, {}});
+    const auto at = std::lower_bound(missing_.begin(), missing_.end(), c);
+    if (at == missing_.end() || *at != c) missing_.insert(at, c);  // a bit-flipped one is there already
+  }
+}
+
 void device_model::fill_frame(std::uint64_t counter) {
   const std::size_t n = frame_.positions_mm.size();  // the markers the device reports (≤ k_max_markers)
   frame_ = rec_.frame_at(static_cast<std::size_t>(index_ % rec_.frames));
@@ -187,7 +202,10 @@ emit_action device_model::emit_next(std::vector<std::uint8_t>& out) {
   fill_frame(counter);
   auto advance = [&] {
     next_due_us_ += period_us;
-    if (++index_ >= rec_.frames && !cfg_.loop) streaming_ = false;
+    if (++index_ >= rec_.frames && !cfg_.loop) {
+      streaming_ = false;
+      ended_ = true;
+    }
   };
 
   if (due < unplugged_until_us_) {

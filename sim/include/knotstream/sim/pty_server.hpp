@@ -6,7 +6,9 @@
 
 #include <atomic>
 #include <cstdint>
+#include <deque>
 #include <filesystem>
+#include <functional>
 #include <mutex>
 #include <string>
 
@@ -16,6 +18,8 @@ namespace knotstream::sim {
 
 struct pty_options {
   std::filesystem::path link;  ///< symlink kept pointing at the current tty (empty: none)
+  /// Called once on run()'s thread when a non-looping recording has sent its last frame.
+  std::function<void()> on_end;
 };
 
 class pty_server {
@@ -30,8 +34,9 @@ class pty_server {
   [[nodiscard]] std::string tty_path() const;
   /// The path a driver should open: the link when there is one, else tty_path().
   [[nodiscard]] std::string device_path() const;
-  /// Serve until stop() (from any thread) or, with a non-looping recording, the end of it.
-  /// Only this thread touches the model while it runs.
+  /// Serve until stop() (from any thread). After the end of a non-looping recording it goes on
+  /// answering commands (start is refused: device_model::ended()). Only this thread touches the
+  /// model while it runs.
   void run();
   /// Ask run() to return; thread-safe.
   void stop() { stop_.store(true); }
@@ -40,6 +45,19 @@ class pty_server {
  private:
   void open_pty();
   void close_pty();
+  // Delivery accounting of the current tty: a frame is delivered once the host has read all of
+  // its bytes. Offsets count the bytes queued for this tty (frames and replies) from its opening.
+  void frame_queued(std::uint64_t stream_end, std::uint64_t counter);
+  void confirm_read();   // after a write: forget the frames the host has surely read
+  void settle_tty();     // before the tty goes: the frames it did not read are undelivered
+
+  struct queued_frame {
+    std::uint64_t stream_end;  // offset just past its bytes
+    std::uint64_t counter;
+  };
+  std::deque<queued_frame> in_flight_;  // sent on this tty, not yet known to be read
+  std::uint64_t queued_ = 0;             // bytes queued for this tty
+  std::uint64_t written_ = 0;            // of which written to it
 
   device_model& model_;
   pty_options options_;
