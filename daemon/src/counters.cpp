@@ -65,7 +65,7 @@ const std::vector<counter_row>& rows() {
        [](const cs& s) { return u(s.session_records); }, false, &st::records},
       {"retention.bytes", "knotstream_retention_bytes", mt::gauge, "Bytes held in the in-memory retention log.",
        [](const cs& s) { return u(s.retention_bytes); }, false, {}},
-      {"spool.healthy", "knotstream_spool_healthy", mt::gauge, "1 while the spool writes, 0 after a write error (disk full).",
+      {"spool.healthy", "knotstream_spool_healthy", mt::gauge, "1 while the spool writes, 0 from a write error (disk full) until a write succeeds again.",
        [](const cs& s) { return s.spool == nullptr || s.spool->healthy ? 1.0 : 0.0; }, true, &st::spool_healthy},
       {"spool.bytes_written", "knotstream_spool_bytes_written_total", mt::counter, "Bytes written to the spool.",
        [](const cs& s) { return s.spool != nullptr ? u(s.spool->bytes_written) : 0.0; }, true, {}},
