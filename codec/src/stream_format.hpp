@@ -2,6 +2,7 @@
 // The stream codec's bitstream grammar, shared by encoder and decoder (one template per syntax
 // element, direction chosen by the range coder type). Layout described in docs/codec-format.md.
 
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <limits>
@@ -70,6 +71,8 @@ struct models {
   std::array<uint_model, 2> knot_back{};  // [not first event of the channel in this batch]
   uint_model knot_step{};  // version 3: frames after the channel's last knot − 1, after a one-frame step
   bit_model anchored{};    // version 3: a knot after a one-frame step is predicted by the anchor
+  // Version 3: has_event in a run [batch's last frame − the last knot's: 0, 1, more][not first event]
+  std::array<std::array<bit_model, 2>, 3> has_event_near{};
   uint_model back{};
   std::array<std::array<int_model, 3>, k_activity_classes> pos{};  // [activity][axis]
   std::array<std::array<int_model, 3>, k_activity_classes> tan{};  // version 1
@@ -168,7 +171,13 @@ template <class RC>
   bool prev_dense = false;
   for (;; ++i) {
     unsigned has = RC::encoding ? unsigned(i < evs.size()) : 0u;
-    rc.bit(m.has_event[st.in_run ? 1 : 0][i == 0 ? 0 : 1], has);
+    // Version 3, in a run: the model also by how far the last knot is from the batch's last frame
+    // (0, 1, more): after a knot at the last frame only a run end can follow, and the encoder
+    // leaves a channel's newest samples for the next batch.
+    bit_model& hm = !(g.dense_step && st.in_run)
+                        ? m.has_event[st.in_run ? 1 : 0][i == 0 ? 0 : 1]
+                        : m.has_event_near[std::size_t(std::clamp<std::int64_t>(batch_last - st.last_frame, 0, 2))][i == 0 ? 0 : 1];
+    rc.bit(hm, has);
     if (!has) return true;
     if constexpr (!RC::encoding) {
       if (i >= max_events) return false;

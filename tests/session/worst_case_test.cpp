@@ -1,5 +1,5 @@
 // Input the codec cannot model (docs/resampling.md, "Input the codec cannot model"): noise far
-// above the bound, a marker set seen every other frame, a one-frame recording. The file that
+// above the bound (Gaussian and uniform), a marker set seen every other frame, a one-frame recording. The file that
 // `knotstream compress` writes (compress_to_recording, version 2) is never more than 1.1 x the
 // samples stored plainly at the bound's grid step, plus its DESCRIPTOR record; and it decodes
 // within the bound, with its gaps where the source has them.
@@ -77,6 +77,19 @@ trajectory white_noise() {
   return t;
 }
 
+// The same, uniform noise of +-20 mm.
+trajectory uniform_noise() {
+  trajectory t = make(3000, 10);
+  noise_source n{11};
+  for (std::size_t f = 0; f < t.frames; ++f)
+    for (std::size_t m = 0; m < 10; ++m) {
+      const vec3 c{100.0 * double(m), 500.0 - 40.0 * double(m), 1000.0};
+      t.positions_mm[t.index(f, m)] = c + vec3{40.0 * n.uniform() - 20.0, 40.0 * n.uniform() - 20.0, 40.0 * n.uniform() - 20.0};
+      t.valid[t.index(f, m)] = 1;
+    }
+  return t;
+}
+
 // 10 markers in smooth motion, each seen on every other frame (alternating by marker).
 trajectory every_other_frame() {
   trajectory t = make(3000, 10);
@@ -103,7 +116,8 @@ void expect_bounded(const trajectory& t, double bound_mm) {
   SCOPED_TRACE(testing::Message() << bound_mm << " mm");
   pipeline_config pc;
   pc.error_bound_mm = bound_mm;
-  pc.time_interval = pc.sync_interval;  // what `knotstream compress` does
+  pc.sync_interval = std::chrono::seconds(10);  // `knotstream compress`'s defaults
+  pc.time_interval = pc.sync_interval;
   const source_identity id{t.labels, t.rate_hz, "file", "worst case"};
   auto file = compress_to_recording(t, pc, id);
   ASSERT_TRUE(file.ok()) << file.err().describe();
@@ -134,6 +148,13 @@ void expect_bounded(const trajectory& t, double bound_mm) {
 
 TEST(WorstCase, WhiteNoiseFarAboveTheBound) {
   const auto t = white_noise();
+  for (double e : {0.01, 0.1, 1.0}) expect_bounded(t, e);
+}
+
+// Uniform noise is the hardest: a fixed-width store of it wastes nothing. Far above the bound (20
+// times and more); at 4 times it is not (docs/resampling.md).
+TEST(WorstCase, UniformNoiseFarAboveTheBound) {
+  const auto t = uniform_noise();
   for (double e : {0.01, 0.1, 1.0}) expect_bounded(t, e);
 }
 

@@ -117,6 +117,8 @@ class Models:
         self.knot_time = [UIntModel(), UIntModel()]
         self.knot_step = UIntModel()  # version 3
         self.anchored = bit_model()  # version 3
+        # version 3: has_event in a run [min(2, batch's last frame - the last knot's)][not first event]
+        self.has_event_near = [[bit_model(), bit_model()] for _ in range(3)]
         self.pos = [grid(3, IntModel) for _ in range(8)]
         self.tan = [grid(3, IntModel) for _ in range(8)]  # version 1
         self.tan_flags = [[grid(7, Flags) for _ in range(3)] for _ in range(8)]  # version 2
@@ -222,7 +224,7 @@ class Decoder:
         rc, m = RangeDecoder(payload[pos:]), self.models
         for c in self.ch:
             i, dense = 0, False  # dense: the previous event in this batch was a one-frame step
-            while rc.bit(m.has_event[1 if c.in_run else 0][0 if i == 0 else 1]):
+            while rc.bit(self._has_event_model(m, c, last, i)):
                 if not c.in_run:
                     self._run_start(rc, m, c, last)
                     dense = False
@@ -233,6 +235,11 @@ class Decoder:
                 i += 1
         self.expected = last + 1
         self.through = max(self.through, last)
+
+    def _has_event_model(self, m, c, last, i):
+        if self.version >= 3 and c.in_run:
+            return m.has_event_near[max(0, min(2, last - c.last[0]))][0 if i == 0 else 1]
+        return m.has_event[1 if c.in_run else 0][0 if i == 0 else 1]
 
     def _run_start(self, rc, m, c, last):
         t0 = last - m.start_time.decode(rc)
