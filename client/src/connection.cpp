@@ -61,6 +61,13 @@ struct link {
   std::vector<std::uint8_t> read_buffer = std::vector<std::uint8_t>(64 * 1024);
 };
 
+// Why next_record() returned nothing.
+struct read_failure {
+  std::string why;
+  bool timed_out = false;  // nothing arrived for the timeout
+  bool malformed = false;  // the bytes are not valid records
+};
+
 // How one connection attempt ended.
 struct outcome {
   std::string reason;
@@ -89,6 +96,8 @@ struct connection::impl : std::enable_shared_from_this<impl> {
   bool stopped = false;
   bool started = false;
   bool streaming = false;
+  bool ever_connected = false;      // a handshake succeeded: from then on, retry without bound
+  std::uint32_t failed_attempts = 0;  // before the first successful handshake
   proto::session_validator state;  // the session as received so far, across connections
   bool have_state = false;
   std::uint64_t next_ping = 1;
@@ -140,23 +149,23 @@ struct connection::impl : std::enable_shared_from_this<impl> {
   // socket error or a decoding error.
   awaitable<std::optional<proto::record>> next_record(link& l, proto::record_decoder& decoder,
                                                       std::vector<proto::record>& queue, std::size_t& pos,
-                                                      std::chrono::milliseconds timeout, std::string& why) {
+                                                      std::chrono::milliseconds timeout, read_failure& why) {
     while (pos == queue.size()) {
       queue.clear();
       pos = 0;
       if (decoder.failed()) {
-        why = "malformed data from server: " + decoder.failure()->describe();
+        why = {"malformed data from server: " + decoder.failure()->describe(), false, true};
         co_return std::nullopt;
       }
       asio::steady_timer timer(ex, timeout);
       auto r = co_await (l.socket.async_read_some(asio::buffer(l.read_buffer), k_tuple) || timer.async_wait(k_tuple));
       if (r.index() == 1) {
-        why = "timed out after " + std::to_string(timeout.count()) + " ms without data";
+        why = {"timed out after " + std::to_string(timeout.count()) + " ms without data", true};
         co_return std::nullopt;
       }
       auto [ec, n] = std::get<0>(r);
       if (ec) {
-        why = ec == asio::error::eof ? std::string("server closed the connection") : ec.message();
+        why = {ec == asio::error::eof ? std::string("server closed the connection") : ec.message()};
         co_return std::nullopt;
       }
       count([n = n](client_counters& c) { c.bytes_in += n; });
@@ -193,13 +202,26 @@ struct connection::impl : std::enable_shared_from_this<impl> {
                                    .follow_welcome = true});
     std::vector<proto::record> queue;
     std::size_t pos = 0;
-    std::string why;
+    read_failure why;
 
+    // A peer that says nothing in time, or something that is not knotstream, before any
+    // handshake has succeeded: the address is wrong (another service's port); retrying will not
+    // make it a knotstream server. A peer that closes at once may be a server starting or
+    // stopping: that is one failed attempt.
+    const auto not_knotstream = [&](const std::string& what) {
+      return outcome{"no knotstream server at " + opts.host + ":" + std::to_string(opts.port) + " (" + what + ")",
+                     !ever_connected};
+    };
     auto first = co_await next_record(*l, decoder, queue, pos, opts.handshake_timeout, why);
-    if (!first) co_return outcome{"handshake: " + why};
+    if (!first) {
+      if (why.timed_out || why.malformed) co_return not_knotstream("handshake: " + why.why);
+      co_return outcome{"handshake: " + why.why};
+    }
     if (const auto* e = std::get_if<proto::error_record>(&first->body)) co_return server_error(*e);
     const auto* ch = std::get_if<proto::challenge>(&first->body);
-    if (!ch) co_return outcome{"handshake: expected CHALLENGE, got " + std::string(proto::to_string(proto::type_of(first->body)))};
+    if (!ch)
+      co_return not_knotstream("handshake: expected CHALLENGE, got " +
+                               std::string(proto::to_string(proto::type_of(first->body))));
     const proto::challenge challenge = *ch;
     if (!proto::negotiate_version(1, proto::k_protocol_version, challenge.min_version, challenge.max_version))
       co_return outcome{"no common protocol version with the server", true};
@@ -221,7 +243,7 @@ struct connection::impl : std::enable_shared_from_this<impl> {
     send(l, std::move(out));
 
     auto second = co_await next_record(*l, decoder, queue, pos, opts.handshake_timeout, why);
-    if (!second) co_return outcome{"handshake: " + why};
+    if (!second) co_return outcome{"handshake: " + why.why};
     if (const auto* e = std::get_if<proto::error_record>(&second->body)) co_return server_error(*e);
     const auto* wp = std::get_if<proto::welcome>(&second->body);
     if (!wp) co_return outcome{"handshake: expected WELCOME, got " + std::string(proto::to_string(proto::type_of(second->body)))};
@@ -237,6 +259,7 @@ struct connection::impl : std::enable_shared_from_this<impl> {
       if (!proto::proofs_equal(expected, welcome.proof)) co_return outcome{"the server's proof is wrong", true};
     }
     retry.reset();
+    ever_connected = true;
     if (handler.on_welcome) handler.on_welcome(welcome);
 
     const bool resuming =
@@ -260,7 +283,7 @@ struct connection::impl : std::enable_shared_from_this<impl> {
 
     for (;;) {
       auto r = co_await next_record(*l, decoder, queue, pos, opts.idle_timeout, why);
-      if (!r) co_return outcome{why};
+      if (!r) co_return outcome{why.why};
       if (const auto* hb = std::get_if<proto::heartbeat>(&r->body)) {
         if (!hb->reply) {
           send(l, proto::heartbeat{hb->counter, true});
@@ -291,8 +314,9 @@ struct connection::impl : std::enable_shared_from_this<impl> {
 
   static outcome server_error(const proto::error_record& e) {
     const auto code = static_cast<proto::error_code>(e.code);
+    // Refusals that a retry would only repeat (a subscription that matches no channel stays so).
     const bool fatal = code == proto::error_code::auth_failed || code == proto::error_code::forbidden ||
-                       code == proto::error_code::unsupported_version;
+                       code == proto::error_code::unsupported_version || code == proto::error_code::bad_subscription;
     return outcome{"server error " + std::to_string(e.code) + ": " + e.message, fatal};
   }
 
@@ -308,6 +332,11 @@ struct connection::impl : std::enable_shared_from_this<impl> {
       streaming = false;
       if (stopped || o.fatal || o.ended || !opts.reconnect) {
         set_state(connection_state::stopped, stopped ? std::string("stopped") : o.reason);
+        co_return;
+      }
+      if (!ever_connected && opts.initial_attempts > 0 && ++failed_attempts >= opts.initial_attempts) {
+        set_state(connection_state::stopped, o.reason + " (gave up after " + std::to_string(failed_attempts) +
+                                                 (failed_attempts == 1 ? " attempt)" : " attempts)"));
         co_return;
       }
       const auto wait = retry.next();

@@ -437,6 +437,7 @@ TEST(Connection, StopWhileWaitingToReconnect) {
   opts.port = port;
   opts.backoff_initial = 20ms;
   opts.backoff_max = 40ms;
+  opts.initial_attempts = 0;  // retry without bound
   connection client(ioc.get_executor(), opts, obs.handler());
   io_runner io(ioc);
   client.start();
@@ -453,6 +454,140 @@ TEST(Connection, StopWhileWaitingToReconnect) {
   auto stopped = obs.stopped.get_future();
   ASSERT_EQ(stopped.wait_for(k_test_bound), std::future_status::ready);
   EXPECT_EQ(stopped.get(), "stopped");
+}
+
+std::uint16_t closed_port(asio::io_context& ioc) {
+  // Nothing listens on this port: bind and close to get a free one.
+  tcp::acceptor a(ioc, tcp::endpoint(asio::ip::make_address("127.0.0.1"), 0));
+  return a.local_endpoint().port();
+}
+
+std::size_t count_states(observer& obs, connection_state which) {
+  std::lock_guard l(obs.m);
+  std::size_t n = 0;
+  for (const auto& [s, why] : obs.states) n += s == which ? 1 : 0;
+  return n;
+}
+
+TEST(Connection, AServerThatCannotBeReachedAtFirstIsGivenUpAfterTheInitialAttempts) {
+  asio::io_context ioc;
+  observer obs;
+  client_options opts;
+  opts.port = closed_port(ioc);
+  opts.backoff_initial = 10ms;
+  opts.backoff_max = 20ms;
+  opts.initial_attempts = 3;
+  connection client(ioc.get_executor(), opts, obs.handler());
+  io_runner io(ioc);
+  client.start();
+  auto stopped = obs.stopped.get_future();
+  ASSERT_EQ(stopped.wait_for(k_test_bound), std::future_status::ready);
+  const auto why = stopped.get();
+  EXPECT_NE(why.find("connect failed"), std::string::npos) << why;
+  EXPECT_NE(why.find("gave up after 3 attempts"), std::string::npos) << why;
+  EXPECT_EQ(count_states(obs, connection_state::connecting), 3u);
+}
+
+// The peer of each case: accept, then say nothing, or something that is not knotstream.
+void not_knotstream_peer(asio::io_context& ioc, fake_server& server, std::atomic<int>& accepted, std::string reply) {
+  asio::co_spawn(ioc, [&server, &accepted, reply]() -> awaitable<void> {
+    for (;;) {
+      auto p = co_await server.accept();
+      if (!p) co_return;
+      ++accepted;
+      if (!reply.empty()) co_await p->send(std::vector<std::uint8_t>(reply.begin(), reply.end()));
+      (void)co_await p->next(5000ms);  // until the client closes
+    }
+  }, asio::detached);
+}
+
+TEST(Connection, APeerThatSendsNoChallengeOrNotKnotstreamIsNotRetried) {
+  for (const std::string& reply : {std::string(), std::string("HTTP/1.1 400 Bad Request\r\n\r\n")}) {
+    SCOPED_TRACE(reply.empty() ? "silent" : "HTTP");
+    asio::io_context ioc;
+    fake_server server(ioc);
+    std::atomic<int> accepted{0};
+    not_knotstream_peer(ioc, server, accepted, reply);
+    observer obs;
+    auto opts = options_for(server);
+    opts.handshake_timeout = 200ms;
+    connection client(ioc.get_executor(), opts, obs.handler());
+    io_runner io(ioc);
+    client.start();
+    auto stopped = obs.stopped.get_future();
+    ASSERT_EQ(stopped.wait_for(k_test_bound), std::future_status::ready);
+    const auto why = stopped.get();
+    EXPECT_NE(why.find("no knotstream server at 127.0.0.1:" + std::to_string(server.port())), std::string::npos) << why;
+    EXPECT_NE(why.find(reply.empty() ? "timed out after 200 ms" : "malformed"), std::string::npos) << why;
+    EXPECT_EQ(accepted.load(), 1);
+    EXPECT_EQ(client.counters().connects, 0u);
+  }
+}
+
+TEST(Connection, ARefusedSubscriptionEndsTheConnectionWithTheServersMessage) {
+  asio::io_context ioc;
+  fake_server server(ioc);
+  std::atomic<int> accepted{0};
+  asio::co_spawn(ioc, [&]() -> awaitable<void> {
+    for (;;) {
+      auto p = co_await server.accept();
+      if (!p) co_return;
+      ++accepted;
+      (void)co_await server.handshake(*p);
+      (void)co_await p->expect<proto::subscribe>();
+      {  // named: GCC 12 mis-destroys temporaries inside co_await expressions
+        const proto::message msg =
+            proto::error_record{std::uint16_t(proto::error_code::bad_subscription), "no channel matches the subscription"};
+        co_await p->send(msg);
+      }
+      (void)co_await p->next(2000ms);
+    }
+  }, asio::detached);
+  observer obs;
+  auto opts = options_for(server);
+  opts.channels = {"NOPE"};
+  connection client(ioc.get_executor(), opts, obs.handler());
+  io_runner io(ioc);
+  client.start();
+  auto stopped = obs.stopped.get_future();
+  ASSERT_EQ(stopped.wait_for(k_test_bound), std::future_status::ready);
+  EXPECT_NE(stopped.get().find("no channel matches the subscription"), std::string::npos);
+  EXPECT_EQ(accepted.load(), 1);
+}
+
+// Once a session was running, a server that goes away is retried without bound: more failed
+// attempts than the initial ones allow, until stop().
+TEST(Connection, ASessionThatWasRunningIsRetriedBeyondTheInitialAttempts) {
+  asio::io_context ioc;
+  auto server = std::make_unique<fake_server>(ioc);
+  std::promise<void> served;
+  asio::co_spawn(ioc, [&]() -> awaitable<void> {
+    auto p = co_await server->accept();
+    (void)co_await server->handshake(*p);
+    (void)co_await p->expect<proto::subscribe>();
+    {  // named: GCC 12 mis-destroys temporaries inside co_await expressions
+      const proto::message msg = make_descriptor(1, server->session);
+      co_await p->send(msg);
+    }
+    p->socket.close();
+    server->acceptor.close();  // the server is gone: every later attempt is refused
+    served.set_value();
+  }, asio::detached);
+  observer obs;
+  auto opts = options_for(*server);
+  opts.initial_attempts = 1;
+  connection client(ioc.get_executor(), opts, obs.handler());
+  io_runner io(ioc);
+  client.start();
+  ASSERT_EQ(served.get_future().wait_for(k_test_bound), std::future_status::ready);
+  ASSERT_TRUE(knotstream::test::wait_until([&] { return count_states(obs, connection_state::waiting) >= 4; },
+                                           k_test_bound, "four failed reconnection attempts"));
+  EXPECT_FALSE(obs.done.load());
+  client.stop();
+  auto stopped = obs.stopped.get_future();
+  ASSERT_EQ(stopped.wait_for(k_test_bound), std::future_status::ready);
+  EXPECT_EQ(stopped.get(), "stopped");
+  EXPECT_EQ(client.counters().connects, 1u);
 }
 
 TEST(Auth, HmacSha256MatchesRfc4231) {

@@ -4,7 +4,9 @@
 /// handshake (challenge-response with an optional pre-shared token), subscribes, answers
 /// heartbeats and pings, hands every data record to the caller, and after a disconnect
 /// reconnects with backoff and RESUMEs from the last sequence number it received, so the caller
-/// sees each session record exactly once, or a SKIP stating what it missed.
+/// sees each session record exactly once, or a SKIP stating what it missed. A server that cannot
+/// be reached at first, is not a knotstream server, or refuses the subscription (ERROR
+/// auth_failed, forbidden, unsupported_version, bad_subscription) ends it with the reason.
 
 #include <chrono>
 #include <cstdint>
@@ -31,7 +33,15 @@ struct client_options {
   protocol::delivery delivery_class = protocol::delivery::record;
   std::vector<std::string> channels;  ///< labels or globs; empty = every channel
   std::chrono::milliseconds connect_timeout{3000};
+  /// How long each step of the handshake (CHALLENGE, then WELCOME) may take. A peer that
+  /// accepts the connection but sends no CHALLENGE in time, or bytes that are not knotstream, is
+  /// not a knotstream server: before the first successful handshake that ends the connection
+  /// (state stopped) at once; afterwards it is one failed attempt of a reconnection.
   std::chrono::milliseconds handshake_timeout{5000};
+  /// Attempts before the first successful handshake: after this many failures (refused, timed
+  /// out, an ERROR reply) the connection stops with the last reason. 0 = retry forever. Once a
+  /// handshake has succeeded, a lost connection is retried without bound (`reconnect`).
+  std::uint32_t initial_attempts = 5;
   std::chrono::milliseconds idle_timeout{5000};  ///< nothing received for this long: reconnect
   std::chrono::milliseconds backoff_initial{100};
   std::chrono::milliseconds backoff_max{5000};
