@@ -7,6 +7,7 @@ find_package(Threads REQUIRED)
 add_library(knotstream_client
   src/auth.cpp
   src/connection.cpp
+  src/recorder_stop.cpp
   src/recording_file.cpp
 )
 add_library(knotstream::client ALIAS knotstream_client)

@@ -5,6 +5,7 @@
 #include <cerrno>
 #include <cstring>
 #include <string>
+#include <variant>
 
 #include "knotstream/protocol/encoder.hpp"
 
@@ -37,6 +38,11 @@ result<recording_summary> read_recording_file(const std::filesystem::path& path,
       const auto& r = records[i];
       if (i < sizes.size()) summary.bytes_by_type[protocol::type_of(r.body)] += sizes[i];
       ++summary.records;
+      if (const auto* st = std::get_if<protocol::stats>(&r.body)) {
+        if (auto stop = recorder_stop_of(*st)) summary.stopped = stop;
+      } else if (!std::holds_alternative<protocol::index>(r.body)) {
+        summary.stopped.reset();  // the recording went on after the stop (record --append)
+      }
       if (on_record) on_record(r);
     }
   }

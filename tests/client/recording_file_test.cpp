@@ -7,6 +7,7 @@
 #include <optional>
 
 #include "knotstream/client/backoff.hpp"
+#include "knotstream/client/recorder_stop.hpp"
 #include "knotstream/client/recording_file.hpp"
 #include "knotstream/protocol/encoder.hpp"
 #include "knotstream/test/files.hpp"
@@ -192,6 +193,83 @@ TEST(RecordingFile, CorruptFileIsNotContinued) {
     EXPECT_TRUE(s->corruption);
     EXPECT_GT(s->records, 0u);
   }
+}
+
+// A recorder stopped before the session's END closes the file with its stop (a STATS record):
+// read back, the file says so; continued with more of the session, it no longer ends stopped,
+// and a file cut short before the stop (a crash) has none. Both file versions.
+TEST(RecordingFile, ARecordersStopIsReadBackUntilTheSessionGoesOn) {
+  for (const std::uint16_t version : {1, 2}) {
+    SCOPED_TRACE(version);
+    temp_dir dir;
+    const auto file = dir.path / "stopped.ksr";
+    auto session = small_session();
+    session.pop_back();  // no END: the session goes on
+    const std::size_t half = session.size() / 2;
+    const recorder_stop stop{stop_reason::interrupt, 66, 33};
+    {
+      recording_file_writer w;
+      ASSERT_TRUE(w.create(file, {.version = version}).ok());
+      for (std::size_t i = 0; i < half; ++i) ASSERT_TRUE(w.append(session[i]).ok());
+      ASSERT_TRUE(w.append(to_stats(stop)).ok());
+      ASSERT_TRUE(w.close().ok());
+    }
+    auto read = read_recording_file(file, nullptr);
+    ASSERT_TRUE(read.ok()) << read.err().describe();
+    ASSERT_TRUE(read->stopped.has_value());
+    EXPECT_EQ(*read->stopped, stop);
+    EXPECT_EQ(describe(*read->stopped), "stopped by the recorder at frame 66 (SIGINT)");
+    EXPECT_EQ(read->discarded_bytes, 0u);
+
+    // A crash before the stop was written: the same records without it.
+    const auto crashed = dir.path / "crashed.ksr";
+    {
+      recording_file_writer w;
+      ASSERT_TRUE(w.create(crashed, {.version = version}).ok());
+      for (std::size_t i = 0; i < half; ++i) ASSERT_TRUE(w.append(session[i]).ok());
+      ASSERT_TRUE(w.flush().ok());
+    }  // not closed: no INDEX either
+    auto cut = read_recording_file(crashed, nullptr);
+    ASSERT_TRUE(cut.ok());
+    EXPECT_FALSE(cut->stopped.has_value());
+
+    // Continued (record --append): the rest of the session follows the stop, which stays in the
+    // file; the session records read back are the whole session's.
+    {
+      recording_file_writer w;
+      auto state = w.open_append(file);
+      ASSERT_TRUE(state.ok()) << state.err().describe();
+      ASSERT_EQ(state->last_seq(), proto::session_seq(session[half - 1]));
+      for (std::size_t i = half; i < session.size(); ++i) ASSERT_TRUE(w.append(session[i]).ok());
+      ASSERT_TRUE(w.close().ok());
+    }
+    std::vector<proto::message> got;
+    std::size_t stops = 0;
+    auto again = read_recording_file(file, [&](const proto::record& r) {
+      if (const auto* st = std::get_if<proto::stats>(&r.body)) stops += recorder_stop_of(*st).has_value() ? 1 : 0;
+      if (proto::session_seq(r.body)) got.push_back(r.body);
+    });
+    ASSERT_TRUE(again.ok());
+    EXPECT_FALSE(again->stopped.has_value()) << "the session went on after the stop";
+    EXPECT_EQ(stops, 1u);
+    ASSERT_EQ(got.size(), session.size());
+    for (std::size_t i = 0; i < got.size(); ++i) EXPECT_TRUE(same_record(got[i], session[i])) << i;
+  }
+}
+
+TEST(RecorderStop, OnlyAWholeStatementIsAStop) {
+  const recorder_stop s{stop_reason::terminate, 123456789, std::nullopt};
+  EXPECT_EQ(recorder_stop_of(to_stats(s)), s);
+  EXPECT_EQ(describe(s), "stopped by the recorder at frame 123456789 (SIGTERM)");
+  // A reason this reader does not know is still a stop.
+  const auto unknown = recorder_stop_of(proto::stats{{{"recorder.stop_reason", 9}, {"recorder.stop_frame", 5}}});
+  ASSERT_TRUE(unknown.has_value());
+  EXPECT_EQ(describe(*unknown), "stopped by the recorder at frame 5 (reason 9)");
+  // The daemon's counters, or values that are not whole numbers, are not.
+  EXPECT_FALSE(recorder_stop_of(proto::stats{{{"frames_in", 100}, {"recorder.stop_frame", 5}}}));
+  EXPECT_FALSE(recorder_stop_of(proto::stats{{{"recorder.stop_reason", 1.5}}}));
+  EXPECT_FALSE(recorder_stop_of(proto::stats{{{"recorder.stop_reason", 0}}}));
+  EXPECT_FALSE(recorder_stop_of(proto::stats{{{"recorder.stop_reason", 2}, {"recorder.stop_frame", -1}}}));
 }
 
 TEST(Backoff, DoublesUpToTheCeilingAndResets) {

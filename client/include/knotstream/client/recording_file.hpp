@@ -11,6 +11,7 @@
 #include <optional>
 #include <vector>
 
+#include "knotstream/client/recorder_stop.hpp"
 #include "knotstream/core/result.hpp"
 #include "knotstream/protocol/recording.hpp"
 
@@ -30,6 +31,9 @@ struct recording_summary {
   /// Bytes of the records of each type, framing included (spec §9.5: the rest of a version 2
   /// file is its header and the blocks' lengths and CRCs).
   std::map<protocol::record_type, std::uint64_t> bytes_by_type;
+  /// The file ends with a recorder's stop (client/recorder_stop.hpp): no record but an INDEX
+  /// follows it. A file a crash cut short has none.
+  std::optional<recorder_stop> stopped;
 };
 
 /// Read a recording in chunks, handing each record to `on_record`. Fails only when the file
