@@ -4,6 +4,7 @@
 #include <boost/asio/signal_set.hpp>
 #include <boost/asio/steady_timer.hpp>
 
+#include <cmath>
 #include <csignal>
 #include <fstream>
 #include <iterator>
@@ -40,6 +41,10 @@ std::string read_token(const std::string& path) {
 void add_server_options(CLI::App* cmd, server_args& args) {
   cmd->add_option("endpoint", args.endpoint, "knotstreamd address, HOST:PORT")->required();
   cmd->add_option("--token-file", args.token_file, "pre-shared token (the server's auth.token_file)");
+  cmd->add_option("--handshake-timeout", args.handshake_timeout_s,
+                  "seconds to wait for the server's handshake; a peer that stays silent is not a knotstream server")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
 }
 
 client::client_options make_client_options(const server_args& args, std::string client_name,
@@ -52,6 +57,7 @@ client::client_options make_client_options(const server_args& args, std::string 
   o.client_role = role;
   o.delivery_class = delivery_class;
   if (!args.token_file.empty()) o.token = read_token(args.token_file);
+  o.handshake_timeout = std::chrono::milliseconds(static_cast<long long>(std::ceil(args.handshake_timeout_s * 1000)));
   return o;
 }
 
@@ -99,13 +105,19 @@ session_outcome client_session::run(client::client_handler handler, std::chrono:
   auto& s = *impl_;
   s.outcome = {};
   client::client_handler h;
-  h.on_welcome = std::move(handler.on_welcome);
+  h.on_welcome = [&s, on_welcome = std::move(handler.on_welcome)](const protocol::welcome& w) {
+    s.outcome.connected = true;
+    if (on_welcome) on_welcome(w);
+  };
   h.on_record = [&s, on_record = std::move(handler.on_record)](const protocol::record& r) {
     if (std::holds_alternative<protocol::end>(r.body)) s.outcome.end_received = true;
     if (on_record) on_record(r);
   };
   h.on_state = [&s, on_state = std::move(handler.on_state)](client::connection_state state, const std::string& why) {
     if (on_state) on_state(state, why);
+    if (state == client::connection_state::waiting || state == client::connection_state::stopped) {
+      if (!why.empty() && why != "stopped") s.outcome.last_problem = why;
+    }
     if (state == client::connection_state::stopped) {
       s.outcome.reason = why;
       s.io.stop();
@@ -114,9 +126,10 @@ session_outcome client_session::run(client::client_handler handler, std::chrono:
   s.conn = std::make_unique<client::connection>(s.io.get_executor(), s.options, std::move(h));
 
   boost::asio::signal_set signals(s.io, SIGINT, SIGTERM);
-  signals.async_wait([this, &s](const boost::system::error_code& ec, int) {
+  signals.async_wait([this, &s](const boost::system::error_code& ec, int signal) {
     if (ec) return;
     s.outcome.interrupted = true;
+    s.outcome.signal = signal;
     stop();
   });
   boost::asio::steady_timer tick(s.io);

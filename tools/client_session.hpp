@@ -31,9 +31,10 @@ std::string read_token(const std::string& path);
 struct server_args {
   std::string endpoint;    ///< HOST:PORT of the knotstreamd
   std::string token_file;  ///< the pre-shared token, or empty
+  double handshake_timeout_s = 5;  ///< each handshake step; a silent peer is not a knotstream server
 };
 
-/// Add the positional HOST:PORT and --token-file to a sub-command.
+/// Add the positional HOST:PORT, --token-file and --handshake-timeout to a sub-command.
 void add_server_options(CLI::App* cmd, server_args& args);
 
 /// Client options from the command line: endpoint, token, name, role and delivery class.
@@ -46,7 +47,12 @@ struct session_outcome {
   bool end_received = false;  ///< the server's END arrived
   bool requested = false;     ///< stop() was called (by the command, a tick, or a signal)
   bool interrupted = false;   ///< SIGINT or SIGTERM
+  int signal = 0;             ///< which of them, when interrupted
+  bool connected = false;     ///< a handshake succeeded (a WELCOME arrived)
   std::string reason;         ///< the connection's last word ("session ended", "connect failed: ...")
+  /// The last reason the connection gave for not streaming ("connect failed: ...",
+  /// "no knotstream server at ..."): why it never connected, when !connected.
+  std::string last_problem;
   /// Neither the session's end nor a stop the command asked for: the connection gave up.
   [[nodiscard]] bool failed() const { return !end_received && !requested; }
 };

@@ -81,6 +81,7 @@ recording_scan scan_recording(const std::filesystem::path& path) {
   out.corruption = summary->corruption;
   out.sync_points = summary->sync_points;
   out.records = summary->records;
+  out.stopped = summary->stopped;
   out.knots = decoder.stats().knots;
   out.undecoded_batches = decoder.stats().batches_unusable;
   if (!out.descriptors.empty()) build_trajectory(out.descriptors.front(), frames, out.trajectory);

@@ -9,6 +9,7 @@
 #include <optional>
 #include <vector>
 
+#include "knotstream/client/recorder_stop.hpp"
 #include "knotstream/codec/descriptor.hpp"
 #include "knotstream/core/result.hpp"
 #include "knotstream/core/trajectory.hpp"
@@ -39,6 +40,7 @@ struct recording_scan {
   std::optional<protocol::end> end;
   std::optional<std::uint64_t> first_seq, last_seq;
   bool has_index = false;  ///< an INDEX closes the file
+  std::optional<client::recorder_stop> stopped;  ///< the file ends with the recorder's stop
 
   std::uint64_t knots = 0;          ///< knots in the decoded KNOTS payloads (all channels)
   std::uint64_t knot_payload_bytes = 0;

@@ -14,3 +14,14 @@ target_compile_definitions(tools_tests PRIVATE
   KNOTSTREAMD_PATH="$<TARGET_FILE:knotstreamd>"
   KNOTSTREAM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(tools_tests knotstream knotstreamd)
+
+# `record` and `tail` as processes: how a recording stops and what the file then says, the
+# summary against the file, an existing file, and addresses where no knotstream server is.
+knotstream_add_test(record_tail_tests
+  SOURCES record_tail_test.cpp
+  LIBS nlohmann_json::nlohmann_json
+  PROPERTIES TIMEOUT 300 LABELS tools)
+target_compile_definitions(record_tail_tests PRIVATE
+  KNOTSTREAM_TOOL_PATH="$<TARGET_FILE:knotstream>"
+  KNOTSTREAMD_PATH="$<TARGET_FILE:knotstreamd>")
+add_dependencies(record_tail_tests knotstream knotstreamd)

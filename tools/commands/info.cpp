@@ -283,6 +283,10 @@ knotstream::result<report> describe_recording(const fs::path& path) {
     ending = "truncated";
     out.incomplete = fmt::format("truncated: cut short {} bytes into a record after byte {}", scan.discarded_bytes,
                                  scan.complete_size);
+  } else if (!scan.end && scan.stopped) {
+    // Closed by `knotstream record` before the session's END: whole, and it says where and why.
+    ending = "stopped";
+    d["stopped"] = knotstream::client::describe(*scan.stopped);
   } else if (!scan.end) {
     ending = "no_end";
     out.incomplete = fmt::format("no END record: the session goes on after byte {}", scan.complete_size);

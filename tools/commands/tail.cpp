@@ -109,6 +109,11 @@ void run_tail(const tail_args& a) {
     return true;
   };
   const auto outcome = session.run(std::move(h), std::chrono::milliseconds(500), tick);
+  if (!outcome.connected) {
+    // Bounded by --updates or --duration, or interrupted, before any knotstream server answered.
+    const std::string why = outcome.last_problem.empty() ? outcome.reason : outcome.last_problem;
+    throw tools::command_error(a.server.endpoint + ": not connected: " + why);
+  }
   if (outcome.failed()) throw tools::command_error(a.server.endpoint + ": " + outcome.reason);
   if (outcome.end_received) std::printf("%s: the session ended\n", a.server.endpoint.c_str());
 }

@@ -1,0 +1,239 @@
+// `knotstream record` and `knotstream tail` as processes against knotstreamd on loopback (a looped
+// corpus replay), and against addresses where no knotstream server is: how a recording stops
+// (--duration, SIGINT, SIGTERM) and what the file then says, the summary against what the file
+// holds, an existing file, and wrong endpoints that must end in a clear error.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include <chrono>
+#include <csignal>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include "knotstream/test/corpus.hpp"
+#include "knotstream/test/daemon_process.hpp"
+#include "knotstream/test/process.hpp"
+#include "knotstream/test/wait.hpp"
+#include "tool_runner.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+using namespace std::chrono_literals;
+using knotstream::test::read_text;
+using knotstream::test::temp_dir;
+using knotstream::test::wait_until;
+using knotstream::test::tools::parse_json;
+using knotstream::test::tools::run_tool;
+using knotstream::test::tools::run_result;
+
+const std::string k_tool = KNOTSTREAM_TOOL_PATH;
+const std::string k_daemon = KNOTSTREAMD_PATH;
+
+// knotstreamd replaying Qualisys.c3d (340 frames at 200 Hz, 55 markers) in a loop, in real time,
+// with a SYNC every 200 ms; `extra` adds options. Its log is dir/<name>.log.
+knotstream::test::daemon_process looped_daemon(const temp_dir& dir, const std::string& name,
+                                               std::vector<std::string> extra = {}) {
+  std::vector<std::string> args{"--replay",        (knotstream::test::corpus_dir() / "Qualisys.c3d").string(),
+                                "--paced",         "true",
+                                "--loop",          "true",
+                                "--sync-interval", "200ms",
+                                "--port",          "0",
+                                "--log-level",     "warn"};
+  args.insert(args.end(), extra.begin(), extra.end());
+  return knotstream::test::daemon_process(k_daemon, std::move(args), dir / (name + ".log"));
+}
+
+json info_json(const temp_dir& dir, const std::string& file, int expect_exit = 0) {
+  const auto r = run_tool(k_tool, dir, {"info", file, "--json"});
+  EXPECT_EQ(r.exit_code, expect_exit) << r.out << r.err;
+  return parse_json(r);
+}
+
+// What `info` says the recorder's stop is: "stopped by the recorder at frame F (why)", with F the
+// first frame the file does not hold.
+std::string expected_stop(const json& info, const std::string& why) {
+  const auto frame = info["first_frame"].get<std::uint64_t>() + info["details"]["frames_complete"].get<std::uint64_t>();
+  return "stopped by the recorder at frame " + std::to_string(frame) + " (" + why + ")";
+}
+
+// `record` in a child process until it streams and has written records, then `sig`.
+int record_until_signal(const temp_dir& dir, const std::string& endpoint, const std::string& file, int sig,
+                        const std::string& tag) {
+  const std::string out = dir / (tag + ".out"), err = dir / (tag + ".err");
+  knotstream::test::child_process p(k_tool, {"record", endpoint, "-o", file}, {}, {out, err});
+  // The recorder says when it streams; the file holds records once it has flushed (twice a second).
+  EXPECT_TRUE(wait_until(
+      [&] {
+        std::error_code ec;
+        return read_text(err).find("streaming: subscribed") != std::string::npos && fs::file_size(file, ec) > 400 &&
+               !ec;
+      },
+      30s, "the recorder to stream and write records"))
+      << read_text(err);
+  p.signal(sig);
+  const int code = p.wait_exit(30s);
+  EXPECT_EQ(code, 0) << read_text(out) << read_text(err);
+  return code;
+}
+
+TEST(Record, AStopByDurationSigintOrSigtermLeavesAWholeFileThatSaysWhereAndWhy) {
+  KNOTSTREAM_REQUIRE_CORPUS();
+  knotstream::test::watchdog w(240s, "Record.AStopByDuration...");
+  temp_dir dir("record-stop");
+  auto d = looped_daemon(dir, "knotstreamd");
+  ASSERT_TRUE(d.ready()) << read_text(dir / "knotstreamd.log");
+
+  {  // --duration: the recorder's own bound.
+    const std::string rec = dir / "duration.ksr";
+    const auto r = run_tool(k_tool, dir, {"record", d.endpoint, "-o", rec, "--duration", "1", "-q"}, 60s);
+    ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+    const auto info = info_json(dir, rec);
+    EXPECT_EQ(info["complete"], true);
+    EXPECT_EQ(info["details"]["ending"], "stopped");
+    EXPECT_EQ(info["details"]["stopped"], expected_stop(info, "its --duration ran out")) << info["details"];
+    EXPECT_GT(info["details"]["frames_complete"].get<std::uint64_t>(), 0u);
+    EXPECT_NE(r.out.find(info["details"]["stopped"].get<std::string>()), std::string::npos) << r.out;
+  }
+  const std::string rec = dir / "signal.ksr";
+  {  // Ctrl-C.
+    record_until_signal(dir, d.endpoint, rec, SIGINT, "sigint");
+    const auto info = info_json(dir, rec);
+    EXPECT_EQ(info["details"]["ending"], "stopped");
+    EXPECT_EQ(info["details"]["stopped"], expected_stop(info, "SIGINT")) << info["details"];
+  }
+  std::uint64_t frames_before = 0, skipped_before = 0;
+  {  // SIGTERM (systemctl stop), into a file of its own.
+    const std::string term = dir / "sigterm.ksr";
+    record_until_signal(dir, d.endpoint, term, SIGTERM, "sigterm");
+    const auto info = info_json(dir, term);
+    EXPECT_EQ(info["details"]["ending"], "stopped");
+    EXPECT_EQ(info["details"]["stopped"], expected_stop(info, "SIGTERM")) << info["details"];
+    frames_before = info["details"]["frames_complete"].get<std::uint64_t>();
+    skipped_before = info["details"]["skipped_records"].get<std::uint64_t>();
+  }
+  {  // --append continues the stopped session: more frames, nothing skipped at the seam (the
+     // daemon retains 60 s), and the file ends with the new stop.
+    const std::string term = dir / "sigterm.ksr";
+    const auto r = run_tool(k_tool, dir, {"record", d.endpoint, "-o", term, "--append", "--duration", "1", "-q"}, 60s);
+    ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+    const auto info = info_json(dir, term);
+    EXPECT_EQ(info["details"]["ending"], "stopped");
+    EXPECT_EQ(info["details"]["stopped"], expected_stop(info, "its --duration ran out")) << info["details"];
+    EXPECT_GT(info["details"]["frames_complete"].get<std::uint64_t>(), frames_before);
+    EXPECT_EQ(info["details"]["skipped_records"].get<std::uint64_t>(), skipped_before);
+    EXPECT_EQ(info["details"]["records_by_type"]["STATS"], 2) << "both stops stay in the file";
+    EXPECT_EQ(info["warnings"], json::array()) << info["warnings"];
+  }
+}
+
+// A recorder that joins after the daemon has let the start of the session go (1 s retained) gets a
+// late-join SKIP; its summary counts it as the file holds it, as info does.
+TEST(Record, TheSummaryCountsTheRecordsTheFileLacksAsInfoDoes) {
+  KNOTSTREAM_REQUIRE_CORPUS();
+  knotstream::test::watchdog w(120s, "Record.TheSummaryCounts...");
+  temp_dir dir("record-late");
+  auto d = looped_daemon(dir, "knotstreamd", {"--retention", "1s"});
+  ASSERT_TRUE(d.ready()) << read_text(dir / "knotstreamd.log");
+  // More than the retained second has gone by once the daemon has taken 2 s of frames.
+  ASSERT_TRUE(wait_until(
+      [&] {
+        const auto s = run_tool(k_tool, dir, {"stats", d.endpoint, "--json"}, 30s);
+        return s.exit_code == 0 && parse_json(s).value("frames_in", 0.0) > 400.0;
+      },
+      30s, "the daemon to take 400 frames", 200ms));
+
+  const std::string rec = dir / "late.ksr";
+  const auto r = run_tool(k_tool, dir, {"record", d.endpoint, "-o", rec, "--duration", "1", "-q"}, 60s);
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  const auto info = info_json(dir, rec);
+  const auto skipped = info["details"]["skipped_records"].get<std::uint64_t>();
+  ASSERT_GT(skipped, 0u) << "the recorder joined late: " << info["skip_list"];
+  EXPECT_EQ(info["skip_list"][0]["reason"], "late join");
+  const std::string n = std::to_string(skipped);
+  EXPECT_NE(r.out.find(", " + n + " records skipped (" + n + " before the recorder joined)"), std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find(" " + std::to_string(info["details"]["records"].get<std::uint64_t>()) + " records, "),
+            std::string::npos)
+      << r.out;
+}
+
+TEST(Record, AnExistingFileIsReplacedOnlyWithForce) {
+  KNOTSTREAM_REQUIRE_CORPUS();
+  knotstream::test::watchdog w(120s, "Record.AnExistingFile...");
+  temp_dir dir("record-exists");
+  const std::string rec = dir / "precious.ksr";
+  {
+    std::ofstream(rec) << "an earlier recording";
+  }
+  auto d = looped_daemon(dir, "knotstreamd");
+  ASSERT_TRUE(d.ready()) << read_text(dir / "knotstreamd.log");
+
+  const auto refused = run_tool(k_tool, dir, {"record", d.endpoint, "-o", rec, "--duration", "1", "-q"}, 60s);
+  EXPECT_EQ(refused.exit_code, 1) << refused.out << refused.err;
+  EXPECT_NE(refused.err.find(rec + " exists"), std::string::npos) << refused.err;
+  EXPECT_NE(refused.err.find("--force"), std::string::npos) << refused.err;
+  EXPECT_TRUE(read_text(rec) == "an earlier recording") << "the file was changed";
+
+  // --force with no server there: nothing was recorded, so the old file stays.
+  const auto absent = "127.0.0.1:" + std::to_string(knotstream::test::free_tcp_port());
+  const auto nothing = run_tool(k_tool, dir, {"record", absent, "-o", rec, "--force", "-q"}, 60s);
+  EXPECT_EQ(nothing.exit_code, 1) << nothing.out << nothing.err;
+  EXPECT_TRUE(read_text(rec) == "an earlier recording") << "the file was changed";
+
+  const auto forced = run_tool(k_tool, dir, {"record", d.endpoint, "-o", rec, "--force", "--duration", "1", "-q"}, 60s);
+  ASSERT_EQ(forced.exit_code, 0) << forced.out << forced.err;
+  EXPECT_EQ(info_json(dir, rec)["details"]["ending"], "stopped");
+}
+
+// Each within a bound well under the 60 s run_tool allows (-1 there: it hung).
+TEST(Record, NoKnotstreamServerAtTheAddressIsAClearErrorAndNoFile) {
+  knotstream::test::watchdog w(120s, "Record.NoKnotstreamServer...");
+  temp_dir dir("record-absent");
+  const auto absent = "127.0.0.1:" + std::to_string(knotstream::test::free_tcp_port());
+  for (const std::vector<std::string>& bound : {std::vector<std::string>{}, std::vector<std::string>{"--duration", "1"}}) {
+    std::vector<std::string> args{"record", absent, "-o", dir / "none.ksr", "-q"};
+    args.insert(args.end(), bound.begin(), bound.end());
+    const auto r = run_tool(k_tool, dir, args, 60s);
+    EXPECT_EQ(r.exit_code, 1) << r.out << r.err;
+    EXPECT_NE(r.err.find(absent), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("connect failed"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("nothing recorded"), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(dir / "none.ksr")) << "a wrong address leaves no file";
+  }
+}
+
+TEST(Record, AnotherServicesPortIsNotTakenForAKnotstreamServer) {
+  KNOTSTREAM_REQUIRE_CORPUS();
+  knotstream::test::watchdog w(120s, "Record.AnotherServicesPort...");
+  temp_dir dir("record-metrics");
+  const auto metrics_port = knotstream::test::free_tcp_port();
+  auto d = looped_daemon(dir, "knotstreamd", {"--metrics-port", std::to_string(metrics_port)});
+  ASSERT_TRUE(d.ready()) << read_text(dir / "knotstreamd.log");
+  const auto http = "127.0.0.1:" + std::to_string(metrics_port);
+  // The Prometheus endpoint accepts the connection and waits for a request: no CHALLENGE comes.
+  const auto r = run_tool(k_tool, dir, {"record", http, "-o", dir / "none.ksr", "--handshake-timeout", "1", "-q"}, 60s);
+  EXPECT_EQ(r.exit_code, 1) << r.out << r.err;
+  EXPECT_NE(r.err.find("no knotstream server at " + http), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir / "none.ksr"));
+  const auto t = run_tool(k_tool, dir, {"tail", http, "--plain", "--handshake-timeout", "1"}, 60s);
+  EXPECT_EQ(t.exit_code, 1) << t.out << t.err;
+  EXPECT_NE(t.err.find("no knotstream server at " + http), std::string::npos) << t.err;
+}
+
+TEST(Tail, AChannelTheServerDoesNotHaveIsAnErrorWithTheServersMessage) {
+  KNOTSTREAM_REQUIRE_CORPUS();
+  knotstream::test::watchdog w(120s, "Tail.AChannelTheServerDoesNotHave...");
+  temp_dir dir("tail-nope");
+  auto d = looped_daemon(dir, "knotstreamd");
+  ASSERT_TRUE(d.ready()) << read_text(dir / "knotstreamd.log");
+  const auto t = run_tool(k_tool, dir, {"tail", d.endpoint, "--channels", "NOPE", "--plain", "--updates", "20"}, 60s);
+  EXPECT_EQ(t.exit_code, 1) << t.out << t.err;
+  EXPECT_NE(t.err.find("no channel matches"), std::string::npos) << t.err;
+}
+
+}  // namespace
