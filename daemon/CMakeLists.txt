@@ -15,7 +15,6 @@ add_library(knotstream_daemon
   src/client_protocol.cpp
   src/config.cpp
   src/delivery.cpp
-  src/glob.cpp
   src/retention_log.cpp
 )
 add_library(knotstream::daemon ALIAS knotstream_daemon)

@@ -6,6 +6,7 @@ find_package(OpenSSL REQUIRED)
 add_library(knotstream_protocol
   src/auth.cpp
   src/body_parser.cpp
+  src/channel_pattern.cpp
   src/compact.cpp
   src/crc32c.cpp
   src/encoder.cpp

@@ -236,4 +236,96 @@ TEST(Tail, AChannelTheServerDoesNotHaveIsAnErrorWithTheServersMessage) {
   EXPECT_NE(t.err.find("no channel matches"), std::string::npos) << t.err;
 }
 
+// The updates a `tail --plain` printed, each from its header line on.
+std::vector<std::string> updates_of(const std::string& out, const std::string& endpoint) {
+  std::vector<std::string> u;
+  const std::string head = endpoint + "  frame ";
+  for (auto p = out.find(head); p != std::string::npos;) {
+    const auto next = out.find(head, p + 1);
+    u.push_back(out.substr(p, next == std::string::npos ? std::string::npos : next - p));
+    p = next;
+  }
+  return u;
+}
+
+std::vector<std::string> lines_of(const std::string& text) {
+  std::vector<std::string> out;
+  std::size_t p = 0;
+  while (p < text.size()) {
+    const auto e = text.find('\n', p);
+    out.push_back(text.substr(p, e == std::string::npos ? std::string::npos : e - p));
+    if (e == std::string::npos) break;
+    p = e + 1;
+  }
+  return out;
+}
+
+// Walking_Hybrid_2.c3d (541 frames at 240 Hz, 73 markers) has a hidden marker in almost every
+// frame: tail says so (since when), shows positions only of markers in its newest frame, only
+// the channels asked for, and no more lines than it is given.
+TEST(Tail, ShowsTheChannelsAskedForMarksHiddenMarkersAndFitsItsRows) {
+  KNOTSTREAM_REQUIRE_CORPUS();
+  knotstream::test::watchdog w(120s, "Tail.ShowsTheChannelsAskedFor...");
+  temp_dir dir("tail-view");
+  const auto source = knotstream::test::corpus_dir() / "Walking_Hybrid_2.c3d";
+  std::vector<std::string> labels;
+  const auto source_info = info_json(dir, source.string());
+  for (const auto& m : source_info["markers"]) labels.push_back(m["label"].get<std::string>());
+  ASSERT_EQ(labels.size(), 73u);
+  auto d = knotstream::test::daemon_process(
+      k_daemon,
+      {"--replay", source.string(), "--paced", "true", "--loop", "true", "--sync-interval", "200ms", "--port", "0",
+       "--log-level", "warn"},
+      dir / "knotstreamd.log");
+  ASSERT_TRUE(d.ready()) << read_text(dir / "knotstreamd.log");
+
+  {  // Every marker: positions only at the newest frame, the others hidden since a frame before it.
+    const auto t = run_tool(k_tool, dir, {"tail", d.endpoint, "--plain", "--updates", "8"}, 60s);
+    ASSERT_EQ(t.exit_code, 0) << t.out << t.err;
+    const auto updates = updates_of(t.out, d.endpoint);
+    ASSERT_EQ(updates.size(), 8u) << t.out;
+    std::size_t hidden = 0, shown = 0;
+    for (const auto& u : updates) {
+      const auto frame = u.substr(d.endpoint.size() + 8, u.find(' ', d.endpoint.size() + 8) - (d.endpoint.size() + 8));
+      if (frame == "-") continue;  // nothing decoded yet
+      for (const auto& line : lines_of(u)) {
+        if (line.find(" mm  (frame ") != std::string::npos) {
+          ++shown;
+          EXPECT_NE(line.find("(frame " + frame + ")"), std::string::npos) << "a stale position: " << line;
+        } else if (const auto at = line.find("hidden since frame "); at != std::string::npos) {
+          ++hidden;
+          EXPECT_LE(std::stoull(line.substr(at + 19)), std::stoull(frame)) << line;
+        }
+      }
+    }
+    EXPECT_GT(shown, 0u) << t.out;
+    EXPECT_GT(hidden, 0u) << t.out;
+  }
+  {  // --channels: only those (the daemon sends every channel; selection is a hint).
+    const auto t = run_tool(k_tool, dir, {"tail", d.endpoint, "--plain", "--updates", "4", "--channels", "L*"}, 60s);
+    ASSERT_EQ(t.exit_code, 0) << t.out << t.err;
+    const auto updates = updates_of(t.out, d.endpoint);
+    ASSERT_FALSE(updates.empty()) << t.out;
+    const auto last = lines_of(updates.back());
+    std::vector<std::string> want, got;
+    for (const auto& l : labels) {
+      if (l.starts_with("L")) want.push_back(l);
+    }
+    for (std::size_t i = 2; i < last.size(); ++i) {
+      if (last[i].size() > 2) got.push_back(last[i].substr(2, last[i].find(' ', 2) - 2));
+    }
+    EXPECT_EQ(got, want) << updates.back();
+  }
+  {  // --rows: each update fits, and says how many markers it left out.
+    const auto t = run_tool(k_tool, dir, {"tail", d.endpoint, "--plain", "--updates", "3", "--rows", "12"}, 60s);
+    ASSERT_EQ(t.exit_code, 0) << t.out << t.err;
+    const auto updates = updates_of(t.out, d.endpoint);
+    ASSERT_EQ(updates.size(), 3u) << t.out;
+    for (const auto& u : updates) {
+      EXPECT_EQ(lines_of(u).size(), 12u) << u;
+      EXPECT_NE(u.find("... 64 more of 73 markers"), std::string::npos) << u;
+    }
+  }
+}
+
 }  // namespace

@@ -1,6 +1,10 @@
 // `knotstream tail HOST:PORT`: a live view of a knotstreamd session in the terminal: per-marker
-// last reconstructed position, knots/s, the ratio of what it received, latency.
+// reconstructed position (the decoded sample of the newest final frame, or since when the marker is
+// hidden), knots/s, the ratio of what it received, latency. Only the channels asked for are shown
+// (the server may send them all), in as many rows as the terminal has.
 #include <fmt/format.h>
+#include <sys/ioctl.h>
+#include <unistd.h>
 
 #include <chrono>
 #include <cstdio>
@@ -10,6 +14,7 @@
 
 #include "client_session.hpp"
 #include "command.hpp"
+#include "knotstream/protocol/channel_pattern.hpp"
 #include "knotstream/session/compression_ratio.hpp"
 #include "knotstream/session/sample_decoder.hpp"
 
@@ -24,6 +29,7 @@ struct tail_args {
   int updates = 0;         // 0 = no bound
   double duration_s = 0;   // 0 = no bound
   bool plain = false;
+  int rows = 0;            // 0 = the terminal's height (every marker in --plain or a pipe)
 };
 
 // The newest reconstructed position of a marker.
@@ -31,6 +37,15 @@ struct last_seen {
   vec3 position_mm;
   std::uint64_t frame = 0;
 };
+
+// Lines a screen update may take: --rows, else the terminal's height; 0 = no bound.
+std::size_t screen_rows(const tail_args& a) {
+  if (a.rows > 0) return std::size_t(a.rows);
+  if (a.plain || ::isatty(::fileno(stdout)) == 0) return 0;
+  winsize w{};
+  if (::ioctl(::fileno(stdout), TIOCGWINSZ, &w) != 0 || w.ws_row == 0) return 0;
+  return w.ws_row;
+}
 
 void run_tail(const tail_args& a) {
   auto o = tools::make_client_options(a.server, "knotstream-tail", protocol::role::viewer, protocol::delivery::live);
@@ -41,6 +56,7 @@ void run_tail(const tail_args& a) {
   std::vector<session::decoded_frame> frames;
   std::vector<std::string> labels;
   std::vector<std::optional<last_seen>> last;
+  std::vector<std::size_t> shown_channels;  // the channels asked for, in the descriptor's order
   std::optional<std::uint64_t> first_frame, newest_frame;
   double rate_hz = 0;
   std::uint64_t skips = 0;
@@ -55,6 +71,10 @@ void run_tail(const tail_args& a) {
       labels = d->labels;
       last.assign(labels.size(), std::nullopt);
       rate_hz = d->rate_hz;
+      shown_channels.clear();
+      for (std::size_t c = 0; c < labels.size(); ++c) {
+        if (a.channels.empty() || protocol::any_label_matches(a.channels, {labels[c]})) shown_channels.push_back(c);
+      }
     } else if (std::holds_alternative<protocol::skip>(m)) {
       ++skips;
     }
@@ -91,15 +111,29 @@ void run_tail(const tail_args& a) {
                        session::describe(ratio), server.get("client.latency_ms"), skips);
     out += "  " + state + "\n";
     std::size_t width = 5;
-    for (const auto& l : labels) width = std::max(width, l.size());
-    for (std::size_t m = 0; m < labels.size(); ++m) {
-      if (last[m]) {
+    for (const auto c : shown_channels) width = std::max(width, labels[c].size());
+    // Two header lines, then markers; the last row says how many did not fit.
+    const std::size_t rows = screen_rows(a);
+    std::size_t room = shown_channels.size();
+    if (rows > 0 && 2 + room > rows) room = rows > 3 ? rows - 3 : 0;
+    for (std::size_t i = 0; i < room; ++i) {
+      const auto m = shown_channels[i];
+      if (!last[m]) {
+        out += fmt::format("  {:<{}} {:>10}  not seen since the view joined\n", labels[m], width, "-");
+      } else if (newest_frame && last[m]->frame < *newest_frame) {
+        // Not in the newest frame: where it was last is not where it is.
+        const std::uint64_t since = last[m]->frame + 1;
+        out += fmt::format("  {:<{}} {:>10}  hidden since frame {} ({:.1f} s)\n", labels[m], width, "-", since,
+                           rate_hz > 0 ? double(*newest_frame + 1 - since) / rate_hz : 0.0);
+      } else {
         const auto& p = last[m]->position_mm;
         out += fmt::format("  {:<{}} {:10.1f} {:10.1f} {:10.1f} mm  (frame {})\n", labels[m], width, p.x, p.y, p.z,
                            last[m]->frame);
-      } else {
-        out += fmt::format("  {:<{}} {:>10}\n", labels[m], width, "-");
       }
+    }
+    if (room < shown_channels.size()) {
+      out += fmt::format("  ... {} more of {} markers (--channels to choose, e.g. --channels 'L*')\n",
+                         shown_channels.size() - room, shown_channels.size());
     }
     std::fputs(out.c_str(), stdout);
     std::fflush(stdout);
@@ -126,6 +160,8 @@ void setup_tail(CLI::App& app) {
   cmd->add_option("--updates", args->updates, "stop after this many screen updates, 2 a second (0 = no limit)");
   cmd->add_option("--duration", args->duration_s, "stop after this many seconds (0 = no limit)");
   cmd->add_flag("--plain", args->plain, "no terminal control codes (for logs and pipes)");
+  cmd->add_option("--rows", args->rows, "lines per update (default: the terminal's height; all markers with --plain)")
+      ->check(CLI::Range(4, 100000));
   cmd->footer("Runs until Ctrl-C, the end of the session, or the --updates/--duration bound.");
   cmd->callback([args] { run_tail(*args); });
 }

@@ -1,17 +1,13 @@
 #pragma once
 /// \file
-/// Channel selection of SUBSCRIBE/RESUME: labels or globs (`*` any run, `?` one character).
-/// Pure.
+/// Channel selection of SUBSCRIBE/RESUME: the protocol's (knotstream/protocol/channel_pattern.hpp),
+/// which clients use too.
 
-#include <string>
-#include <string_view>
-#include <vector>
+#include "knotstream/protocol/channel_pattern.hpp"
 
 namespace knotstream::daemon {
 
-/// True when `text` matches `pattern` (`*` any run of characters, `?` exactly one).
-bool glob_match(std::string_view pattern, std::string_view text) noexcept;
-/// True when some label matches some pattern.
-bool any_label_matches(const std::vector<std::string>& patterns, const std::vector<std::string>& labels) noexcept;
+using protocol::any_label_matches;
+using protocol::glob_match;
 
 }  // namespace knotstream::daemon

@@ -1,6 +1,6 @@
-#include "knotstream/daemon/glob.hpp"
+#include "knotstream/protocol/channel_pattern.hpp"
 
-namespace knotstream::daemon {
+namespace knotstream::protocol {
 
 bool glob_match(std::string_view pattern, std::string_view text) noexcept {
   // Iterative matching with one backtrack point: linear in practice, no recursion on hostile input.
@@ -32,4 +32,4 @@ bool any_label_matches(const std::vector<std::string>& patterns, const std::vect
   return false;
 }
 
-}  // namespace knotstream::daemon
+}  // namespace knotstream::protocol
