@@ -28,7 +28,8 @@ enum class stop_reason : std::uint8_t {
 /// A recorder's stop before the session's END. Plain value type.
 struct recorder_stop {
   stop_reason reason = stop_reason::duration;
-  /// The first frame the file does not hold: the newest KNOTS `frame_end` (0 before any KNOTS).
+  /// The first frame the file does not hold: the newest KNOTS `frame_end` (before any KNOTS the
+  /// DESCRIPTOR's `first_frame`; 0 before any DESCRIPTOR).
   std::uint64_t frame = 0;
   /// The seq of the last session record in the file; absent when it holds none.
   std::optional<std::uint64_t> last_seq;
