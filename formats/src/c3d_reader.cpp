@@ -86,8 +86,10 @@ result<std::size_t> parse_record(std::span<const std::uint8_t> in, const decoder
                                  std::vector<pending_parameter>& params) {
   auto need = [&](std::size_t at, std::size_t n, const char* what) -> result<void> {
     if (at > limit || n > limit - at) {
-      return make_error(std::string(what) + " runs past the end of the parameter section (byte " +
-                            num(limit) + ")",
+      // The offset is where `what` starts; the text says by how much it overruns rather than
+      // the section's end, which is that same byte when the file is cut there.
+      return make_error(std::string(what) + " runs past the end of the parameter section by " +
+                            num(at + n - limit) + " bytes",
                         at);
     }
     return {};
