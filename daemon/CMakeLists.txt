@@ -52,6 +52,8 @@ endif()
 
 add_executable(knotstreamd src/main.cpp)
 target_link_libraries(knotstreamd PRIVATE knotstream::daemon_shell CLI11::CLI11)
+# The one version: the project's, as `knotstream --version` prints it.
+target_compile_definitions(knotstreamd PRIVATE KNOTSTREAM_VERSION="${PROJECT_VERSION}")
 knotstream_target_defaults(knotstreamd)
 
 if(KNOTSTREAM_INSTALL)

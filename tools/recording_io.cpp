@@ -145,10 +145,15 @@ decoded_recording read_recording_as_trajectory(const std::filesystem::path& path
   auto scan = scan_recording(path);
   if (scan.corruption) {
     throw command_error(path.string() + ": corrupt after byte " + std::to_string(scan.complete_size) + ": " +
-                        scan.corruption->describe());
+                            scan.corruption->describe(),
+                        exit_code::damaged_input);
   }
-  if (scan.codec_error) throw command_error(path.string() + ": " + scan.codec_error->describe());
-  if (scan.descriptors.empty()) throw command_error(path.string() + ": no DESCRIPTOR record: not a session recording");
+  if (scan.codec_error) {
+    throw command_error(path.string() + ": " + scan.codec_error->describe(), exit_code::damaged_input);
+  }
+  if (scan.descriptors.empty()) {
+    throw command_error(path.string() + ": no DESCRIPTOR record: not a session recording", exit_code::damaged_input);
+  }
   decoded_recording out;
   out.trajectory = std::move(scan.trajectory);
   out.records = scan.records;

@@ -73,8 +73,9 @@ struct decoded_recording {
   double error_bound_mm = 0;          ///< the bound the DESCRIPTOR states
 };
 
-/// Decode every frame of a recording. Throws command_error on an unreadable or corrupt file (a
-/// file merely cut short is decoded up to its last complete record).
+/// Decode every frame of a recording. Throws command_error on an unreadable file, and with
+/// exit_code::damaged_input on a corrupt one (a file merely cut short is decoded up to its last
+/// complete record).
 decoded_recording read_recording_as_trajectory(const std::filesystem::path& path);
 
 }  // namespace knotstream::tools

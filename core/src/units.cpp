@@ -34,7 +34,7 @@ result<number_and_unit> split(std::string_view text, std::string_view what) {
 
 }  // namespace
 
-result<double> parse_length_mm(std::string_view text, double bare_unit_mm) {
+result<double> parse_length_mm(std::string_view text) {
   auto parsed = split(text, "length (e.g. 0.5cm, 5mm)");
   if (!parsed) return parsed.err();
   const auto [value, unit] = *parsed;
@@ -43,9 +43,13 @@ result<double> parse_length_mm(std::string_view text, double bare_unit_mm) {
   else if (unit == "cm") scale = 10;
   else if (unit == "m") scale = 1000;
   else if (unit == "um") scale = 0.001;
-  else if (unit.empty() && bare_unit_mm > 0) scale = bare_unit_mm;
-  else if (unit.empty()) return make_error("length '" + std::string(text) + "' needs a unit (mm, cm, m)");
-  else return make_error("unknown length unit '" + std::string(unit) + "' (use mm, cm or m)");
+  else if (unit.empty()) {
+    return make_error("length '" + std::string(trim(text)) + "' needs a unit: " + std::string(k_length_units) +
+                      " (e.g. 5mm or 0.5cm)");
+  } else {
+    return make_error("unknown length unit '" + std::string(unit) + "' in '" + std::string(trim(text)) +
+                      "' (use " + std::string(k_length_units) + ")");
+  }
   return value * scale;
 }
 
@@ -59,7 +63,7 @@ result<std::chrono::microseconds> parse_duration(std::string_view text) {
   else if (unit == "s") us_per_unit = 1e6;
   else if (unit == "min") us_per_unit = 60e6;
   else if (unit == "h") us_per_unit = 3600e6;
-  else if (unit.empty()) return make_error("duration '" + std::string(text) + "' needs a unit (ms, s, min)");
+  else if (unit.empty()) return make_error("duration '" + std::string(text) + "' needs a unit: us, ms, s, min or h (e.g. 100ms)");
   else return make_error("unknown duration unit '" + std::string(unit) + "' (use us, ms, s, min, h)");
   if (value < 0) return make_error("duration '" + std::string(text) + "' is negative");
   const double us = value * us_per_unit;

@@ -14,12 +14,14 @@
 #include <charconv>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <optional>
 #include <sstream>
 #include <variant>
 #include <vector>
 
+#include "knotstream/core/exit_code.hpp"
 #include "knotstream/daemon/auth.hpp"
 #include "knotstream/daemon/config.hpp"
 #include "knotstream/daemon/notify.hpp"
@@ -62,9 +64,19 @@ std::shared_ptr<spdlog::logger> make_logger(const config& c) {
   return log;
 }
 
+// A start-up failure with its exit status (knotstream/core/exit_code.hpp).
+class startup_error : public std::runtime_error {
+ public:
+  startup_error(const std::string& message, exit_code code) : std::runtime_error(message), code_(code) {}
+  [[nodiscard]] exit_code code() const noexcept { return code_; }
+
+ private:
+  exit_code code_;
+};
+
 std::string read_file(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error("cannot read the config file " + path);
+  if (!in) throw startup_error("cannot read the config file " + path, exit_code::no_input);
   std::stringstream s;
   s << in.rdbuf();
   return s.str();
@@ -85,6 +97,8 @@ std::variant<command_line, int> parse_command_line(int argc, char** argv) {
                "or a replay of a recording, compresses every marker trajectory live with the error-bounded "
                "spline codec, spools the session to disk and serves it to recorders and viewers over TCP. "
                "Options override the config file; see docs/operations.md."};
+  app.set_version_flag("--version", std::string("knotstreamd ") + KNOTSTREAM_VERSION);
+  app.footer(exit_codes_help());
   command_line cl;
   app.add_option("-c,--config", cl.config_path, "TOML config file (every key: systemd/knotstreamd.toml)");
   app.add_flag("--check-config", cl.check_only, "Validate the configuration, print it, and exit");
@@ -105,7 +119,8 @@ std::variant<command_line, int> parse_command_line(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    // --help and --version answer 0; every command-line error is exit_code::usage.
+    return app.exit(e) == 0 ? to_int(exit_code::ok) : to_int(exit_code::usage);
   }
   for (std::size_t i = 0; i < keys.size(); ++i) {
     std::optional<std::string> text = std::visit(
@@ -128,14 +143,14 @@ std::variant<command_line, int> parse_command_line(int argc, char** argv) {
 }
 
 // The file, then the flags through the same validated parser, then the cross-field rules.
-// Throws std::runtime_error naming the key of a bad value.
+// Throws startup_error (exit_code::usage) naming the key of a bad value.
 config load_config(const command_line& cl) {
   const std::string text = cl.config_path.empty() ? std::string() : read_file(cl.config_path);
   auto cfg = parse_config(text, cl.config_path.empty() ? "(defaults)" : cl.config_path);
-  if (!cfg) throw std::runtime_error(cfg.err().describe());
+  if (!cfg) throw startup_error(cfg.err().describe(), exit_code::usage);
   auto merged = apply_overrides(*cfg, cl.overrides);
-  if (!merged) throw std::runtime_error(merged.err().describe());
-  if (auto v = validate(*merged); !v) throw std::runtime_error(v.err().describe());
+  if (!merged) throw startup_error(merged.err().describe(), exit_code::usage);
+  if (auto v = validate(*merged); !v) throw startup_error(v.err().describe(), exit_code::usage);
   return *merged;
 }
 
@@ -248,7 +263,7 @@ int serve(const config& c, bool exit_when_done) {
   io.run();
   source->stop();
   log->info("knotstreamd stopped");
-  return 0;
+  return to_int(exit_code::ok);
 }
 
 int run(int argc, char** argv) {
@@ -258,7 +273,14 @@ int run(int argc, char** argv) {
   const config c = load_config(cl);
   if (cl.check_only) {
     print_config(c);
-    return 0;
+    return to_int(exit_code::ok);
+  }
+  // A replay of a file that is not there is the same status as any other missing input.
+  if (c.source.kind == source_kind::replay) {
+    std::error_code ec;
+    if (!std::filesystem::is_regular_file(c.source.replay_path, ec)) {
+      throw startup_error("replay source " + c.source.replay_path.string() + ": no such file", exit_code::no_input);
+    }
   }
   return serve(c, cl.exit_when_done);
 }
@@ -268,8 +290,11 @@ int run(int argc, char** argv) {
 int main(int argc, char** argv) {
   try {
     return run(argc, argv);
+  } catch (const startup_error& e) {
+    std::fprintf(stderr, "knotstreamd: error: %s\n", e.what());
+    return to_int(e.code());
   } catch (const std::exception& e) {
     std::fprintf(stderr, "knotstreamd: error: %s\n", e.what());
-    return 1;
+    return to_int(exit_code::failure);
   }
 }

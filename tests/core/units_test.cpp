@@ -9,11 +9,13 @@ TEST(Units, LengthsConvertToMillimetres) {
   EXPECT_DOUBLE_EQ(*parse_length_mm("0.5cm"), 5.0);
   EXPECT_DOUBLE_EQ(*parse_length_mm("5 mm"), 5.0);
   EXPECT_DOUBLE_EQ(*parse_length_mm("0.002m"), 2.0);
-  EXPECT_DOUBLE_EQ(*parse_length_mm("2", 10.0), 20.0);  // bare numbers in cm when asked
 }
 
 TEST(Units, LengthErrorsSayWhatIsWrong) {
-  EXPECT_FALSE(parse_length_mm("2").ok());
+  // A bare number is refused everywhere, naming the units (it once meant cm in `compress`).
+  ASSERT_FALSE(parse_length_mm("5").ok());
+  EXPECT_NE(parse_length_mm("5").err().message.find("needs a unit: um, mm, cm or m"), std::string::npos);
+  EXPECT_FALSE(parse_length_mm("0.5 ").ok());
   EXPECT_NE(parse_length_mm("2 furlongs").err().message.find("unknown length unit"), std::string::npos);
   EXPECT_FALSE(parse_length_mm("cm").ok());
   EXPECT_FALSE(parse_length_mm("").ok());

@@ -14,3 +14,15 @@ target_compile_definitions(tools_tests PRIVATE
   KNOTSTREAMD_PATH="$<TARGET_FILE:knotstreamd>"
   KNOTSTREAM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(tools_tests knotstream knotstreamd)
+
+# The command-line contract of every program: units on every length, one table of exit statuses
+# (docs/operations.md), frame numbers of a decoded C3D, warnings and messages, --version.
+knotstream_add_test(tools_cli_tests
+  SOURCES cli_contract_test.cpp
+  LIBS knotstream::formats nlohmann_json::nlohmann_json
+  PROPERTIES TIMEOUT 300 LABELS tools)
+target_compile_definitions(tools_cli_tests PRIVATE
+  KNOTSTREAM_TOOL_PATH="$<TARGET_FILE:knotstream>"
+  KNOTSTREAMD_PATH="$<TARGET_FILE:knotstreamd>"
+  KNOTSTREAM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(tools_cli_tests knotstream knotstreamd)

@@ -264,7 +264,7 @@ TEST(Ratio, CompressInfoAndReportPrintTheSameRatioOfTheFileSize) {
   EXPECT_EQ(ratio_text(text.out), expected) << text.out;
 
   // report's stream column is that file: the same bytes, the same ratios.
-  const auto rep = run_tool(dir, {"report", source.string(), "--err", "0.5", "--no-sync", "--json"});
+  const auto rep = run_tool(dir, {"report", source.string(), "--err", "0.5cm", "--no-sync", "--json"});
   ASSERT_EQ(rep.exit_code, 0) << rep.err;
   const auto b = parse_json(rep)["files"][0]["bounds"][0];
   EXPECT_EQ(b["stream"]["file_bytes"].get<double>(), file);
@@ -354,7 +354,7 @@ TEST(Info, ADamagedRecordingIsDescribedUpToTheDamageAndExitsFour) {
     const std::string junk = dir / "junk.ksr";
     std::ofstream(junk) << "this is not a knotstream recording, only text long enough";
     const auto k = run_tool(dir, {"info", junk});
-    EXPECT_EQ(k.exit_code, 1);
+    EXPECT_EQ(k.exit_code, 4);  // exit_code::damaged_input: not a valid file of its format
     EXPECT_NE(k.err.find("not a knotstream recording"), std::string::npos) << k.err;
   }
   {  // Known by its header, whatever its name (the daemon's spool files are .knrec).

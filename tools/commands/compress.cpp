@@ -13,6 +13,7 @@
 #include <cstdio>
 #include <fstream>
 #include <memory>
+#include <string>
 
 #include "command.hpp"
 #include "knotstream/client/recording_file.hpp"
@@ -107,9 +108,9 @@ written write_offline(const compress_args& a, const trajectory& t, double bound_
 
 written write_stream(const compress_args& a, const trajectory& t, double bound_mm) {
   auto latency = parse_duration(a.max_latency);
-  if (!latency) throw command_error("--max-latency: " + latency.err().message);
+  if (!latency) throw command_error("--max-latency: " + latency.err().message, exit_code::usage);
   auto sync = parse_duration(a.sync_interval);
-  if (!sync) throw command_error("--sync-interval: " + sync.err().message);
+  if (!sync) throw command_error("--sync-interval: " + sync.err().message, exit_code::usage);
   session::pipeline_config pc;
   pc.error_bound_mm = bound_mm;
   pc.max_latency = *latency;
@@ -137,14 +138,25 @@ written write_stream(const compress_args& a, const trajectory& t, double bound_m
 }
 
 void run_compress(const compress_args& a) {
-  auto bound = parse_length_mm(a.error_bound, 10.0);
-  if (!bound) throw command_error("--err: " + bound.err().message);
-  if (!(*bound > 0)) throw command_error("--err must be positive");
+  auto bound = parse_length_mm(a.error_bound);
+  if (!bound) throw command_error("--err: " + bound.err().message, exit_code::usage);
+  if (!(*bound > 0)) throw command_error("--err must be positive", exit_code::usage);
+  // Checked before the input is read, so that a typo costs nothing.
+  for (const auto* d : {&a.max_latency, &a.sync_interval}) {
+    if (auto ok = parse_duration(*d); !ok) {
+      throw command_error((d == &a.max_latency ? "--max-latency: " : "--sync-interval: ") + ok.err().message,
+                          exit_code::usage);
+    }
+  }
 
-  auto t = formats::load_recording(a.input);
-  if (!t) throw command_error(t.err().describe());
-  if (t->frames == 0 || t->marker_count() == 0) throw command_error(a.input + ": no frames or no markers");
-  if (!(t->rate_hz > 0)) throw command_error(a.input + ": no frame rate");
+  const auto t = std::make_unique<trajectory>(load_input(a.input));
+  // A file cut short is compressed up to where it ends, never silently: the reader's warnings
+  // are printed as `convert` and `info` print them (even with -q: they are not success chatter).
+  print_reader_warnings(a.input, t->warnings);
+  if (t->frames == 0 || t->marker_count() == 0) {
+    throw command_error(a.input + ": no frames or no markers", exit_code::damaged_input);
+  }
+  if (!(t->rate_hz > 0)) throw command_error(a.input + ": no frame rate", exit_code::damaged_input);
 
   const written w = a.mode == "stream"    ? write_stream(a, *t, *bound)
                     : a.mode == "offline" ? write_offline(a, *t, *bound, codec::compress_mode::offline)
@@ -173,16 +185,17 @@ void run_compress(const compress_args& a) {
   }
   if (err.violations != 0 || err.validity_mismatches != 0) {
     throw command_error(fmt::format("error bound violated: {} samples over {} mm, {} validity mismatches",
-                                    err.violations, *bound, err.validity_mismatches), 3);
+                                    err.violations, *bound, err.validity_mismatches),
+                        exit_code::out_of_bound);
   }
 }
 
 void setup_compress(CLI::App& app) {
   auto a = std::make_shared<compress_args>();
   auto* cmd = app.add_subcommand("compress", "Compress a C3D, TRC or CSV recording into a knotstream recording file");
-  cmd->add_option("input", a->input, "C3D, TRC or CSV recording")->required()->check(CLI::ExistingFile);
+  cmd->add_option("input", a->input, "C3D, TRC or CSV recording")->required();
   cmd->add_option("-o,--output", a->output, "knotstream recording file to write (.ksr)")->required();
-  cmd->add_option("--err", a->error_bound, "error bound ErrLim: 0.5cm, 5mm (a bare number is cm)")->capture_default_str();
+  cmd->add_option("--err", a->error_bound, "error bound ErrLim, with its unit (um, mm, cm or m): 0.5cm, 5mm")->capture_default_str();
   cmd->add_option("--mode", a->mode,
                   "stream (the live codec), offline (the paper's greedy) or sync (shared key frames); "
                   "offline and sync see the whole recording")

@@ -32,7 +32,7 @@ void convert_recording(const std::string& in, const std::string& out, int versio
     if (auto ok = writer.append(r.body, r.flags); !ok) write_error = ok.err();
     ++records;
   });
-  if (!read) throw command_error(read.err().describe());
+  if (!read) throw command_error(read.err().describe(), knotstream::exit_code::damaged_input);
   if (write_error) throw command_error(out + ": " + write_error->describe());
   if (auto ok = writer.close(); !ok) throw command_error(out + ": " + ok.err().describe());
   const auto a = knotstream::tools::scan_recording(in);
@@ -47,7 +47,10 @@ void convert_recording(const std::string& in, const std::string& out, int versio
     const auto& y = tb.positions_mm[i];
     same = !ta.valid[i] || (x.x == y.x && x.y == y.y && x.z == y.z);
   }
-  if (!same) throw command_error(out + ": the converted recording does not decode to the same samples", 3);
+  if (!same) {
+    throw command_error(out + ": the converted recording does not decode to the same samples",
+                        knotstream::exit_code::out_of_bound);
+  }
   if (!quiet) {
     fmt::print("{} (version {}, {} bytes) -> {} (version {}, {} bytes): {} records, {} frames, same samples\n", in,
                a.version, a.file_size, out, version, b.file_size, records, ta.frames);
@@ -59,7 +62,11 @@ void convert_recording(const std::string& in, const std::string& out, int versio
                  read->discarded_bytes);
     }
   }
-  if (read->corruption) throw command_error(in + ": corrupt; the records before the damage were converted", 4);
+  if (read->corruption) {
+    throw command_error(in + ": corrupt after byte " + std::to_string(read->complete_size) +
+                            "; the records before the damage were converted",
+                        knotstream::exit_code::damaged_input);
+  }
 }
 
 void setup_convert(CLI::App& app) {
@@ -72,31 +79,29 @@ void setup_convert(CLI::App& app) {
   auto* cmd = app.add_subcommand(
       "convert", "Convert a recording by extension: .c3d, .trc or .csv in; .c3d, .trc or .csv out; or a knotstream "
                  "recording (.ksr) into another format version");
-  cmd->add_option("in", opt->in, "recording to read (.c3d, .trc, .csv, or .ksr)")->required()->check(CLI::ExistingFile);
+  cmd->add_option("in", opt->in, "recording to read (.c3d, .trc, .csv, or .ksr)")->required();
   cmd->add_option("out", opt->out, "file to write (.c3d, .trc, .csv, or .ksr for a .ksr); replaced if it exists")->required();
   cmd->add_option("--file-version", opt->file_version, ".ksr to .ksr: the format version to write (2, or 1)")
       ->check(CLI::IsMember({1, 2}))
       ->capture_default_str();
   cmd->add_flag("-q,--quiet", opt->quiet, "do not print the reader's warnings and the summary");
   cmd->callback([opt] {
+    knotstream::tools::require_input_file(opt->in);
     if (std::filesystem::absolute(opt->in) == std::filesystem::absolute(opt->out)) {
-      throw knotstream::tools::command_error("input and output are the same file");
+      throw command_error("input and output are the same file", knotstream::exit_code::usage);
     }
     if (knotstream::tools::looks_like_recording(opt->in)) {
       if (std::filesystem::path(opt->out).extension() != ".ksr") {
         throw command_error(opt->out + ": a knotstream recording converts to .ksr (use `knotstream decode` for "
-                            ".c3d, .trc or .csv)");
+                            ".c3d, .trc or .csv)",
+                            knotstream::exit_code::usage);
       }
       convert_recording(opt->in, opt->out, opt->file_version, opt->quiet);
       return;
     }
-    auto t = knotstream::formats::load_recording(opt->in);
-    if (!t) throw knotstream::tools::command_error(t.err().describe());
-    if (!opt->quiet) {
-      for (const auto& w : t->warnings) fmt::print(stderr, "knotstream: warning: {}: {}\n", opt->in, w);
-    }
-    auto saved = knotstream::formats::save_recording(*t, opt->out);
-    if (!saved) throw knotstream::tools::command_error(saved.err().describe());
+    const auto t = std::make_unique<knotstream::trajectory>(knotstream::tools::load_input(opt->in));
+    if (!opt->quiet) knotstream::tools::print_reader_warnings(opt->in, t->warnings);
+    knotstream::tools::save_output(*t, opt->out);
     if (!opt->quiet) {
       fmt::print("{} -> {}: {} frames x {} markers at {} Hz\n", opt->in, opt->out, t->frames,
                  t->marker_count(), t->rate_hz);

@@ -20,8 +20,10 @@ struct decode_args {
 };
 
 void run_decode(const decode_args& a) {
+  require_input_file(a.input);
+  if (!a.reference.empty()) require_input_file(a.reference);
   auto d = read_recording_as_trajectory(a.input);
-  if (auto r = formats::save_recording(d.trajectory, a.output); !r) throw command_error(r.err().describe());
+  save_output(d.trajectory, a.output);
   if (!a.quiet) {
     std::size_t valid = 0;
     for (auto v : d.trajectory.valid) valid += v;
@@ -33,28 +35,29 @@ void run_decode(const decode_args& a) {
   }
   if (a.reference.empty()) return;
   // Check the recording against the source it was made from, with the bound it carries.
-  auto ref = formats::load_recording(a.reference);
-  if (!ref) throw command_error(ref.err().describe());
+  const auto ref = std::make_unique<trajectory>(load_input(a.reference));
   if (ref->marker_count() != d.trajectory.marker_count() || ref->frames != d.trajectory.frames) {
     throw command_error(fmt::format("{} has {} frames x {} markers, the recording {} x {}", a.reference,
                                     ref->frames, ref->marker_count(), d.trajectory.frames,
-                                    d.trajectory.marker_count()));
+                                    d.trajectory.marker_count()),
+                        exit_code::out_of_bound);
   }
   const auto e = codec::compare(*ref, d.trajectory, d.error_bound_mm);
   fmt::print("  against {}: max error {:.4f} mm (bound {} mm), rms {:.4f} mm over {} valid samples, "
              "{} violations, {} validity mismatches\n",
              a.reference, e.max_mm, d.error_bound_mm, e.rms_mm, e.samples, e.violations, e.validity_mismatches);
-  if (e.violations != 0 || e.validity_mismatches != 0) throw command_error("the recording is not within its bound", 3);
+  if (e.violations != 0 || e.validity_mismatches != 0) throw command_error("the recording is not within its bound", exit_code::out_of_bound);
 }
 
 void setup_decode(CLI::App& app) {
   auto a = std::make_shared<decode_args>();
   auto* cmd = app.add_subcommand("decode", "Decode a knotstream recording to C3D, TRC or CSV");
-  cmd->add_option("input", a->input, "knotstream recording file")->required()->check(CLI::ExistingFile);
-  cmd->add_option("-o,--output", a->output, "output file: .c3d, .trc or .csv")->required();
+  cmd->add_option("input", a->input, "knotstream recording file (.ksr; .knrec, the old name, too)")->required();
+  cmd->add_option("-o,--output", a->output,
+                  "output file: .c3d, .trc or .csv; a C3D numbers frames from the source's first frame, or from 1")
+      ->required();
   cmd->add_option("--reference", a->reference,
-                  "compare with the source recording (C3D/TRC) against the recording's error bound; exit 3 if outside")
-      ->check(CLI::ExistingFile);
+                  "compare with the source recording (C3D/TRC) against the recording's error bound; exit 3 if outside");
   cmd->add_flag("-q,--quiet", a->quiet, "print nothing on success");
   cmd->callback([a] { run_decode(*a); });
 }

@@ -46,10 +46,6 @@ struct section {
   std::vector<std::string> lines;
 };
 
-// Exit code of `info` for a file that is readable but not whole (cut short, corrupt after some
-// records, or without the session's END).
-constexpr int k_exit_incomplete = 4;
-
 struct report {
   std::string format;
   double rate_hz = 0;
@@ -101,7 +97,7 @@ std::string describe_frames(const std::optional<std::uint64_t>& v) {
 
 std::vector<std::uint8_t> read_all(const fs::path& path) {
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw knotstream::tools::command_error(path.string() + ": cannot open");
+  if (!in) throw knotstream::tools::command_error(path.string() + ": cannot open", knotstream::exit_code::no_input);
   return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
 }
 
@@ -202,8 +198,9 @@ knotstream::result<report> describe_recording(const fs::path& path) {
   namespace proto = knotstream::protocol;
   using knotstream::tools::to_text;
   const auto scan = knotstream::tools::scan_recording(path);
+  // The header was valid (or the file would not be read as a recording): damage, not a stranger.
   if (scan.records == 0 && scan.corruption) {
-    return knotstream::make_error("not a knotstream recording: " + scan.corruption->describe());
+    return knotstream::make_error("corrupt before its first whole record: " + scan.corruption->describe());
   }
   report out;
   out.format = "knotstream recording";
@@ -479,10 +476,12 @@ void setup_info(CLI::App& app) {
   cmd->add_option("file", opt->file, "recording to describe")->required();
   cmd->add_flag("--json", opt->json, "print JSON instead of text");
   cmd->add_flag("--parameters", opt->parameters, "also list every C3D parameter");
-  cmd->footer("Exit status: 0 described; 1 unreadable or unknown; 4 a knotstream recording that is not whole "
-              "(cut short, corrupt after some records, or without END): described up to the damage.");
+  cmd->footer("Exit status: 0 described; 2 an unknown file type; 4 a file its reader refuses, or a knotstream "
+              "recording that is not whole (cut short, corrupt after some records, or without END): described up "
+              "to the damage; 5 no such file. The table for every program: docs/operations.md.");
   cmd->callback([opt] {
     const fs::path path = opt->file;
+    knotstream::tools::require_input_file(path);
     std::string ext = path.extension().string();
     std::transform(ext.begin(), ext.end(), ext.begin(),
                    [](unsigned char c) { return char(std::tolower(c)); });
@@ -494,11 +493,14 @@ void setup_info(CLI::App& app) {
     }
     if (d == nullptr) {
       throw knotstream::tools::command_error(path.string() + ": unknown file type '" + ext +
-                                             "' (known: .c3d, .trc, .csv, .ksr, .knrec)");
+                                                 "' (known: .c3d, .trc, .csv, .ksr, .knrec)",
+                                             knotstream::exit_code::usage);
     }
-    if (!fs::is_regular_file(path)) throw knotstream::tools::command_error(path.string() + ": cannot open");
     auto r = d->describe(path);
-    if (!r) throw knotstream::tools::command_error(path.string() + ": " + r.err().describe());
+    if (!r) {
+      throw knotstream::tools::command_error(path.string() + ": " + r.err().describe(),
+                                             knotstream::exit_code::damaged_input);
+    }
     if (opt->json) {
       fmt::print("{}\n", to_json(path, *r, opt->parameters).dump(2));
     } else {
@@ -507,7 +509,7 @@ void setup_info(CLI::App& app) {
     std::fflush(stdout);
     if (r->incomplete) {
       throw knotstream::tools::command_error(path.string() + ": incomplete recording: " + *r->incomplete,
-                                             k_exit_incomplete);
+                                             knotstream::exit_code::damaged_input);
     }
   });
 }

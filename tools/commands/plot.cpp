@@ -5,37 +5,45 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <limits>
+#include <memory>
 #include <string>
 
 #include "command.hpp"
 #include "knotstream/codec/compress.hpp"
 #include "knotstream/codec/knot_decoder.hpp"
+#include "knotstream/core/units.hpp"
 #include "knotstream/formats/load.hpp"
-
-namespace knotstream::tools {
-double parse_length_mm(const std::string& text);       // report.cpp
-std::int64_t parse_latency_us(const std::string& text);  // report.cpp
-}  // namespace knotstream::tools
 
 namespace {
 
 using namespace knotstream;
 
 struct plot_args {
-  std::string input, marker, err = "0.5cm", latency = "100ms", output = "fig.svg", mode = "stream";
+  std::string input, marker, err = "0.5cm", latency = "100ms", output, mode = "stream";
 };
 
 double axis_of(const vec3& v, int a) { return a == 0 ? v.x : a == 1 ? v.y : v.z; }
 
 void run_plot(const plot_args& a) {
-  auto t = formats::load_recording(a.input);
-  if (!t) throw tools::command_error(t.err().describe());
+  const auto bound = parse_length_mm(a.err);
+  if (!bound) throw tools::command_error("--err: " + bound.err().message, exit_code::usage);
+  if (!(*bound > 0)) throw tools::command_error("--err must be positive", exit_code::usage);
+  const double mm = *bound;
+  const auto latency = parse_duration(a.latency);
+  if (!latency) throw tools::command_error("--max-latency: " + latency.err().message, exit_code::usage);
+  const auto t = std::make_unique<trajectory>(tools::load_input(a.input));
+  tools::print_reader_warnings(a.input, t->warnings);
   const auto it = std::find(t->labels.begin(), t->labels.end(), a.marker);
-  if (it == t->labels.end()) throw tools::command_error("no marker labelled '" + a.marker + "' in " + a.input);
+  if (it == t->labels.end()) {
+    std::string known;
+    for (const auto& l : t->labels) known += (known.empty() ? "" : ", ") + l;
+    throw tools::command_error("no marker labelled '" + a.marker + "' in " + a.input + "; its markers: " + known,
+                               exit_code::usage);
+  }
   const std::size_t m = std::size_t(it - t->labels.begin());
-  const double mm = tools::parse_length_mm(a.err);
   const double rate = t->rate_hz > 0 ? t->rate_hz : 1.0;
 
   // Curve points (time s, position) per run, and knots (time s, position).
@@ -44,10 +52,10 @@ void run_plot(const plot_args& a) {
   // Every mode through its file format and the decoder: the knots and curve a reader gets.
   codec::compress_options o;
   o.config.error_bound_mm = mm;
-  o.config.max_latency = std::chrono::microseconds(tools::parse_latency_us(a.latency));
+  o.config.max_latency = *latency;
   if (a.mode == "offline") o.mode = codec::compress_mode::offline;
   else if (a.mode == "sync") o.mode = codec::compress_mode::sync;
-  else if (a.mode != "stream") throw tools::command_error("--mode must be stream, offline or sync", 2);
+  else if (a.mode != "stream") throw tools::command_error("--mode must be stream, offline or sync", exit_code::usage);
   auto s = codec::compress_trajectory(*t, o);
   if (!s) throw tools::command_error(s.err().describe());
   auto dec = codec::knot_decoder::create(s->descriptor);
@@ -102,7 +110,9 @@ void run_plot(const plot_args& a) {
   std::ofstream f(a.output, std::ios::binary);
   if (!f) throw tools::command_error("cannot write " + a.output);
   f << svg;
+  f.close();
   if (!f) throw tools::command_error("error writing " + a.output);
+  std::printf("%s: marker %s, %zu knots -> %s\n", a.input.c_str(), a.marker.c_str(), knots.size(), a.output.c_str());
 }
 
 void setup_plot(CLI::App& app) {
@@ -110,10 +120,11 @@ void setup_plot(CLI::App& app) {
   auto* cmd = app.add_subcommand("plot", "Plot one marker's samples, knots and reconstruction as SVG (the paper's Figure 2)");
   cmd->add_option("input", args->input, "C3D or TRC recording")->required();
   cmd->add_option("--marker", args->marker, "marker label")->required();
-  cmd->add_option("--err", args->err, "error bound (e.g. 0.5cm, 5mm)");
-  cmd->add_option("--max-latency", args->latency, "stream latency bound (e.g. 100ms)");
-  cmd->add_option("--mode", args->mode, "stream, offline (the paper's greedy) or sync (shared key frames)");
-  cmd->add_option("-o,--output", args->output, "SVG file to write");
+  cmd->add_option("--err", args->err, "error bound with its unit (e.g. 0.5cm, 5mm)")->capture_default_str();
+  cmd->add_option("--max-latency", args->latency, "stream latency bound (e.g. 100ms)")->capture_default_str();
+  cmd->add_option("--mode", args->mode, "stream, offline (the paper's greedy) or sync (shared key frames)")
+      ->capture_default_str();
+  cmd->add_option("-o,--output", args->output, "SVG file to write")->required();
   cmd->callback([args] { run_plot(*args); });
 }
 

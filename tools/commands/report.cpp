@@ -1,4 +1,4 @@
-// `knotstream report FILES... [--err 0.1,0.5,1,1.5,2] [--latency 100ms] [--json]`: the paper's
+// `knotstream report FILES... [--err 1mm,5mm,1cm] [--latency 100ms] [--json] [--no-sync]`: the paper's
 // Table 1 for the stream codec and the paper's offline and synchronous algorithms, per file and in
 // aggregate: knots, the paper's CR, ratios against float32 xyz (session/compression_ratio.hpp),
 // errors, latency and speed. Stream: the file `knotstream compress` writes with its defaults (the
@@ -22,46 +22,11 @@
 #include "command.hpp"
 #include "knotstream/codec/compress.hpp"
 #include "knotstream/codec/offline.hpp"
+#include "knotstream/core/units.hpp"
 #include "knotstream/formats/load.hpp"
 #include "knotstream/session/compress_to_recording.hpp"
 #include "knotstream/session/compression_ratio.hpp"
 
-namespace knotstream::tools {
-
-/// "0.5cm", "5mm", "0.5" (cm, the paper's unit) → millimetres. Throws command_error.
-double parse_length_mm(const std::string& text) {
-  std::size_t used = 0;
-  double v = 0;
-  try {
-    v = std::stod(text, &used);
-  } catch (const std::exception&) {
-    throw command_error("not a length: '" + text + "'", 2);
-  }
-  const std::string unit = text.substr(used);
-  if (unit.empty() || unit == "cm") v *= 10;
-  else if (unit == "m") v *= 1000;
-  else if (unit != "mm") throw command_error("unknown unit in '" + text + "' (cm, mm or m)", 2);
-  if (!(v > 0) || !std::isfinite(v)) throw command_error("length must be positive: '" + text + "'", 2);
-  return v;
-}
-
-/// "100ms", "0.1s", "1frame" style durations → microseconds (frames need the rate: returns -n).
-std::int64_t parse_latency_us(const std::string& text) {
-  std::size_t used = 0;
-  double v = 0;
-  try {
-    v = std::stod(text, &used);
-  } catch (const std::exception&) {
-    throw command_error("not a duration: '" + text + "'", 2);
-  }
-  const std::string unit = text.substr(used);
-  if (unit == "ms" || unit.empty()) return std::int64_t(std::llround(v * 1000));
-  if (unit == "s") return std::int64_t(std::llround(v * 1e6));
-  if (unit == "us") return std::int64_t(std::llround(v));
-  throw command_error("unknown unit in '" + text + "' (ms, s or us)", 2);
-}
-
-}  // namespace knotstream::tools
 
 namespace {
 
@@ -70,7 +35,7 @@ using nlohmann::json;
 
 struct report_args {
   std::vector<std::string> files;
-  std::string err = "0.1,0.5,1,1.5,2";
+  std::string err = "0.1cm,0.5cm,1cm,1.5cm,2cm";
   std::string latency = "100ms";
   bool json_out = false;
   bool no_sync = false;
@@ -136,12 +101,15 @@ session::compression_ratio ratio_of(std::uint64_t raw, std::uint64_t bytes, std:
 
 double paper_cr_async(double markers, double frames, double units) { return units > 0 ? (markers + 1) * frames / units : 0; }
 
-// "0.1,0.5,1" (cm unless suffixed) → bounds in cm.
+// "1mm,0.5cm" (each with its unit) → bounds in cm, the paper's unit, for the table.
 std::vector<double> parse_bounds_cm(const std::string& err) {
   std::vector<double> bounds_cm;
   for (std::size_t p = 0; p <= err.size();) {
     const std::size_t q = std::min(err.find(',', p), err.size());
-    bounds_cm.push_back(tools::parse_length_mm(err.substr(p, q - p)) / 10.0);
+    const auto mm = parse_length_mm(std::string_view(err).substr(p, q - p));
+    if (!mm) throw tools::command_error("--err: " + mm.err().message, exit_code::usage);
+    if (!(*mm > 0)) throw tools::command_error("--err: every bound must be positive", exit_code::usage);
+    bounds_cm.push_back(*mm / 10.0);
     p = q + 1;
   }
   return bounds_cm;
@@ -232,13 +200,13 @@ void accumulate(row& T, const row& r) {
   T.markers += r.markers * r.frames;  // for the aggregate CR: Σ (N+1)·frames below
 }
 
-json bound_json(double err_cm, const bound_result& m) {
+json bound_json(double err_cm, const bound_result& m, bool no_sync) {
   const row& r = m.r;
   const double slots = r.frames * r.markers;
   const auto s = ratio_of(r.raw_bytes, r.s_file, r.s_payload);
   const auto o = ratio_of(r.raw_bytes, 0, r.o_payload);
   const auto k = ratio_of(r.raw_bytes, 0, r.k_payload);
-  return {{"err_cm", err_cm},
+  json j = {{"err_cm", err_cm},
           {"raw_bytes", r.raw_bytes},
           {"stream", {{"knots", r.s_knots}, {"paper_cr", paper_cr_async(r.markers, r.frames, 3 * r.s_knots)},
                       {"file_bytes", r.s_file}, {"ratio", s.stored()},
@@ -254,22 +222,29 @@ json bound_json(double err_cm, const bound_result& m) {
                     {"file_knots", r.k_file_knots}, {"payload_bytes", r.k_payload},
                     {"payload_ratio", k.payload()}, {"file_max_error_mm", r.k_file_max},
                     {"violations", r.k_viol}}}};
+  if (no_sync) j.erase("sync");
+  return j;
 }
 
-void print_bound_line(double err_cm, const bound_result& m) {
+void print_bound_line(double err_cm, const bound_result& m, bool no_sync) {
   const row& r = m.r;
   const auto s = ratio_of(r.raw_bytes, r.s_file, r.s_payload);
   std::printf("  %4.1f cm  stream %7.0f knots CR %6.2f  file %9llu B ratio %-22s  max %6.3f rms %6.3f mm  "
-              "viol %zu  lat %5.1f ms | offline CR %6.2f payload %7.1fx | sync CR %6.2f payload %7.1fx\n",
+              "viol %zu  lat %5.1f ms | offline CR %6.2f payload %7.1fx",
               err_cm, r.s_knots, paper_cr_async(r.markers, r.frames, 3 * r.s_knots),
               static_cast<unsigned long long>(r.s_file), session::describe(s).c_str(), r.s_max, m.s_rms_mm, r.s_viol,
-              r.s_lat_ms, m.o_paper_cr, ratio_of(r.raw_bytes, 0, r.o_payload).payload(),
-              r.k_frames > 0 ? r.frames / r.k_frames : 0.0, ratio_of(r.raw_bytes, 0, r.k_payload).payload());
+              r.s_lat_ms, m.o_paper_cr, ratio_of(r.raw_bytes, 0, r.o_payload).payload());
+  // --no-sync measured no sync baseline: print none rather than zeros.
+  if (!no_sync) {
+    std::printf(" | sync CR %6.2f payload %7.1fx", r.k_frames > 0 ? r.frames / r.k_frames : 0.0,
+                ratio_of(r.raw_bytes, 0, r.k_payload).payload());
+  }
+  std::printf("\n");
 }
 
 // The aggregate of every file at one bound (Σ raw over Σ bytes): a JSON entry, and a table line
 // unless JSON only.
-json aggregate_bound(double err_cm, const row& T, bool print) {
+json aggregate_bound(double err_cm, const row& T, bool print, bool no_sync) {
   // Σ(N+1)·frames = Σ N·frames + Σ frames.
   const double units = T.markers + T.frames;
   const double slots = double(T.raw_bytes / session::k_raw_sample_bytes);
@@ -280,15 +255,22 @@ json aggregate_bound(double err_cm, const row& T, bool print) {
   const auto s = ratio_of(T.raw_bytes, T.s_file, T.s_payload);
   const double o_payload = ratio_of(T.raw_bytes, 0, T.o_payload).payload();
   const double k_payload = ratio_of(T.raw_bytes, 0, T.k_payload).payload();
-  if (print)
+  if (print) {
     std::printf("  %4.1f cm  %12.0f  %9.2f  %10llu  %7.2fx  %10llu  %8.2fx  %10.3f  %6.3f  %4zu  %10.1f  %8.1f  %8.1f"
-                "  %10.2f  %7.2f  %15llu  %8.2fx  %7.3f  %4zu  %12llu  %8.2fx  %7.3f  %4zu\n",
+                "  %10.2f",
                 err_cm, T.s_knots, s_cr, static_cast<unsigned long long>(T.s_file), s.stored(),
                 static_cast<unsigned long long>(T.s_payload), s.payload(), T.s_max, rms, T.s_viol, T.s_lat_ms,
-                slots / T.enc_s / 1e6, slots / T.dec_s / 1e6, o_cr, k_cr,
-                static_cast<unsigned long long>(T.o_payload), o_payload, T.o_file_max, T.o_viol,
-                static_cast<unsigned long long>(T.k_payload), k_payload, T.k_file_max, T.k_viol);
-  return {{"err_cm", err_cm}, {"raw_bytes", T.raw_bytes}, {"stream_knots", T.s_knots}, {"stream_paper_cr", s_cr},
+                slots / T.enc_s / 1e6, slots / T.dec_s / 1e6, o_cr);
+    if (!no_sync) std::printf("  %7.2f", k_cr);
+    std::printf("  %15llu  %8.2fx  %7.3f  %4zu", static_cast<unsigned long long>(T.o_payload), o_payload,
+                T.o_file_max, T.o_viol);
+    if (!no_sync) {
+      std::printf("  %12llu  %8.2fx  %7.3f  %4zu", static_cast<unsigned long long>(T.k_payload), k_payload,
+                  T.k_file_max, T.k_viol);
+    }
+    std::printf("\n");
+  }
+  json j = {{"err_cm", err_cm}, {"raw_bytes", T.raw_bytes}, {"stream_knots", T.s_knots}, {"stream_paper_cr", s_cr},
           {"file_bytes", T.s_file}, {"ratio", s.stored()},
           {"payload_bytes", T.s_payload}, {"payload_ratio", s.payload()}, {"max_error_mm", T.s_max},
           {"rms_error_mm", rms}, {"violations", T.s_viol}, {"max_latency_ms", T.s_lat_ms},
@@ -300,25 +282,39 @@ json aggregate_bound(double err_cm, const row& T, bool print) {
           {"sync_payload_ratio", k_payload},
           {"sync_file_knots", T.k_file_knots}, {"sync_max_error_mm", T.k_file_max},
           {"sync_violations", T.k_viol}};
+  if (no_sync) {
+    for (const char* key : {"sync_paper_cr", "sync_payload_bytes", "sync_payload_ratio", "sync_file_knots",
+                            "sync_max_error_mm", "sync_violations"}) {
+      j.erase(key);
+    }
+  }
+  return j;
 }
 void run_report(const report_args& a) {
   const std::vector<double> bounds_cm = parse_bounds_cm(a.err);
-  const std::int64_t lat_us = tools::parse_latency_us(a.latency);
+  const auto latency = parse_duration(a.latency);
+  if (!latency) throw tools::command_error("--max-latency: " + latency.err().message, exit_code::usage);
+  const std::int64_t lat_us = latency->count();
   json out = json::object();
   out["latency_us"] = lat_us;
   out["files"] = json::array();
   std::vector<row> total(bounds_cm.size());
-  for (const auto& file : a.files) {
-    auto t = formats::load_recording(file);
-    if (!t) throw tools::command_error(t.err().describe());
-    json jf = {{"file", file}, {"frames", t->frames}, {"markers", t->marker_count()}, {"rate_hz", t->rate_hz}, {"bounds", json::array()}};
+  // Every input is there before the first one is measured (a corpus takes tens of seconds).
+  for (const auto& file : a.files) tools::require_input_file(file);
+  for (std::size_t i = 0; i < a.files.size(); ++i) {
+    const std::string& file = a.files[i];
+    // A corpus takes tens of seconds: say which file is being measured.
+    std::fprintf(stderr, "knotstream report: %s (%zu of %zu)\n", file.c_str(), i + 1, a.files.size());
+    const trajectory t = tools::load_input(file);
+    tools::print_reader_warnings(file, t.warnings);
+    json jf = {{"file", file}, {"frames", t.frames}, {"markers", t.marker_count()}, {"rate_hz", t.rate_hz}, {"bounds", json::array()}};
     for (std::size_t b = 0; b < bounds_cm.size(); ++b) {
-      const auto m = measure_bound(file, *t, bounds_cm[b] * 10, lat_us, a.no_sync);
+      const auto m = measure_bound(file, t, bounds_cm[b] * 10, lat_us, a.no_sync);
       accumulate(total[b], m.r);
-      jf["bounds"].push_back(bound_json(bounds_cm[b], m));
+      jf["bounds"].push_back(bound_json(bounds_cm[b], m, a.no_sync));
       if (!a.json_out) {
-        if (b == 0) std::printf("%s  (%zu frames, %zu markers, %.3f Hz)\n", file.c_str(), t->frames, t->marker_count(), t->rate_hz);
-        print_bound_line(bounds_cm[b], m);
+        if (b == 0) std::printf("%s  (%zu frames, %zu markers, %.3f Hz)\n", file.c_str(), t.frames, t.marker_count(), t.rate_hz);
+        print_bound_line(bounds_cm[b], m, a.no_sync);
       }
     }
     out["files"].push_back(jf);
@@ -327,21 +323,21 @@ void run_report(const report_args& a) {
   if (!a.json_out) {
     std::printf("\nAggregate over %zu files (latency %lld us)\n", a.files.size(), static_cast<long long>(lat_us));
     std::printf("  bound   stream knots  stream CR  file bytes   ratio   payload B  payload ratio  max err mm  rms mm  viol  max lat ms"
-                "  enc Ms/s  dec Ms/s  offline CR  sync CR  offline payload B  payload   max mm  viol  sync payload B"
-                "  payload   max mm  viol\n");
+                "  enc Ms/s  dec Ms/s  offline CR%s  offline payload B  payload   max mm  viol%s\n",
+                a.no_sync ? "" : "  sync CR", a.no_sync ? "" : "  sync payload B  payload   max mm  viol");
   }
   for (std::size_t b = 0; b < bounds_cm.size(); ++b)
-    out["aggregate"].push_back(aggregate_bound(bounds_cm[b], total[b], !a.json_out));
+    out["aggregate"].push_back(aggregate_bound(bounds_cm[b], total[b], !a.json_out, a.no_sync));
   if (a.json_out) std::printf("%s\n", out.dump(2).c_str());
   for (const auto& T : total)
-    if (T.s_viol + T.o_viol + T.k_viol != 0) throw tools::command_error("error-bound violations found", 3);
+    if (T.s_viol + T.o_viol + T.k_viol != 0) throw tools::command_error("error-bound violations found", exit_code::out_of_bound);
 }
 
 void setup_report(CLI::App& app) {
   auto args = std::make_shared<report_args>();
   auto* cmd = app.add_subcommand("report", "Compression report (the paper's Table 1): stream, offline and sync modes");
   cmd->add_option("files", args->files, "C3D or TRC recordings")->required();
-  cmd->add_option("--err", args->err, "error bounds, comma-separated (cm unless suffixed mm/m)");
+  cmd->add_option("--err", args->err, "error bounds, comma-separated, each with its unit (e.g. 1mm,0.5cm)");
   cmd->add_option("--max-latency,--latency", args->latency, "stream latency bound (e.g. 100ms)");
   cmd->add_flag("--json", args->json_out, "print JSON instead of tables");
   cmd->add_flag("--no-sync", args->no_sync, "skip the synchronous baseline (slow on large files)");

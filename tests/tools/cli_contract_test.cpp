@@ -1,0 +1,340 @@
+// What every program promises on its command line, checked as processes on real files: a length
+// without its unit is refused everywhere, naming the units; one table of exit statuses (the one
+// in docs/operations.md) for a missing file, a bad option and damaged input in every command; a
+// decoded C3D numbers its frames as C3D does; the reader's warnings are never swallowed; and
+// `knotstreamd --version` prints the version `knotstream --version` prints.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <set>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "knotstream/core/exit_code.hpp"
+#include "knotstream/formats/c3d.hpp"
+#include "knotstream/test/process.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using namespace std::chrono_literals;
+using knotstream::exit_code;
+using knotstream::to_int;
+using knotstream::test::child_process;
+using knotstream::test::read_text;
+using knotstream::test::temp_dir;
+
+const std::string k_tool = KNOTSTREAM_TOOL_PATH;
+const std::string k_daemon = KNOTSTREAMD_PATH;
+const fs::path k_source_dir = KNOTSTREAM_SOURCE_DIR;
+const fs::path k_bundled = k_source_dir / "sim/data/Capture0002.c3d";
+// A recording the daemon made (replay of the bundled file, 4 markers): its frames start at 0.
+const fs::path k_daemon_recording = k_source_dir / "fuzz/drivers/corpus_ksr/bundled_4markers_gap.ksr";
+
+struct run_result {
+  int exit_code = -1;
+  std::string out, err;
+};
+
+run_result run(const temp_dir& dir, const std::string& exe, std::vector<std::string> args) {
+  static int n = 0;
+  const std::string out = dir / ("out-" + std::to_string(n) + ".txt"), err = dir / ("err-" + std::to_string(n) + ".txt");
+  ++n;
+  run_result r;
+  {
+    child_process p(exe, std::move(args), {}, {out, err});
+    r.exit_code = p.wait_exit(60s);
+  }
+  r.out = read_text(out);
+  r.err = read_text(err);
+  return r;
+}
+
+run_result tool(const temp_dir& dir, std::vector<std::string> args) { return run(dir, k_tool, std::move(args)); }
+
+void copy_prefix(const fs::path& from, const fs::path& to, std::uint64_t bytes) {
+  fs::copy_file(from, to, fs::copy_options::overwrite_existing);
+  fs::resize_file(to, bytes);
+}
+
+std::vector<std::uint8_t> bytes_of(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+// ---------------------------------------------------------------------------------------------
+// Item 3: a bound without a unit.
+
+TEST(Units, ABareNumberIsRefusedByEveryCommandAndTheDaemonNamingTheUnits) {
+  temp_dir dir("cli-units");
+  const std::string src = k_bundled.string(), out = dir / "out.ksr";
+  // `--err 5` once meant 50 mm in `compress`, while the daemon refused it.
+  const std::vector<std::vector<std::string>> cases = {
+      {"compress", src, "-o", out, "--err", "5"},
+      {"compress", src, "-o", out, "--max-latency", "100"},
+      {"report", src, "--err", "0.5", "--no-sync"},
+      {"report", src, "--err", "1mm,0.5", "--no-sync"},
+      {"plot", src, "--marker", "r_asis", "--err", "5", "-o", dir / "f.svg"},
+  };
+  for (const auto& args : cases) {
+    const auto r = tool(dir, args);
+    EXPECT_EQ(r.exit_code, to_int(exit_code::usage)) << args[0] << " " << args[args.size() - 1] << ": " << r.err;
+    EXPECT_NE(r.err.find("needs a unit"), std::string::npos) << r.err;
+  }
+  EXPECT_FALSE(fs::exists(out)) << "a refused bound must not write a file";
+  EXPECT_FALSE(fs::exists(dir / "f.svg"));
+  // The daemon's flag goes through the same parser and says the same.
+  const auto d = run(dir, k_daemon, {"--check-config", "--error-bound", "5"});
+  EXPECT_EQ(d.exit_code, to_int(exit_code::usage)) << d.err;
+  EXPECT_NE(d.err.find("needs a unit: um, mm, cm or m"), std::string::npos) << d.err;
+  const auto c = tool(dir, {"compress", src, "-o", out, "--err", "5"});
+  EXPECT_NE(c.err.find("needs a unit: um, mm, cm or m"), std::string::npos) << c.err;
+
+  // With a unit it is what it says: 5mm and 0.5cm are the same bound, stated as 5 mm.
+  for (const char* bound : {"5mm", "0.5cm"}) {
+    const auto ok = tool(dir, {"compress", src, "-o", out, "--err", bound});
+    ASSERT_EQ(ok.exit_code, 0) << ok.err;
+    EXPECT_NE(ok.out.find("ErrLim 5 mm"), std::string::npos) << ok.out;
+  }
+  // No help text still says a bare number is cm.
+  for (const char* cmd : {"compress", "report", "plot"}) {
+    const auto h = tool(dir, {cmd, "--help"});
+    EXPECT_EQ(h.exit_code, 0);
+    EXPECT_EQ(h.out.find("bare number"), std::string::npos) << h.out;
+    EXPECT_EQ(h.out.find("cm unless"), std::string::npos) << h.out;
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Item 4: frame numbers of a decoded C3D.
+
+TEST(Frames, ADecodedC3dStartsAtTheSourcesFirstFrameOrAtOne) {
+  temp_dir dir("cli-frames");
+  // A daemon recording numbers frames from 0 (the device counter); C3D numbers them from 1.
+  const std::string c3d = dir / "live.c3d";
+  ASSERT_EQ(tool(dir, {"decode", k_daemon_recording.string(), "-o", c3d, "-q"}).exit_code, 0);
+  auto live = knotstream::formats::read_c3d(bytes_of(c3d));
+  ASSERT_TRUE(live.ok()) << live.err().describe();
+  EXPECT_EQ(live->points.first_frame, 1);
+  EXPECT_EQ(live->info.header_first_frame, 1u);
+  const auto info = tool(dir, {"info", c3d});
+  EXPECT_EQ(info.exit_code, 0) << info.err;
+  EXPECT_EQ(info.out.find("first frame number is 0"), std::string::npos) << info.out;
+  // Every frame is still there, in order: the CSV decode (device numbering) has as many rows.
+  const std::string csv = dir / "live.csv";
+  ASSERT_EQ(tool(dir, {"decode", k_daemon_recording.string(), "-o", csv, "-q"}).exit_code, 0);
+  std::size_t rows = 0;
+  {
+    std::ifstream in(csv);
+    for (std::string line; std::getline(in, line);) rows += !line.empty();
+  }
+  EXPECT_EQ(rows, live->points.frames + 1);  // a header line, then one row a frame
+
+  // A source that knows its first frame keeps it: the bundled file starts at 244.
+  auto source = knotstream::formats::read_c3d(bytes_of(k_bundled));
+  ASSERT_TRUE(source.ok());
+  ASSERT_GT(source->points.first_frame, 1);
+  for (const char* mode : {"stream", "offline"}) {
+    const std::string ksr = dir / (std::string(mode) + ".ksr"), back = dir / (std::string(mode) + ".c3d");
+    ASSERT_EQ(tool(dir, {"compress", k_bundled.string(), "-o", ksr, "--mode", mode, "-q"}).exit_code, 0);
+    ASSERT_EQ(tool(dir, {"decode", ksr, "-o", back, "-q"}).exit_code, 0);
+    auto decoded = knotstream::formats::read_c3d(bytes_of(back));
+    ASSERT_TRUE(decoded.ok()) << decoded.err().describe();
+    EXPECT_EQ(decoded->points.first_frame, source->points.first_frame) << mode;
+    EXPECT_EQ(decoded->points.frames, source->points.frames) << mode;
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Item 9: exit statuses and messages.
+
+TEST(ExitStatus, AMissingFileABadOptionAndDamagedInputAreOneStatusEach) {
+  temp_dir dir("cli-exit");
+  const std::string missing = dir / "no-such-file.c3d", missing_ksr = dir / "no-such-file.ksr";
+  const std::string out = dir / "out.ksr";
+  // A missing input: exit_code::no_input in every command (it was 105 in some, 1 in others).
+  const std::vector<std::vector<std::string>> missing_cases = {
+      {"compress", missing, "-o", out},
+      {"decode", missing_ksr, "-o", dir / "x.c3d"},
+      {"decode", k_daemon_recording.string(), "-o", dir / "x.c3d", "--reference", missing},
+      {"convert", missing, dir / "x.trc"},
+      {"info", missing},
+      {"plot", missing, "--marker", "x", "-o", dir / "x.svg"},
+      {"report", missing},
+  };
+  for (const auto& args : missing_cases) {
+    const auto r = tool(dir, args);
+    EXPECT_EQ(r.exit_code, to_int(exit_code::no_input)) << args[0] << ": " << r.err;
+    EXPECT_NE(r.err.find("no-such-file"), std::string::npos) << r.err;
+  }
+  const auto cfg = run(dir, k_daemon, {"-c", missing});
+  EXPECT_EQ(cfg.exit_code, to_int(exit_code::no_input)) << cfg.err;
+  const auto replay = run(dir, k_daemon, {"--replay", missing, "--port", "0"});
+  EXPECT_EQ(replay.exit_code, to_int(exit_code::no_input)) << replay.err;
+
+  // A bad option or argument: exit_code::usage, from CLI11 and from the commands alike.
+  const std::vector<std::vector<std::string>> usage_cases = {
+      {"compress", "--no-such-option"},
+      {"info"},
+      {"decode", k_daemon_recording.string()},
+      {"compress", k_bundled.string(), "-o", out, "--mode", "fast"},
+      {"plot", k_bundled.string(), "--marker", "r_asis"},  // no -o: it used to write ./fig.svg
+      {"no-such-command"},
+  };
+  for (const auto& args : usage_cases) {
+    const auto r = tool(dir, args);
+    EXPECT_EQ(r.exit_code, to_int(exit_code::usage)) << args[0] << ": " << r.err;
+  }
+  EXPECT_EQ(run(dir, k_daemon, {"--no-such-option"}).exit_code, to_int(exit_code::usage));
+  EXPECT_EQ(tool(dir, {"--help"}).exit_code, 0);
+
+  // Damaged input: exit_code::damaged_input, for a recording corrupt in the middle and a C3D
+  // whose parameter section is cut.
+  const std::string ksr = dir / "whole.ksr", bad = dir / "bad.ksr", c3d = dir / "cut.c3d";
+  ASSERT_EQ(tool(dir, {"compress", k_bundled.string(), "-o", ksr, "-q"}).exit_code, 0);
+  fs::copy_file(ksr, bad);
+  {
+    std::fstream f(bad, std::ios::in | std::ios::out | std::ios::binary);
+    f.seekp(static_cast<std::streamoff>(fs::file_size(bad) / 2));
+    f.put('\x5a').put('\xa5');
+  }
+  copy_prefix(k_bundled, c3d, 1500);
+  const std::vector<std::vector<std::string>> damaged_cases = {
+      {"info", bad},
+      {"decode", bad, "-o", dir / "x.csv"},
+      {"convert", bad, dir / "y.ksr"},
+      {"info", c3d},
+      {"compress", c3d, "-o", out},
+      {"convert", c3d, dir / "x.trc"},
+  };
+  for (const auto& args : damaged_cases) {
+    const auto r = tool(dir, args);
+    EXPECT_EQ(r.exit_code, to_int(exit_code::damaged_input)) << args[0] << " " << args[1] << ": " << r.err;
+  }
+}
+
+TEST(ExitStatus, TheDocumentedTableIsTheOneInTheCode) {
+  // docs/operations.md "Exit status": rows "| N | `name` | meaning |", in order.
+  std::ifstream in(k_source_dir / "docs/operations.md");
+  ASSERT_TRUE(in);
+  std::string line;
+  bool in_section = false;
+  std::vector<std::pair<int, std::string>> rows;
+  const std::regex row(R"(^\| (\d+) \| `([a-z_]+)` \|)");
+  while (std::getline(in, line)) {
+    if (line.rfind("## ", 0) == 0) in_section = line == "## Exit status";
+    std::smatch m;
+    if (in_section && std::regex_search(line, m, row)) rows.emplace_back(std::stoi(m[1]), m[2]);
+  }
+  ASSERT_EQ(rows.size(), knotstream::k_exit_codes.size());
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    EXPECT_EQ(rows[i].first, to_int(knotstream::k_exit_codes[i].code));
+    EXPECT_EQ(rows[i].second, knotstream::k_exit_codes[i].name);
+  }
+  // And --help of both programs prints it.
+  temp_dir dir("cli-help");
+  for (const auto& exe : {k_tool, k_daemon}) {
+    const auto h = run(dir, exe, {"--help"});
+    EXPECT_NE(h.out.find(knotstream::exit_codes_help()), std::string::npos) << exe << ":\n" << h.out;
+  }
+}
+
+TEST(Messages, ACutC3dWarnsInCompressAsInConvertAndInfo) {
+  temp_dir dir("cli-cut");
+  const std::string half = dir / "half.c3d";
+  copy_prefix(k_bundled, half, fs::file_size(k_bundled) / 2);
+  const auto c = tool(dir, {"compress", half, "-o", dir / "h.ksr", "-q"});
+  const auto v = tool(dir, {"convert", half, dir / "h.trc"});
+  ASSERT_EQ(v.exit_code, 0) << v.err;
+  const auto warning = v.err.substr(0, v.err.find('\n'));
+  ASSERT_NE(warning.find("knotstream: warning: "), std::string::npos) << v.err;
+  EXPECT_NE(warning.find("complete frames"), std::string::npos) << warning;
+  EXPECT_EQ(c.exit_code, 0) << c.err;
+  EXPECT_NE(c.err.find(warning), std::string::npos) << "compress said:\n" << c.err;
+  const auto i = tool(dir, {"info", half});
+  EXPECT_NE(i.out.find(warning.substr(warning.find(half) + half.size() + 2)), std::string::npos) << i.out;
+}
+
+TEST(Messages, NoErrorStatesItsByteOffsetTwice) {
+  // Cut the bundled C3D at every 61st byte of its parameter section and header: every message
+  // names where the damage is, once ("... (dimensions at byte 1463) (at byte 1463)" before).
+  temp_dir dir("cli-offsets");
+  const std::regex twice(R"(byte (\d+)\) \(at byte \1\))");
+  const std::string cut = dir / "cut.c3d";
+  std::size_t errors = 0;
+  for (std::uint64_t n = 0; n < 12000; n += 61) {
+    copy_prefix(k_bundled, cut, n);
+    const auto r = tool(dir, {"info", cut});
+    if (r.exit_code == 0) continue;
+    ++errors;
+    EXPECT_EQ(r.exit_code, to_int(exit_code::damaged_input)) << n << ": " << r.err;
+    EXPECT_FALSE(std::regex_search(r.err, twice)) << "cut at " << n << ": " << r.err;
+  }
+  EXPECT_GT(errors, 50u);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Item 10: plot and report.
+
+TEST(Plot, AnUnknownMarkerListsTheLabelsAndTheReadmeExampleWorks) {
+  temp_dir dir("cli-plot");
+  const auto r = tool(dir, {"plot", k_bundled.string(), "--marker", "RASI", "-o", dir / "f.svg"});
+  EXPECT_EQ(r.exit_code, to_int(exit_code::usage)) << r.err;
+  for (const char* label : {"r_shoulder", "r_asis", "l_toe"}) EXPECT_NE(r.err.find(label), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir / "f.svg"));
+  // The README's example, as printed there.
+  std::ifstream readme(k_source_dir / "README.md");
+  std::string line, example;
+  while (std::getline(readme, line))
+    if (line.find("knotstream plot ") != std::string::npos) example = line;
+  ASSERT_FALSE(example.empty());
+  std::istringstream words(example.substr(0, example.find('#')));
+  std::vector<std::string> args;
+  for (std::string w; words >> w;) args.push_back(w);
+  ASSERT_GE(args.size(), 3u);
+  args.erase(args.begin());  // "knotstream"
+  args[1] = (k_source_dir / args[1]).string();
+  for (std::size_t i = 0; i + 1 < args.size(); ++i)
+    if (args[i] == "-o") args[i + 1] = dir / args[i + 1];
+  const auto ok = tool(dir, args);
+  EXPECT_EQ(ok.exit_code, 0) << example << "\n" << ok.err;
+  EXPECT_TRUE(fs::exists(dir / "fig.svg")) << example;
+  EXPECT_NE(ok.out.find("fig.svg"), std::string::npos) << "plot says where it wrote: " << ok.out;
+}
+
+TEST(Report, NoSyncPrintsNoSyncFigures) {
+  temp_dir dir("cli-report");
+  const auto r = tool(dir, {"report", k_bundled.string(), "--err", "5mm", "--no-sync"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(r.out.find("sync CR"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("offline CR"), std::string::npos) << r.out;
+  EXPECT_NE(r.err.find("(1 of 1)"), std::string::npos) << "progress on stderr: " << r.err;
+  const auto j = tool(dir, {"report", k_bundled.string(), "--err", "5mm", "--no-sync", "--json"});
+  ASSERT_EQ(j.exit_code, 0) << j.err;
+  const auto doc = nlohmann::json::parse(j.out);
+  EXPECT_FALSE(doc["files"][0]["bounds"][0].contains("sync"));
+  EXPECT_FALSE(doc["aggregate"][0].contains("sync_paper_cr"));
+  EXPECT_TRUE(doc["aggregate"][0].contains("offline_paper_cr"));
+}
+
+// ---------------------------------------------------------------------------------------------
+// Item 11: versions.
+
+TEST(Version, TheDaemonPrintsTheToolsVersion) {
+  temp_dir dir("cli-version");
+  const auto t = tool(dir, {"--version"});
+  const auto d = run(dir, k_daemon, {"--version"});
+  ASSERT_EQ(t.exit_code, 0);
+  ASSERT_EQ(d.exit_code, 0) << d.err;
+  ASSERT_EQ(t.out.rfind("knotstream ", 0), 0u) << t.out;
+  ASSERT_EQ(d.out.rfind("knotstreamd ", 0), 0u) << d.out;
+  EXPECT_EQ(d.out.substr(std::string("knotstreamd ").size()), t.out.substr(std::string("knotstream ").size()));
+}
+
+}  // namespace
