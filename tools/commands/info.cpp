@@ -198,9 +198,12 @@ knotstream::result<report> describe_recording(const fs::path& path) {
   namespace proto = knotstream::protocol;
   using knotstream::tools::to_text;
   const auto scan = knotstream::tools::scan_recording(path);
-  // The header was valid (or the file would not be read as a recording): damage, not a stranger.
+  // Nothing readable: a file with a valid header is damaged from its first record on; without
+  // one it is not a recording (the reader says so).
   if (scan.records == 0 && scan.corruption) {
-    return knotstream::make_error("corrupt before its first whole record: " + scan.corruption->describe());
+    return knotstream::make_error(
+        (knotstream::tools::looks_like_recording(path) ? "corrupt before its first whole record: " : "") +
+        scan.corruption->describe());
   }
   report out;
   out.format = "knotstream recording";
