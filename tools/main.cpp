@@ -53,7 +53,12 @@ void print_reader_warnings(const std::filesystem::path& path, const std::vector<
 }
 
 void save_output(trajectory t, const std::filesystem::path& path) {
-  if (lower_extension(path) == ".c3d" && t.first_frame < 1) t.first_frame = 1;
+  const std::string ext = lower_extension(path);
+  if (ext != ".c3d" && ext != ".trc" && ext != ".csv") {
+    throw command_error(path.string() + ": unsupported extension '" + ext + "' (writable: .c3d, .trc, .csv)",
+                        exit_code::usage);
+  }
+  if (ext == ".c3d" && t.first_frame < 1) t.first_frame = 1;
   if (auto r = formats::save_recording(t, path); !r) throw command_error(r.err().describe());
 }
 

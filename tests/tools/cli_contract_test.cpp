@@ -185,6 +185,7 @@ TEST(ExitStatus, AMissingFileABadOptionAndDamagedInputAreOneStatusEach) {
       {"decode", k_daemon_recording.string()},
       {"compress", k_bundled.string(), "-o", out, "--mode", "fast"},
       {"plot", k_bundled.string(), "--marker", "r_asis"},  // no -o: it used to write ./fig.svg
+      {"decode", k_daemon_recording.string(), "-o", dir / "x.xyz"},
       {"no-such-command"},
   };
   for (const auto& args : usage_cases) {
