@@ -7,6 +7,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
@@ -307,6 +308,39 @@ TEST(Plot, AnUnknownMarkerListsTheLabelsAndTheReadmeExampleWorks) {
   EXPECT_EQ(ok.exit_code, 0) << example << "\n" << ok.err;
   EXPECT_TRUE(fs::exists(dir / "fig.svg")) << example;
   EXPECT_NE(ok.out.find("fig.svg"), std::string::npos) << "plot says where it wrote: " << ok.out;
+}
+
+std::size_t count_of(const std::string& text, const std::string& what) {
+  std::size_t n = 0;
+  for (auto at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) ++n;
+  return n;
+}
+
+TEST(Plot, TheFigureHasTimeAndValueTicksAndShadesEveryGap) {
+  temp_dir dir("cli-plot-axes");
+  auto source = knotstream::formats::read_c3d(bytes_of(k_bundled));
+  ASSERT_TRUE(source.ok());
+  const auto& t = source->points;
+  for (const char* label : {"r_ankle", "r_suppat", "l_heel"}) {
+    const auto it = std::find(t.labels.begin(), t.labels.end(), label);
+    ASSERT_NE(it, t.labels.end());
+    const std::size_t m = std::size_t(it - t.labels.begin());
+    std::size_t runs = 0;  // runs of frames where the marker is missing
+    for (std::size_t f = 0; f < t.frames; ++f) {
+      const bool missing = !t.is_valid(f, m) || !t.at(f, m).finite();
+      const bool before = f > 0 && (!t.is_valid(f - 1, m) || !t.at(f - 1, m).finite());
+      runs += missing && !before;
+    }
+    const std::string svg_path = dir / (std::string(label) + ".svg");
+    const auto r = tool(dir, {"plot", k_bundled.string(), "--marker", label, "-o", svg_path});
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const std::string svg = read_text(svg_path);
+    EXPECT_EQ(count_of(svg, "class='gap'"), 3 * runs) << label;  // one shade a gap, in each panel
+    // 2.75 s of recording: ticks at every 0.5 s, labelled, under each of the three panels.
+    EXPECT_EQ(count_of(svg, "class='xtick'"), 3 * 6u) << label;
+    EXPECT_NE(svg.find(">2.5</text>"), std::string::npos);
+    EXPECT_GE(count_of(svg, "class='ytick'"), 3 * 3u) << label;
+  }
 }
 
 TEST(Report, NoSyncPrintsNoSyncFigures) {

@@ -1,6 +1,7 @@
 // `knotstream plot IN --marker LABEL --err 0.5cm -o fig.svg`: the paper's Figure 2 for one marker:
-// original samples, knots and the reconstructed curve, one panel per axis against time. The SVG is
-// written directly (no plotting library).
+// original samples, knots and the reconstructed curve, one panel per axis against time, with
+// ticks on both axes and the marker's gaps shaded. The SVG is written directly (no plotting
+// library).
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -10,6 +11,7 @@
 #include <limits>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "command.hpp"
 #include "knotstream/codec/compress.hpp"
@@ -26,6 +28,19 @@ struct plot_args {
 };
 
 double axis_of(const vec3& v, int a) { return a == 0 ? v.x : a == 1 ? v.y : v.z; }
+
+// Tick positions over [lo, hi]: multiples of 1, 2 or 5 times a power of ten, the step nearest
+// (by ratio) to the one that gives `count` of them.
+std::vector<double> ticks(double lo, double hi, int count) {
+  const double raw = (hi - lo) / count;
+  const double mag = std::pow(10.0, std::floor(std::log10(raw)));
+  double step = mag;
+  for (const double m : {2.0, 5.0, 10.0})
+    if (std::abs(std::log(m * mag / raw)) < std::abs(std::log(step / raw))) step = m * mag;
+  std::vector<double> out;
+  for (double v = std::ceil(lo / step) * step; v <= hi + step * 1e-9; v += step) out.push_back(std::abs(v) < step * 1e-9 ? 0 : v);
+  return out;
+}
 
 void run_plot(const plot_args& a) {
   const auto bound = parse_length_mm(a.err);
@@ -72,7 +87,7 @@ void run_plot(const plot_args& a) {
     for (const auto& k : run.knots) knots.push_back({double(k.frame) / rate, k.position_mm});
   }
 
-  const double W = 900, H = 220, left = 70, right = 20, top = 30, gap = 40;
+  const double W = 900, H = 220, left = 70, right = 20, top = 44, gap = 44;
   const double total_h = top + 3 * (H + gap);
   std::string svg = fmt::format(
       "<svg xmlns='http://www.w3.org/2000/svg' width='{}' height='{}' font-family='sans-serif' font-size='12'>\n"
@@ -92,9 +107,30 @@ void run_plot(const plot_args& a) {
     const double y0 = top + ax * (H + gap);
     auto X = [&](double ts) { return left + (W - left - right) * ts / t_max; };
     auto Y = [&](double v) { return y0 + H - H * (v - lo) / (hi - lo); };
+    // Gaps first (under everything): each run of frames where the marker is missing, shaded.
+    for (std::size_t f = 0; f < t->frames;) {
+      if (t->is_valid(f, m) && t->at(f, m).finite()) {
+        ++f;
+        continue;
+      }
+      std::size_t e = f;
+      while (e < t->frames && !(t->is_valid(e, m) && t->at(e, m).finite())) ++e;
+      svg += fmt::format("<rect class='gap' x='{:.2f}' y='{}' width='{:.2f}' height='{}' fill='#f6dcc0'/>\n",
+                         X(double(f) / rate), y0, std::max(1.0, X(double(e) / rate) - X(double(f) / rate)), H);
+      f = e;
+    }
     svg += fmt::format("<rect x='{}' y='{}' width='{}' height='{}' fill='none' stroke='#888'/>\n", left, y0, W - left - right, H);
-    svg += fmt::format("<text x='8' y='{}'>{} (mm)</text><text x='8' y='{}'>{:.1f}</text><text x='8' y='{}'>{:.1f}</text>\n",
-                       y0 + H / 2, "xyz"[ax], y0 + 12, hi, y0 + H, lo);
+    svg += fmt::format("<text x='8' y='{}'>{} (mm)</text>\n", y0 - 6, "xyz"[ax]);
+    for (const double v : ticks(lo, hi, 5)) {
+      svg += fmt::format("<line x1='{}' y1='{:.2f}' x2='{}' y2='{:.2f}' stroke='#ddd'/>"
+                         "<text class='ytick' x='{}' y='{:.2f}' text-anchor='end'>{:g}</text>\n",
+                         left, Y(v), W - right, Y(v), left - 4, Y(v) + 4, v);
+    }
+    for (const double ts : ticks(0, t_max, 8)) {
+      svg += fmt::format("<line x1='{:.2f}' y1='{}' x2='{:.2f}' y2='{}' stroke='#888'/>"
+                         "<text class='xtick' x='{:.2f}' y='{}' text-anchor='middle'>{:g}</text>\n",
+                         X(ts), y0 + H, X(ts), y0 + H + 5, X(ts), y0 + H + 17, ts);
+    }
     for (std::size_t f = 0; f < t->frames; ++f)
       if (t->is_valid(f, m) && t->at(f, m).finite())
         svg += fmt::format("<circle cx='{:.2f}' cy='{:.2f}' r='1.6' fill='#999'/>\n", X(double(f) / rate), Y(axis_of(t->at(f, m), ax)));
@@ -106,7 +142,7 @@ void run_plot(const plot_args& a) {
     for (const auto& [ts, p] : knots)
       svg += fmt::format("<rect x='{:.2f}' y='{:.2f}' width='5' height='5' fill='#d62728'/>\n", X(ts) - 2.5, Y(axis_of(p, ax)) - 2.5);
   }
-  svg += fmt::format("<text x='{}' y='{}'>time (s); grey: samples, blue: reconstruction, red: knots</text>\n</svg>\n", left, total_h - 8);
+  svg += fmt::format("<text x='{}' y='{}'>time (s); grey: samples, blue: reconstruction, red: knots, shaded: marker missing</text>\n</svg>\n", left, total_h - 8);
   std::ofstream f(a.output, std::ios::binary);
   if (!f) throw tools::command_error("cannot write " + a.output);
   f << svg;
