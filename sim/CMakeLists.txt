@@ -22,7 +22,8 @@ knotstream_target_defaults(knotstream_sim_pty)
 add_executable(knotstream-sim src/main.cpp)
 knotstream_target_defaults(knotstream-sim)
 target_compile_definitions(knotstream-sim PRIVATE
-  KNOTSTREAM_SIM_DEFAULT_RECORDING="${CMAKE_CURRENT_SOURCE_DIR}/data/Capture0002.c3d")
+  KNOTSTREAM_SIM_DEFAULT_RECORDING="${CMAKE_CURRENT_SOURCE_DIR}/data/Capture0002.c3d"
+  KNOTSTREAM_VERSION="${PROJECT_VERSION}")
 target_link_libraries(knotstream-sim PRIVATE knotstream::sim_pty knotstream::drivers CLI11::CLI11)
 if(KNOTSTREAM_INSTALL)
   install(TARGETS knotstream-sim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -17,7 +17,7 @@ namespace knotstream::tools {
 std::pair<std::string, std::uint16_t> parse_endpoint(const std::string& text) {
   const auto colon = text.rfind(':');
   if (colon == std::string::npos || colon + 1 >= text.size()) {
-    throw command_error("'" + text + "' is not HOST:PORT (e.g. 127.0.0.1:7455)", 2);
+    throw command_error("'" + text + "' is not HOST:PORT (e.g. 127.0.0.1:7455)", exit_code::usage);
   }
   std::string host = text.substr(0, colon);
   if (host.size() >= 2 && host.front() == '[' && host.back() == ']') host = host.substr(1, host.size() - 2);
@@ -25,16 +25,16 @@ std::pair<std::string, std::uint16_t> parse_endpoint(const std::string& text) {
   const std::string digits = text.substr(colon + 1);
   int port = -1;
   if (digits.size() <= 5 && digits.find_first_not_of("0123456789") == std::string::npos) port = std::stoi(digits);
-  if (port <= 0 || port > 65535) throw command_error("'" + text + "': the port must be 1-65535", 2);
+  if (port <= 0 || port > 65535) throw command_error("'" + text + "': the port must be 1-65535", exit_code::usage);
   return {host, static_cast<std::uint16_t>(port)};
 }
 
 std::string read_token(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw command_error("cannot read the token file " + path);
+  if (!in) throw command_error("cannot read the token file " + path, exit_code::no_input);
   std::string t((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   while (!t.empty() && (t.back() == '\n' || t.back() == '\r')) t.pop_back();
-  if (t.empty()) throw command_error("the token file " + path + " is empty");
+  if (t.empty()) throw command_error("the token file " + path + " is empty", exit_code::usage);
   return t;
 }
 

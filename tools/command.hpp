@@ -25,8 +25,6 @@ class command_error : public std::runtime_error {
  public:
   explicit command_error(const std::string& message, ::knotstream::exit_code code = ::knotstream::exit_code::failure)
       : std::runtime_error(message), exit_code_(to_int(code)) {}
-  /// A bare number: kept for call sites not yet switched to exit_code (say which in review).
-  command_error(const std::string& message, int code) : std::runtime_error(message), exit_code_(code) {}
   [[nodiscard]] int exit_code() const noexcept { return exit_code_; }
 
  private:

@@ -3,12 +3,14 @@
 #include <CLI/CLI.hpp>
 
 #include <csignal>
+#include <filesystem>
 #include <cstdio>
 #include <fstream>
 #include <iostream>
 #include <optional>
 #include <thread>
 
+#include "knotstream/core/exit_code.hpp"
 #include "knotstream/drivers/replay_file.hpp"
 #include "knotstream/sim/pty_server.hpp"
 
@@ -47,6 +49,8 @@ void write_fault_log(const knotstream::sim::device_model& model, const std::stri
 
 int main(int argc, char** argv) {
   CLI::App app{"knotstream-sim: emulate a DVMC-8820-style capture device on a pseudo-terminal"};
+  app.set_version_flag("--version", std::string("knotstream-sim ") + KNOTSTREAM_VERSION);
+  app.footer(knotstream::exit_codes_help());
   std::string recording = KNOTSTREAM_SIM_DEFAULT_RECORDING;
   std::string encoding = "int32";
   std::string link, fault_log;
@@ -82,19 +86,25 @@ int main(int argc, char** argv) {
   app.add_option("--disconnect-ms", faults.disconnect_ms, "unplug length in ms");
   app.add_option("--fault-log", fault_log, "write the injected faults here on exit");
   app.add_flag("--quiet", quiet, "no status lines on stderr");
-  CLI11_PARSE(app, argc, argv);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    // --help and --version answer 0; every command-line error is exit_code::usage.
+    return app.exit(e) == 0 ? to_int(knotstream::exit_code::ok) : to_int(knotstream::exit_code::usage);
+  }
 
   try {
     std::optional<knotstream::drivers::recording_cut> cut;
     auto rec = knotstream::drivers::load_replay_recording(recording, &cut);
     if (!rec) {
       std::cerr << "knotstream-sim: " << rec.err().describe() << '\n';
-      return 2;
+      return to_int(std::filesystem::exists(recording) ? knotstream::exit_code::damaged_input
+                                                       : knotstream::exit_code::no_input);
     }
     if (cut) std::cerr << "knotstream-sim: warning: " << recording << ": " << cut->describe() << '\n';
     if (rec->frames == 0 || rec->marker_count() == 0) {
       std::cerr << "knotstream-sim: " << recording << " has no frames or no markers\n";
-      return 2;
+      return to_int(knotstream::exit_code::failure);
     }
     if (markers != 0) rec = knotstream::sim::widen_recording(*rec, markers);
     cfg.rate_hz = static_cast<std::uint16_t>(rate);

@@ -22,6 +22,7 @@
 #include "knotstream/test/daemon_process.hpp"
 #include "knotstream/test/process.hpp"
 #include "knotstream/test/wait.hpp"
+#include "tool_runner.hpp"
 
 namespace {
 
@@ -37,33 +38,11 @@ using knotstream::test::read_text;
 using knotstream::test::temp_dir;
 using knotstream::test::wait_until;
 
-struct run_result {
-  int exit_code = -1;  // -1: still running after the limit (then killed)
-  std::string out, err;
-};
+using knotstream::test::tools::parse_json;
+using knotstream::test::tools::run_result;
 
-// Run the tool to completion (bounded), capturing its output.
 run_result run_tool(const temp_dir& dir, std::vector<std::string> args, std::chrono::milliseconds limit = 60s) {
-  static int n = 0;
-  const std::string out = dir / ("out-" + std::to_string(n) + ".txt"), err = dir / ("err-" + std::to_string(n) + ".txt");
-  ++n;
-  run_result r;
-  {
-    child_process p(k_tool, std::move(args), {}, {out, err});
-    r.exit_code = p.wait_exit(limit);
-  }
-  r.out = read_text(out);
-  r.err = read_text(err);
-  return r;
-}
-
-json parse_json(const run_result& r) {
-  try {
-    return json::parse(r.out);
-  } catch (const json::exception& e) {
-    ADD_FAILURE() << "not JSON (" << e.what() << "):\n" << r.out << "\nstderr:\n" << r.err;
-    return json::object();
-  }
+  return knotstream::test::tools::run_tool(k_tool, dir, std::move(args), limit);
 }
 
 // The first integer after `key` in `text` (e.g. "knots " in "knots 1234  records 56").

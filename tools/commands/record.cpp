@@ -121,19 +121,20 @@ void run_record(const record_args& a) {
   progress p;
   const bool existing = std::filesystem::exists(a.output);
   if (existing && !a.append && !a.force) {
-    throw tools::command_error(a.output + " exists: --append continues that recording, --force replaces it");
+    throw tools::command_error(a.output + " exists: --append continues that recording, --force replaces it",
+                               exit_code::usage);
   }
   if (a.append && existing) {
     // Account for what the file holds; open_append then cuts off a partial tail, if any.
     auto read = client::read_recording_file(a.output, [&](const protocol::record& r) { p.account(r); });
-    if (!read) throw tools::command_error(a.output + ": " + read.err().describe());
+    if (!read) throw tools::command_error(a.output + ": " + read.err().describe(), exit_code::damaged_input);
     if (p.end) {
       // The session is over and the file has its END: there is nothing left to receive.
       std::printf("%s: already complete (the session's END is in the file); nothing to append\n", a.output.c_str());
       return;
     }
     auto state = file.open_append(a.output);
-    if (!state) throw tools::command_error(a.output + ": " + state.err().describe());
+    if (!state) throw tools::command_error(a.output + ": " + state.err().describe(), exit_code::damaged_input);
     if (state->last_seq()) o.resume_state = *state;
     file_open = true;
     if (read->stopped && !a.quiet) {
@@ -211,7 +212,8 @@ void run_record(const record_args& a) {
     } else if (outcome.requested) {
       what = fmt::format("not connected within --duration {:g} s", a.duration_s);
     }
-    throw tools::command_error(fmt::format("{}: {}: {}; nothing recorded", a.server.endpoint, what, why));
+    throw tools::command_error(fmt::format("{}: {}: {}; nothing recorded", a.server.endpoint, what, why),
+                               exit_code::peer_failure);
   }
 
   if (outcome.failed() && !failure) failure = outcome.reason;

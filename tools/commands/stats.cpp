@@ -43,7 +43,7 @@ void run_stats(const stats_args& a) {
   if (!got) {
     const std::string why = timed_out ? "no STATS within " + std::to_string(timeout.count()) + " ms"
                                       : (outcome.reason.empty() ? std::string("no answer") : outcome.reason);
-    throw tools::command_error(a.server.endpoint + ": " + why);
+    throw tools::command_error(a.server.endpoint + ": " + why, exit_code::peer_failure);
   }
   if (a.json) {
     nlohmann::ordered_json j = nlohmann::ordered_json::object();

@@ -146,9 +146,9 @@ void run_tail(const tail_args& a) {
   if (!outcome.connected) {
     // Bounded by --updates or --duration, or interrupted, before any knotstream server answered.
     const std::string why = outcome.last_problem.empty() ? outcome.reason : outcome.last_problem;
-    throw tools::command_error(a.server.endpoint + ": not connected: " + why);
+    throw tools::command_error(a.server.endpoint + ": not connected: " + why, exit_code::peer_failure);
   }
-  if (outcome.failed()) throw tools::command_error(a.server.endpoint + ": " + outcome.reason);
+  if (outcome.failed()) throw tools::command_error(a.server.endpoint + ": " + outcome.reason, exit_code::peer_failure);
   if (outcome.end_received) std::printf("%s: the session ended\n", a.server.endpoint.c_str());
 }
 
