@@ -19,6 +19,7 @@
 #include "knotstream/test/wait.hpp"
 #include "tool_runner.hpp"
 
+// Exit statuses are core/include/knotstream/core/exit_code.hpp's: 2 usage, 6 peer_failure.
 namespace {
 
 namespace fs = std::filesystem;
@@ -174,7 +175,8 @@ TEST(Record, AnExistingFileIsReplacedOnlyWithForce) {
   ASSERT_TRUE(d.ready()) << read_text(dir / "knotstreamd.log");
 
   const auto refused = run_tool(k_tool, dir, {"record", d.endpoint, "-o", rec, "--duration", "1", "-q"}, 60s);
-  EXPECT_EQ(refused.exit_code, 1) << refused.out << refused.err;
+  EXPECT_EQ(refused.exit_code, 2)  // exit_code::usage: --force is missing
+      << refused.out << refused.err;
   EXPECT_NE(refused.err.find(rec + " exists"), std::string::npos) << refused.err;
   EXPECT_NE(refused.err.find("--force"), std::string::npos) << refused.err;
   EXPECT_TRUE(read_text(rec) == "an earlier recording") << "the file was changed";
@@ -182,7 +184,7 @@ TEST(Record, AnExistingFileIsReplacedOnlyWithForce) {
   // --force with no server there: nothing was recorded, so the old file stays.
   const auto absent = "127.0.0.1:" + std::to_string(knotstream::test::free_tcp_port());
   const auto nothing = run_tool(k_tool, dir, {"record", absent, "-o", rec, "--force", "-q"}, 60s);
-  EXPECT_EQ(nothing.exit_code, 1) << nothing.out << nothing.err;
+  EXPECT_EQ(nothing.exit_code, 6) << nothing.out << nothing.err;
   EXPECT_TRUE(read_text(rec) == "an earlier recording") << "the file was changed";
 
   const auto forced = run_tool(k_tool, dir, {"record", d.endpoint, "-o", rec, "--force", "--duration", "1", "-q"}, 60s);
@@ -199,7 +201,7 @@ TEST(Record, NoKnotstreamServerAtTheAddressIsAClearErrorAndNoFile) {
     std::vector<std::string> args{"record", absent, "-o", dir / "none.ksr", "-q"};
     args.insert(args.end(), bound.begin(), bound.end());
     const auto r = run_tool(k_tool, dir, args, 60s);
-    EXPECT_EQ(r.exit_code, 1) << r.out << r.err;
+    EXPECT_EQ(r.exit_code, 6) << r.out << r.err;
     EXPECT_NE(r.err.find(absent), std::string::npos) << r.err;
     EXPECT_NE(r.err.find("connect failed"), std::string::npos) << r.err;
     EXPECT_NE(r.err.find("nothing recorded"), std::string::npos) << r.err;
@@ -217,11 +219,11 @@ TEST(Record, AnotherServicesPortIsNotTakenForAKnotstreamServer) {
   const auto http = "127.0.0.1:" + std::to_string(metrics_port);
   // The Prometheus endpoint accepts the connection and waits for a request: no CHALLENGE comes.
   const auto r = run_tool(k_tool, dir, {"record", http, "-o", dir / "none.ksr", "--handshake-timeout", "1", "-q"}, 60s);
-  EXPECT_EQ(r.exit_code, 1) << r.out << r.err;
+  EXPECT_EQ(r.exit_code, 6) << r.out << r.err;
   EXPECT_NE(r.err.find("no knotstream server at " + http), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(dir / "none.ksr"));
   const auto t = run_tool(k_tool, dir, {"tail", http, "--plain", "--handshake-timeout", "1"}, 60s);
-  EXPECT_EQ(t.exit_code, 1) << t.out << t.err;
+  EXPECT_EQ(t.exit_code, 6) << t.out << t.err;
   EXPECT_NE(t.err.find("no knotstream server at " + http), std::string::npos) << t.err;
 }
 
@@ -232,7 +234,7 @@ TEST(Tail, AChannelTheServerDoesNotHaveIsAnErrorWithTheServersMessage) {
   auto d = looped_daemon(dir, "knotstreamd");
   ASSERT_TRUE(d.ready()) << read_text(dir / "knotstreamd.log");
   const auto t = run_tool(k_tool, dir, {"tail", d.endpoint, "--channels", "NOPE", "--plain", "--updates", "20"}, 60s);
-  EXPECT_EQ(t.exit_code, 1) << t.out << t.err;
+  EXPECT_EQ(t.exit_code, 6) << t.out << t.err;
   EXPECT_NE(t.err.find("no channel matches"), std::string::npos) << t.err;
 }
 

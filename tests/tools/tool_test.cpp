@@ -525,7 +525,7 @@ TEST(Live, ABadEndpointOrAnAbsentServerIsAClearErrorNotAHang) {
   // Nothing listens there (a port that was free a moment ago): stats gives up with the reason.
   const auto ep = "127.0.0.1:" + std::to_string(knotstream::test::free_tcp_port());
   const auto none = run_tool(dir, {"stats", ep, "--timeout", "2"}, 30s);
-  EXPECT_EQ(none.exit_code, 1);
+  EXPECT_EQ(none.exit_code, 6);  // exit_code::peer_failure
   EXPECT_NE(none.err.find(ep), std::string::npos) << none.err;
   EXPECT_NE(none.err.find("connect"), std::string::npos) << none.err;
 }
