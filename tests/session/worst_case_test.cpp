@@ -64,30 +64,29 @@ trajectory make(std::size_t frames, std::size_t markers) {
   return t;
 }
 
-// 10 markers at rest 30 s, each coordinate with Gaussian noise of sigma 10 mm.
-trajectory white_noise() {
+// 10 markers at rest 30 s, each coordinate plus `noise()` (mm).
+template <class Noise>
+trajectory at_rest_with(Noise noise) {
   trajectory t = make(3000, 10);
-  noise_source n{7};
   for (std::size_t f = 0; f < t.frames; ++f)
     for (std::size_t m = 0; m < 10; ++m) {
       const vec3 c{100.0 * double(m), 500.0 - 40.0 * double(m), 1000.0};
-      t.positions_mm[t.index(f, m)] = c + vec3{10.0 * n.gauss(), 10.0 * n.gauss(), 10.0 * n.gauss()};
+      t.positions_mm[t.index(f, m)] = c + vec3{noise(), noise(), noise()};
       t.valid[t.index(f, m)] = 1;
     }
   return t;
 }
 
-// The same, uniform noise of +-20 mm.
+// Gaussian noise of sigma 10 mm.
+trajectory white_noise() {
+  noise_source n{7};
+  return at_rest_with([&] { return 10.0 * n.gauss(); });
+}
+
+// Uniform noise of +-20 mm.
 trajectory uniform_noise() {
-  trajectory t = make(3000, 10);
   noise_source n{11};
-  for (std::size_t f = 0; f < t.frames; ++f)
-    for (std::size_t m = 0; m < 10; ++m) {
-      const vec3 c{100.0 * double(m), 500.0 - 40.0 * double(m), 1000.0};
-      t.positions_mm[t.index(f, m)] = c + vec3{40.0 * n.uniform() - 20.0, 40.0 * n.uniform() - 20.0, 40.0 * n.uniform() - 20.0};
-      t.valid[t.index(f, m)] = 1;
-    }
-  return t;
+  return at_rest_with([&] { return 40.0 * n.uniform() - 20.0; });
 }
 
 // 10 markers in smooth motion, each seen on every other frame (alternating by marker).
