@@ -56,23 +56,43 @@ target_compile_definitions(knotstreamd PRIVATE KNOTSTREAM_VERSION="${PROJECT_VER
 knotstream_target_defaults(knotstreamd)
 
 if(KNOTSTREAM_INSTALL)
-  # Relative destinations are under CMAKE_INSTALL_PREFIX. systemd, udev and sysusers read
-  # <prefix>/lib/... (not the multiarch libdir); a package for the root file system passes e.g.
-  # -DKNOTSTREAM_SYSTEMD_UNIT_DIR=$(pkg-config --variable=systemdsystemunitdir systemd).
-  set(KNOTSTREAM_SYSTEMD_UNIT_DIR "lib/systemd/system" CACHE PATH
-      "Where knotstreamd.service is installed (relative: under CMAKE_INSTALL_PREFIX)")
-  set(KNOTSTREAM_UDEV_RULES_DIR "lib/udev/rules.d" CACHE PATH
-      "Where 99-knotstream.rules is installed (relative: under CMAKE_INSTALL_PREFIX)")
-  set(KNOTSTREAM_SYSUSERS_DIR "lib/sysusers.d" CACHE PATH
-      "Where knotstream.conf (sysusers.d) is installed (relative: under CMAKE_INSTALL_PREFIX)")
-  set(_ks_unit_dir "${KNOTSTREAM_SYSTEMD_UNIT_DIR}")
-  if(NOT _ks_unit_dir)  # a build directory configured before the default was a path
-    set(_ks_unit_dir "lib/systemd/system")
-  endif()
-  install(TARGETS knotstreamd RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})  # the unit runs /usr/bin/knotstreamd
-  install(FILES ${PROJECT_SOURCE_DIR}/systemd/knotstreamd.service DESTINATION ${_ks_unit_dir})
+  # Every destination is relative to the install's prefix unless set absolute on purpose, so
+  # `cmake --install <build> --prefix P` writes only under P (package.install_prefix checks it).
+  # systemd, udev and sysusers read <prefix>/lib/... (not the multiarch libdir); a package for the
+  # root file system passes e.g. -DKNOTSTREAM_SYSTEMD_UNIT_DIR=/usr/lib/systemd/system.
+  # STRING, not PATH: CMake makes a relative PATH given with -D absolute against the working directory.
+  set(KNOTSTREAM_SYSTEMD_UNIT_DIR "lib/systemd/system" CACHE STRING
+      "Where knotstreamd.service is installed (relative: under the install prefix)")
+  set(KNOTSTREAM_UDEV_RULES_DIR "lib/udev/rules.d" CACHE STRING
+      "Where 99-knotstream.rules is installed (relative: under the install prefix)")
+  set(KNOTSTREAM_SYSUSERS_DIR "lib/sysusers.d" CACHE STRING
+      "Where knotstream.conf (sysusers.d) is installed (relative: under the install prefix)")
+  # An empty value (a build directory configured when the default was empty) is the default.
+  foreach(_ks_pair "KNOTSTREAM_SYSTEMD_UNIT_DIR=lib/systemd/system" "KNOTSTREAM_UDEV_RULES_DIR=lib/udev/rules.d"
+                   "KNOTSTREAM_SYSUSERS_DIR=lib/sysusers.d")
+    string(REPLACE "=" ";" _ks_pair "${_ks_pair}")
+    list(GET _ks_pair 0 _ks_var)
+    list(GET _ks_pair 1 _ks_default)
+    if("${${_ks_var}}" STREQUAL "")
+      set(${_ks_var} "${_ks_default}")
+    endif()
+  endforeach()
+  install(TARGETS knotstreamd RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+  # The unit is made at install time (cmake/knotstream_install_unit.cmake): its ExecStart, --config
+  # and Documentation are the paths this install writes, under the prefix it is given.
+  set(_ks_unit ${CMAKE_CURRENT_BINARY_DIR}/install/knotstreamd.service)
+  install(CODE "set(KNOTSTREAM_UNIT_IN \"${PROJECT_SOURCE_DIR}/systemd/knotstreamd.service.in\")
+    set(KNOTSTREAM_UNIT_OUT \"${_ks_unit}\")
+    set(KNOTSTREAM_BINDIR \"${CMAKE_INSTALL_BINDIR}\")
+    set(KNOTSTREAM_SYSCONFDIR \"${CMAKE_INSTALL_SYSCONFDIR}\")
+    set(KNOTSTREAM_DOCDIR \"${CMAKE_INSTALL_DOCDIR}\")")
+  install(SCRIPT ${PROJECT_SOURCE_DIR}/cmake/knotstream_install_unit.cmake)
+  install(FILES ${_ks_unit} DESTINATION ${KNOTSTREAM_SYSTEMD_UNIT_DIR})
   install(FILES ${PROJECT_SOURCE_DIR}/systemd/99-knotstream.rules DESTINATION ${KNOTSTREAM_UDEV_RULES_DIR})
   install(FILES ${PROJECT_SOURCE_DIR}/systemd/knotstream.sysusers DESTINATION ${KNOTSTREAM_SYSUSERS_DIR}
           RENAME knotstream.conf)
   install(FILES ${PROJECT_SOURCE_DIR}/systemd/knotstreamd.toml DESTINATION ${CMAKE_INSTALL_SYSCONFDIR}/knotstream)
+  # The unit's Documentation= (and the protocol the client library speaks).
+  install(FILES ${PROJECT_SOURCE_DIR}/docs/operations.md ${PROJECT_SOURCE_DIR}/docs/protocol.md
+          DESTINATION ${CMAKE_INSTALL_DOCDIR})
 endif()

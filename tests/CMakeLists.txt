@@ -25,3 +25,21 @@ if(KNOTSTREAM_INSTALL)
     set_tests_properties(package.find_package_consumer_${_mode} PROPERTIES TIMEOUT 300)
   endforeach()
 endif()
+
+# The whole install (KNOTSTREAM_INSTALL) under a prefix of its own, and with DESTDIR: every file
+# under it, the unit's ExecStart the daemon it installed; then systemd-analyze verify of that unit
+# (skipped, saying why, where systemd-analyze is not installed).
+if(KNOTSTREAM_INSTALL)
+  add_test(NAME package.install_prefix
+           COMMAND ${CMAKE_COMMAND}
+                   -DBUILD_DIR=${PROJECT_BINARY_DIR}
+                   -DSTAGE=${CMAKE_CURRENT_BINARY_DIR}/install_stage
+                   -DSTAGE_DESTDIR=${CMAKE_CURRENT_BINARY_DIR}/install_stage_destdir
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_install_test.cmake)
+  set_tests_properties(package.install_prefix PROPERTIES TIMEOUT 300 FIXTURES_SETUP knotstream_installed)
+  add_test(NAME package.installed_unit_verifies
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/daemon/verify_unit.sh
+                   ${CMAKE_CURRENT_BINARY_DIR}/install_stage/lib/systemd/system/knotstreamd.service)
+  set_tests_properties(package.installed_unit_verifies PROPERTIES
+                       FIXTURES_REQUIRED knotstream_installed SKIP_RETURN_CODE 77)
+endif()

@@ -32,12 +32,10 @@ target_compile_definitions(daemon_device_tests PRIVATE KNOTSTREAMD_PATH="$<TARGE
                            KNOTSTREAM_SIM_PATH="$<TARGET_FILE:knotstream-sim>")
 add_dependencies(daemon_device_tests knotstreamd knotstream-sim)
 
-# The shipped unit passes systemd-analyze verify (and the check fails on a bad unit: see
-# tests/daemon/bad.service).
-add_test(NAME daemon.systemd_unit_verifies
-         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/verify_unit.sh ${PROJECT_SOURCE_DIR}/systemd/knotstreamd.service
-                 $<TARGET_FILE:knotstreamd>)
+# The installed unit passes systemd-analyze verify (package.installed_unit_verifies in
+# tests/CMakeLists.txt), and the check fails on a bad unit (tests/daemon/bad.service). Skipped
+# (exit 77) where systemd-analyze is not installed.
 add_test(NAME daemon.systemd_verify_rejects_a_bad_unit
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/verify_unit.sh ${CMAKE_CURRENT_SOURCE_DIR}/bad.service
                  $<TARGET_FILE:knotstreamd>)
-set_tests_properties(daemon.systemd_verify_rejects_a_bad_unit PROPERTIES WILL_FAIL TRUE)
+set_tests_properties(daemon.systemd_verify_rejects_a_bad_unit PROPERTIES WILL_FAIL TRUE SKIP_RETURN_CODE 77)
