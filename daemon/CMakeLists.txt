@@ -25,6 +25,7 @@ knotstream_target_defaults(knotstream_daemon)
 
 add_library(knotstream_daemon_shell
   src/auth.cpp
+  src/config_files.cpp
   src/connection.cpp
   src/connection_manager.cpp
   src/counters.cpp

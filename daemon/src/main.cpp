@@ -14,7 +14,6 @@
 #include <charconv>
 #include <cstdio>
 #include <cstdlib>
-#include <filesystem>
 #include <fstream>
 #include <optional>
 #include <sstream>
@@ -24,6 +23,7 @@
 #include "knotstream/core/exit_code.hpp"
 #include "knotstream/daemon/auth.hpp"
 #include "knotstream/daemon/config.hpp"
+#include "knotstream/daemon/config_files.hpp"
 #include "knotstream/daemon/notify.hpp"
 #include "knotstream/daemon/server.hpp"
 #include "knotstream/daemon/sources.hpp"
@@ -101,7 +101,7 @@ std::variant<command_line, int> parse_command_line(int argc, char** argv) {
   app.footer(exit_codes_help());
   command_line cl;
   app.add_option("-c,--config", cl.config_path, "TOML config file (every key: systemd/knotstreamd.toml)");
-  app.add_flag("--check-config", cl.check_only, "Validate the configuration, print it, and exit");
+  app.add_flag("--check-config", cl.check_only, "Validate the configuration and every file it names (replay, token, spool, log), print it, and exit");
   app.add_flag("--exit-when-done", cl.exit_when_done, "Exit (after END to the clients) when a replay source ends");
   using slot = std::variant<std::optional<std::string>, std::optional<bool>, std::optional<std::int64_t>, std::optional<double>>;
   const auto keys = config_keys();
@@ -271,16 +271,14 @@ int run(int argc, char** argv) {
   if (const int* exit_code = std::get_if<int>(&parsed)) return *exit_code;
   const auto& cl = std::get<command_line>(parsed);
   const config c = load_config(cl);
+  // Every file the configuration names, before anything starts, the same for --check-config: a
+  // token file that cannot be read is a refused configuration, not a daemon that dies starting.
+  const auto problems = check_config_files(c);
+  for (const auto& p : problems) std::fprintf(stderr, "knotstreamd: error: %s\n", p.message.c_str());
+  if (!problems.empty()) return to_int(problems.front().code);
   if (cl.check_only) {
     print_config(c);
     return to_int(exit_code::ok);
-  }
-  // A replay of a file that is not there is the same status as any other missing input.
-  if (c.source.kind == source_kind::replay) {
-    std::error_code ec;
-    if (!std::filesystem::is_regular_file(c.source.replay_path, ec)) {
-      throw startup_error("replay source " + c.source.replay_path.string() + ": no such file", exit_code::no_input);
-    }
   }
   return serve(c, cl.exit_when_done);
 }

@@ -13,7 +13,7 @@ target_compile_definitions(daemon_server_tests PRIVATE KNOTSTREAM_DOCS_DIR="${PR
 
 # knotstreamd as a process: notify socket, signals, kill -9, --help.
 knotstream_add_test(daemon_process_tests
-  SOURCES process_test.cpp
+  SOURCES process_test.cpp check_config_test.cpp
   LIBS knotstream::daemon_shell knotstream::protocol
   PROPERTIES TIMEOUT 120)
 target_compile_definitions(daemon_process_tests PRIVATE KNOTSTREAMD_PATH="$<TARGET_FILE:knotstreamd>")

@@ -1,0 +1,154 @@
+// `knotstreamd --check-config` checks every file the configuration names as the daemon will use
+// it (the replay recording, the token file, the spool directory, the log file), with the exit
+// status of core/exit_code.hpp, and the daemon refuses to start on the same configuration with
+// the same message. A configuration it passes, the daemon starts with.
+#include <gtest/gtest.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include "knotstream/core/exit_code.hpp"
+#include "knotstream/test/corpus.hpp"
+#include "knotstream/test/files.hpp"
+#include "knotstream/test/process.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using namespace std::chrono_literals;
+using knotstream::exit_code;
+using knotstream::to_int;
+using knotstream::test::child_process;
+using knotstream::test::read_text;
+using knotstream::test::temp_dir;
+
+struct outcome {
+  int status = -1;
+  std::string out, err;
+};
+
+outcome knotstreamd(const temp_dir& dir, std::vector<std::string> args) {
+  static int n = 0;
+  const std::string out = dir / ("out-" + std::to_string(n) + ".txt"), err = dir / ("err-" + std::to_string(n) + ".txt");
+  ++n;
+  outcome r;
+  {
+    child_process p(KNOTSTREAMD_PATH, std::move(args), {}, {out, err});
+    r.status = p.wait_exit(60s);
+  }
+  r.out = read_text(out);
+  r.err = read_text(err);
+  return r;
+}
+
+void write(const fs::path& p, const std::string& text) { std::ofstream(p, std::ios::binary) << text; }
+
+// A runnable replay configuration in `dir`: token, spool and log all usable.
+std::vector<std::string> good_args(const temp_dir& dir) {
+  write(dir.path / "token", "s3cret\n");
+  return {"--replay", knotstream::test::bundled_recording().string(), "--port", "0", "--token-file", dir / "token",
+          "--spool", dir / "spool/new", "--log-file", dir / "logs/knotstreamd.log"};
+}
+
+std::vector<std::string> with(std::vector<std::string> args, const std::string& flag, const std::string& value) {
+  for (std::size_t i = 0; i + 1 < args.size(); ++i) {
+    if (args[i] == flag) {
+      args[i + 1] = value;
+      return args;
+    }
+  }
+  args.push_back(flag);
+  args.push_back(value);
+  return args;
+}
+
+std::vector<std::string> checking(std::vector<std::string> args) {
+  args.insert(args.begin(), "--check-config");
+  return args;
+}
+
+TEST(CheckConfig, AConfigurationWhoseFilesAreUsablePassesAndCreatesNothing) {
+  temp_dir dir("check-config-ok");
+  const auto r = knotstreamd(dir, checking(good_args(dir)));
+  EXPECT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.out.find("configuration ok"), std::string::npos) << r.out;
+  EXPECT_FALSE(fs::exists(dir.path / "spool")) << "a check creates no directory";
+  EXPECT_FALSE(fs::exists(dir.path / "logs"));
+}
+
+TEST(CheckConfig, EachUnusableFileIsRefusedNamingItsKeyAndTheDaemonRefusesTheSame) {
+  temp_dir dir("check-config-bad");
+  const auto good = good_args(dir);
+  write(dir.path / "empty", "\n");
+  write(dir.path / "plain", "a file, not a directory\n");
+  fs::create_directories(dir.path / "a_directory");
+  struct bad_case {
+    std::string flag, value;
+    exit_code status;
+    std::string message;
+  };
+  const std::vector<bad_case> cases = {
+      {"--token-file", dir / "missing", exit_code::no_input, "auth.token_file: " + (dir / "missing") + ": no such file"},
+      {"--token-file", dir / "a_directory", exit_code::no_input, "auth.token_file: " + (dir / "a_directory") + ": not a regular file"},
+      {"--token-file", dir / "empty", exit_code::usage, "auth.token_file: " + (dir / "empty") + " is empty"},
+      {"--replay", dir / "missing.c3d", exit_code::no_input, "source.path: " + (dir / "missing.c3d") + ": no such file"},
+      {"--spool", dir / "plain/spool", exit_code::usage, "spool.directory: the spool: " + (dir / "plain") + " is not a directory"},
+      {"--log-file", dir / "plain/x.log", exit_code::usage, "log.file: the log's directory: " + (dir / "plain") + " is not a directory"},
+      {"--log-file", dir / "a_directory", exit_code::usage, "log.file: " + (dir / "a_directory") + " is a directory"},
+  };
+  for (const auto& c : cases) {
+    const auto args = with(good, c.flag, c.value);
+    const auto check = knotstreamd(dir, checking(args));
+    EXPECT_EQ(check.status, to_int(c.status)) << c.flag << " " << c.value << ": " << check.err;
+    EXPECT_NE(check.err.find("knotstreamd: error: " + c.message), std::string::npos) << check.err;
+    EXPECT_EQ(check.out.find("configuration ok"), std::string::npos) << check.out;
+    // Starting the daemon on it: the same refusal, before anything is opened or bound.
+    const auto start = knotstreamd(dir, args);
+    EXPECT_EQ(start.status, to_int(c.status)) << c.flag << " " << c.value << ": " << start.err;
+    EXPECT_NE(start.err.find(c.message), std::string::npos) << start.err;
+  }
+  EXPECT_FALSE(fs::exists(dir.path / "spool")) << "a refused start creates no spool";
+}
+
+// Permissions, as an unprivileged user: root reads and writes every file, so as root the daemon
+// is run as nobody (setpriv, util-linux).
+TEST(CheckConfig, AFileThisUserCannotReadOrWriteIsRefused) {
+  temp_dir dir("check-config-perm");
+  ::chmod(dir.path.c_str(), 0755);
+  const auto good = good_args(dir);
+  write(dir.path / "locked_token", "s3cret\n");
+  ::chmod((dir / "locked_token").c_str(), 0);
+  fs::create_directories(dir.path / "locked_dir");
+  ::chmod((dir / "locked_dir").c_str(), 0555);
+  const auto unprivileged = [&](std::vector<std::string> args) {
+    if (::geteuid() != 0) return knotstreamd(dir, std::move(args));
+    const std::string setpriv = "/usr/bin/setpriv";
+    if (!fs::exists(setpriv)) return outcome{};  // the expectations below fail, saying so
+    args.insert(args.begin(), {"--reuid=nobody", "--regid=nogroup", "--clear-groups", "--", KNOTSTREAMD_PATH});
+    static int n = 0;
+    const std::string out = dir / ("perm-out-" + std::to_string(n) + ".txt"), err = dir / ("perm-err-" + std::to_string(n) + ".txt");
+    ++n;
+    outcome r;
+    {
+      child_process p(setpriv, std::move(args), {}, {out, err});
+      r.status = p.wait_exit(60s);
+    }
+    r.out = read_text(out);
+    r.err = read_text(err);
+    return r;
+  };
+  auto r = unprivileged(checking(with(good, "--token-file", dir / "locked_token")));
+  EXPECT_EQ(r.status, to_int(exit_code::no_input)) << r.err;
+  EXPECT_NE(r.err.find("auth.token_file: " + (dir / "locked_token") + ": cannot be read (Permission denied)"), std::string::npos) << r.err;
+  r = unprivileged(checking(with(good, "--spool", dir / "locked_dir/spool")));
+  EXPECT_EQ(r.status, to_int(exit_code::usage)) << r.err;
+  EXPECT_NE(r.err.find("spool.directory: the spool: " + (dir / "locked_dir") + " is not writable (Permission denied)"), std::string::npos) << r.err;
+  ::chmod((dir / "locked_dir").c_str(), 0755);
+}
+
+}  // namespace
