@@ -67,19 +67,21 @@ if(KNOTSTREAM_BUILD_FUZZ)
   add_subdirectory(fuzz)
 endif()
 
-# The CMake package other teams link (spdlog's layout): knotstream::core, knotstream::protocol and
+# The CMake package other teams link (spdlog's layout): knotstream::core, knotstream::codec,
+# knotstream::protocol, knotstream::session (the sample decoder: records to marker positions) and
 # knotstream::client with their headers, in the install component "knotstream_dev":
-#   find_package(knotstream 0.1 REQUIRED)  +  target_link_libraries(app PRIVATE knotstream::client)
+#   find_package(knotstream 0.1 REQUIRED)
+#   target_link_libraries(app PRIVATE knotstream::client knotstream::session)
 # against an install prefix (`cmake --install <build> --component knotstream_dev`), or against
 # this build tree (knotstream_DIR=<build>). tests/consumer builds a project both ways.
 if(KNOTSTREAM_INSTALL)
   include(CMakePackageConfigHelpers)
   set(_ks_cmake_dir ${CMAKE_INSTALL_LIBDIR}/cmake/knotstream)
-  install(TARGETS knotstream_core knotstream_protocol knotstream_client
+  install(TARGETS knotstream_core knotstream_codec knotstream_protocol knotstream_session knotstream_client
           EXPORT knotstreamTargets
           ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT knotstream_dev
           LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT knotstream_dev)
-  install(DIRECTORY core/include/ protocol/include/ client/include/
+  install(DIRECTORY core/include/ codec/include/ protocol/include/ session/include/ client/include/
           DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} COMPONENT knotstream_dev)
   install(EXPORT knotstreamTargets NAMESPACE knotstream:: DESTINATION ${_ks_cmake_dir}
           COMPONENT knotstream_dev)

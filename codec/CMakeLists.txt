@@ -9,8 +9,10 @@ add_library(knotstream_codec
 )
 add_library(knotstream::codec ALIAS knotstream_codec)
 target_include_directories(knotstream_codec PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(knotstream_codec PUBLIC knotstream::core)
+set_target_properties(knotstream_codec PROPERTIES EXPORT_NAME codec)  # installed: knotstream::codec
 knotstream_target_defaults(knotstream_codec)
 
 # knotstream::codec_reference — whole recordings only, for `knotstream compress/decode/report/plot`,

@@ -10,6 +10,8 @@ add_library(knotstream_session
   src/compression_ratio.cpp
 )
 add_library(knotstream::session ALIAS knotstream_session)
-target_include_directories(knotstream_session PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+target_include_directories(knotstream_session PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+                           $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+set_target_properties(knotstream_session PROPERTIES EXPORT_NAME session)  # installed: knotstream::session
 target_link_libraries(knotstream_session PUBLIC knotstream::core knotstream::codec knotstream::protocol)
 knotstream_target_defaults(knotstream_session)

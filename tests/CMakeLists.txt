@@ -6,7 +6,9 @@ foreach(_dir core formats codec protocol session client drivers sim daemon tools
 endforeach()
 
 # The CMake package (KNOTSTREAM_INSTALL): tests/consumer, a project outside the tree, is built with
-# find_package(knotstream) against an install staged from this build and against the build tree.
+# find_package(knotstream) against an install staged from this build and against the build tree;
+# it decodes a test vector to marker positions and reads a live session from knotstreamd, with
+# the default client options.
 if(KNOTSTREAM_INSTALL)
   foreach(_mode install build_tree)
     add_test(NAME package.find_package_consumer_${_mode}
@@ -21,6 +23,9 @@ if(KNOTSTREAM_INSTALL)
                      "-DLINKER_FLAGS=${CMAKE_EXE_LINKER_FLAGS}"
                      -DBUILD_TYPE=${CMAKE_BUILD_TYPE}
                      -DGENERATOR=${CMAKE_GENERATOR}
+                     -DKSR=${PROJECT_SOURCE_DIR}/docs/test-vectors/stream-v2.ksr
+                     -DCSV=${PROJECT_SOURCE_DIR}/docs/test-vectors/stream-v2.csv
+                     -DKNOTSTREAMD=$<TARGET_FILE:knotstreamd>
                      -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer_test.cmake)
     set_tests_properties(package.find_package_consumer_${_mode} PROPERTIES TIMEOUT 300)
   endforeach()

@@ -28,7 +28,10 @@ struct client_options {
   std::string host = "127.0.0.1";
   std::uint16_t port = 0;
   std::string client_name = "knotstream-client";
-  protocol::role client_role = protocol::role::viewer;
+  /// The defaults are a recorder taking every record (lossless), which a default knotstreamd
+  /// accepts from a loopback client (docs/protocol.md §4.4: delivery `record` is for the roles
+  /// recorder and control). A display that prefers the newest data sets role viewer and delivery live.
+  protocol::role client_role = protocol::role::recorder;
   std::optional<std::string> token;  ///< pre-shared token; never sent, only proven
   protocol::delivery delivery_class = protocol::delivery::record;
   std::vector<std::string> channels;  ///< labels or globs; empty = every channel
