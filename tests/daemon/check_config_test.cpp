@@ -116,20 +116,23 @@ TEST(CheckConfig, EachUnusableFileIsRefusedNamingItsKeyAndTheDaemonRefusesTheSam
 }
 
 // Permissions, as an unprivileged user: root reads and writes every file, so as root the daemon
-// is run as nobody (setpriv, util-linux).
+// is run as nobody (setpriv, util-linux), from a copy in the test's directory (the build tree may
+// be closed to nobody), on a copy of the recording.
 TEST(CheckConfig, AFileThisUserCannotReadOrWriteIsRefused) {
   temp_dir dir("check-config-perm");
   ::chmod(dir.path.c_str(), 0755);
-  const auto good = good_args(dir);
+  fs::copy_file(KNOTSTREAMD_PATH, dir.path / "knotstreamd");
+  fs::copy_file(knotstream::test::bundled_recording(), dir.path / "recording.c3d");
+  const auto good = with(good_args(dir), "--replay", dir / "recording.c3d");
   write(dir.path / "locked_token", "s3cret\n");
   ::chmod((dir / "locked_token").c_str(), 0);
   fs::create_directories(dir.path / "locked_dir");
   ::chmod((dir / "locked_dir").c_str(), 0555);
   const auto unprivileged = [&](std::vector<std::string> args) {
-    if (::geteuid() != 0) return knotstreamd(dir, std::move(args));
+    if (::geteuid() != 0) return knotstreamd(dir, std::move(args));  // (the build's own binary)
     const std::string setpriv = "/usr/bin/setpriv";
     if (!fs::exists(setpriv)) return outcome{};  // the expectations below fail, saying so
-    args.insert(args.begin(), {"--reuid=nobody", "--regid=nogroup", "--clear-groups", "--", KNOTSTREAMD_PATH});
+    args.insert(args.begin(), {"--reuid=nobody", "--regid=nogroup", "--clear-groups", "--", dir / "knotstreamd"});
     static int n = 0;
     const std::string out = dir / ("perm-out-" + std::to_string(n) + ".txt"), err = dir / ("perm-err-" + std::to_string(n) + ".txt");
     ++n;
