@@ -154,7 +154,7 @@ void run_plot(const plot_args& a) {
 void setup_plot(CLI::App& app) {
   auto args = std::make_shared<plot_args>();
   auto* cmd = app.add_subcommand("plot", "Plot one marker's samples, knots and reconstruction as SVG (the paper's Figure 2)");
-  cmd->add_option("input", args->input, "C3D or TRC recording")->required();
+  cmd->add_option("input", args->input, "C3D, TRC or CSV recording")->required();
   cmd->add_option("--marker", args->marker, "marker label")->required();
   cmd->add_option("--err", args->err, "error bound with its unit (e.g. 0.5cm, 5mm)")->capture_default_str();
   cmd->add_option("--max-latency", args->latency, "stream latency bound (e.g. 100ms)")->capture_default_str();

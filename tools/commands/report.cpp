@@ -336,7 +336,7 @@ void run_report(const report_args& a) {
 void setup_report(CLI::App& app) {
   auto args = std::make_shared<report_args>();
   auto* cmd = app.add_subcommand("report", "Compression report (the paper's Table 1): stream, offline and sync modes");
-  cmd->add_option("files", args->files, "C3D or TRC recordings")->required();
+  cmd->add_option("files", args->files, "C3D, TRC or CSV recordings")->required();
   cmd->add_option("--err", args->err, "error bounds, comma-separated, each with its unit (e.g. 1mm,0.5cm)");
   cmd->add_option("--max-latency,--latency", args->latency, "stream latency bound (e.g. 100ms)");
   cmd->add_flag("--json", args->json_out, "print JSON instead of tables");
