@@ -8,10 +8,11 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
-#include <regex>
+#include <optional>
 #include <set>
 #include <sstream>
 #include <string>
@@ -228,11 +229,20 @@ TEST(ExitStatus, TheDocumentedTableIsTheOneInTheCode) {
   std::string line;
   bool in_section = false;
   std::vector<std::pair<int, std::string>> rows;
-  const std::regex row(R"(^\| (\d+) \| `([a-z_]+)` \|)");
+  // A row: "| " digits " | `" name "` |" (std::regex trips GCC 12's maybe-uninitialized under ASan).
+  const auto parse_row = [](const std::string& l) -> std::optional<std::pair<int, std::string>> {
+    std::size_t i = 2, j = 2;
+    if (l.rfind("| ", 0) != 0) return std::nullopt;
+    while (j < l.size() && std::isdigit(static_cast<unsigned char>(l[j])) != 0) ++j;
+    if (j == i || l.compare(j, 4, " | `") != 0) return std::nullopt;
+    const std::size_t k = l.find("` |", j + 4);
+    if (k == std::string::npos) return std::nullopt;
+    return std::pair{std::stoi(l.substr(i, j - i)), l.substr(j + 4, k - j - 4)};
+  };
   while (std::getline(in, line)) {
     if (line.rfind("## ", 0) == 0) in_section = line == "## Exit status";
-    std::smatch m;
-    if (in_section && std::regex_search(line, m, row)) rows.emplace_back(std::stoi(m[1]), m[2]);
+    if (!in_section) continue;
+    if (auto r = parse_row(line)) rows.push_back(*r);
   }
   ASSERT_EQ(rows.size(), knotstream::k_exit_codes.size());
   for (std::size_t i = 0; i < rows.size(); ++i) {
@@ -267,7 +277,17 @@ TEST(Messages, NoErrorStatesItsByteOffsetTwice) {
   // Cut the bundled C3D at every 61st byte of its parameter section and header: every message
   // names where the damage is, once ("... (dimensions at byte 1463) (at byte 1463)" before).
   temp_dir dir("cli-offsets");
-  const std::regex twice(R"(byte (\d+)\) \(at byte \1\))");
+  // "byte N) (at byte N)": the same offset stated twice.
+  const auto twice = [](const std::string& text) {
+    for (std::size_t p = text.find("byte "); p != std::string::npos; p = text.find("byte ", p + 1)) {
+      std::size_t e = p + 5;
+      while (e < text.size() && std::isdigit(static_cast<unsigned char>(text[e])) != 0) ++e;
+      if (e == p + 5) continue;
+      const std::string n = text.substr(p + 5, e - p - 5);
+      if (text.compare(e, 11 + n.size() + 1, ") (at byte " + n + ")") == 0) return true;
+    }
+    return false;
+  };
   const std::string cut = dir / "cut.c3d";
   std::size_t errors = 0;
   for (std::uint64_t n = 0; n < 12000; n += 61) {
@@ -276,7 +296,7 @@ TEST(Messages, NoErrorStatesItsByteOffsetTwice) {
     if (r.exit_code == 0) continue;
     ++errors;
     EXPECT_EQ(r.exit_code, to_int(exit_code::damaged_input)) << n << ": " << r.err;
-    EXPECT_FALSE(std::regex_search(r.err, twice)) << "cut at " << n << ": " << r.err;
+    EXPECT_FALSE(twice(r.err)) << "cut at " << n << ": " << r.err;
   }
   EXPECT_GT(errors, 50u);
 }
