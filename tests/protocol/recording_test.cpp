@@ -393,6 +393,36 @@ TEST(RecordingV2, CarriedGapsComeBackAsGapRecords) {
   for (std::size_t i = 0; i < session.size(); ++i) EXPECT_TRUE(c.records[i].body == session[i]) << i;
 }
 
+// Many short occlusions (a marker set seen every other frame): 50 carried GAPs in one KNOTS are
+// packed (§9.4), far smaller than 3 bytes each, and come back as the same records in order.
+TEST(RecordingV2, ManyCarriedGapsArePackedAndComeBackTheSame) {
+  descriptor d;
+  d.seq = 10;
+  d.epoch = 1;
+  d.rate_hz = 100;
+  d.first_frame = 100;
+  for (int c = 0; c < 10; ++c) d.labels.push_back("M" + std::to_string(c));
+  std::vector<message> session = {d, knots{11, 1, 100, 110, {1, 2, 3, 4}}};
+  std::uint64_t seq = 12;
+  for (std::uint16_t c = 0; c < 10; ++c)
+    for (std::uint64_t g = 0; g < 5; ++g) {
+      const std::uint64_t f = 100 + 2 * g + c % 2;
+      session.push_back(gap{seq++, 1, c, f, f + 1});
+    }
+  session.push_back(end{seq, end_reason::source_ended, 10, 0, 1, 4});
+  const auto w = write_v2(session, {}, false);
+  const auto c = read_recording(w.file);
+  ASSERT_FALSE(c.failure) << c.failure->describe();
+  ASSERT_EQ(c.records.size(), session.size());
+  for (std::size_t i = 0; i < session.size(); ++i) EXPECT_TRUE(c.records[i].body == session[i]) << i;
+  // The same session with a tenth of the GAPs (5: not packed) costs 3 bytes a GAP; 50 packed
+  // cost less than one byte each.
+  std::vector<message> few(session.begin(), session.begin() + 7);
+  few.push_back(end{17, end_reason::source_ended, 10, 0, 1, 4});
+  const auto w5 = write_v2(few, {}, false);
+  EXPECT_LT(w.file.size(), w5.file.size() + 45) << "50 GAPs: " << w.file.size() << " B, 5: " << w5.file.size() << " B";
+}
+
 TEST(RecordingV2, WriterRefusesWhatItCannotWrite) {
   recording_writer writer;
   std::vector<std::uint8_t> out;
