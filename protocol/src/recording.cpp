@@ -325,10 +325,10 @@ feed_result recording_reader::feed(std::span<const std::uint8_t> bytes, std::vec
   return res;
 }
 
+// The bytes kept for a partial block are dropped by the caller, not here: decode_block may be
+// reading them (feed_v2's first loop decodes a span of pending_).
 void recording_reader::fail_v2(std::string message, std::uint64_t offset) {
   failure_ = make_error(std::move(message), offset);
-  pending_.clear();
-  pending_.shrink_to_fit();
 }
 
 // Decode one whole block at the start of `data` (its length prefix included), appending its
@@ -433,7 +433,7 @@ feed_result recording_reader::feed_v2(std::span<const std::uint8_t> bytes, std::
       if (used == 0) break;
       pos += used;
     }
-    pending_.erase(pending_.begin(), pending_.begin() + std::ptrdiff_t(pos));
+    if (!failure_) pending_.erase(pending_.begin(), pending_.begin() + std::ptrdiff_t(pos));
   } else {
     std::size_t pos = 0;
     while (!failure_) {
@@ -445,6 +445,7 @@ feed_result recording_reader::feed_v2(std::span<const std::uint8_t> bytes, std::
   }
   if (failure_) {
     pending_.clear();
+    pending_.shrink_to_fit();
     res.status = decode_status::error;
     res.failure = failure_;
   }
@@ -462,6 +463,8 @@ const std::optional<error>& recording_reader::finish() {
                 " runs past the end of the file, yet a complete block ends the file at byte " +
                 std::to_string(complete_v2_ + *at) + ": the length is damaged",
             complete_v2_);
+    pending_.clear();
+    pending_.shrink_to_fit();
   }
   return failure_;
 }
