@@ -27,23 +27,10 @@ using knotstream::test::child_process;
 using knotstream::test::read_text;
 using knotstream::test::temp_dir;
 
-struct outcome {
-  int status = -1;
-  std::string out, err;
-};
+using knotstream::test::run_result;
 
-outcome knotstreamd(const temp_dir& dir, std::vector<std::string> args) {
-  static int n = 0;
-  const std::string out = dir / ("out-" + std::to_string(n) + ".txt"), err = dir / ("err-" + std::to_string(n) + ".txt");
-  ++n;
-  outcome r;
-  {
-    child_process p(KNOTSTREAMD_PATH, std::move(args), {}, {out, err});
-    r.status = p.wait_exit(60s);
-  }
-  r.out = read_text(out);
-  r.err = read_text(err);
-  return r;
+run_result knotstreamd(const temp_dir& dir, std::vector<std::string> args) {
+  return knotstream::test::run_to_exit(KNOTSTREAMD_PATH, dir, std::move(args));
 }
 
 void write(const fs::path& p, const std::string& text) { std::ofstream(p, std::ios::binary) << text; }
@@ -75,7 +62,7 @@ std::vector<std::string> checking(std::vector<std::string> args) {
 TEST(CheckConfig, AConfigurationWhoseFilesAreUsablePassesAndCreatesNothing) {
   temp_dir dir("check-config-ok");
   const auto r = knotstreamd(dir, checking(good_args(dir)));
-  EXPECT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("configuration ok"), std::string::npos) << r.out;
   EXPECT_FALSE(fs::exists(dir.path / "spool")) << "a check creates no directory";
   EXPECT_FALSE(fs::exists(dir.path / "logs"));
@@ -104,12 +91,12 @@ TEST(CheckConfig, EachUnusableFileIsRefusedNamingItsKeyAndTheDaemonRefusesTheSam
   for (const auto& c : cases) {
     const auto args = with(good, c.flag, c.value);
     const auto check = knotstreamd(dir, checking(args));
-    EXPECT_EQ(check.status, to_int(c.status)) << c.flag << " " << c.value << ": " << check.err;
+    EXPECT_EQ(check.exit_code, to_int(c.status)) << c.flag << " " << c.value << ": " << check.err;
     EXPECT_NE(check.err.find("knotstreamd: error: " + c.message), std::string::npos) << check.err;
     EXPECT_EQ(check.out.find("configuration ok"), std::string::npos) << check.out;
     // Starting the daemon on it: the same refusal, before anything is opened or bound.
     const auto start = knotstreamd(dir, args);
-    EXPECT_EQ(start.status, to_int(c.status)) << c.flag << " " << c.value << ": " << start.err;
+    EXPECT_EQ(start.exit_code, to_int(c.status)) << c.flag << " " << c.value << ": " << start.err;
     EXPECT_NE(start.err.find(c.message), std::string::npos) << start.err;
   }
   EXPECT_FALSE(fs::exists(dir.path / "spool")) << "a refused start creates no spool";
@@ -131,25 +118,15 @@ TEST(CheckConfig, AFileThisUserCannotReadOrWriteIsRefused) {
   const auto unprivileged = [&](std::vector<std::string> args) {
     if (::geteuid() != 0) return knotstreamd(dir, std::move(args));  // (the build's own binary)
     const std::string setpriv = "/usr/bin/setpriv";
-    if (!fs::exists(setpriv)) return outcome{};  // the expectations below fail, saying so
+    if (!fs::exists(setpriv)) return run_result{};  // the expectations below fail, saying so
     args.insert(args.begin(), {"--reuid=nobody", "--regid=nogroup", "--clear-groups", "--", dir / "knotstreamd"});
-    static int n = 0;
-    const std::string out = dir / ("perm-out-" + std::to_string(n) + ".txt"), err = dir / ("perm-err-" + std::to_string(n) + ".txt");
-    ++n;
-    outcome r;
-    {
-      child_process p(setpriv, std::move(args), {}, {out, err});
-      r.status = p.wait_exit(60s);
-    }
-    r.out = read_text(out);
-    r.err = read_text(err);
-    return r;
+    return knotstream::test::run_to_exit(setpriv, dir, std::move(args));
   };
   auto r = unprivileged(checking(with(good, "--token-file", dir / "locked_token")));
-  EXPECT_EQ(r.status, to_int(exit_code::no_input)) << r.err;
+  EXPECT_EQ(r.exit_code, to_int(exit_code::no_input)) << r.err;
   EXPECT_NE(r.err.find("auth.token_file: " + (dir / "locked_token") + ": cannot be read (Permission denied)"), std::string::npos) << r.err;
   r = unprivileged(checking(with(good, "--spool", dir / "locked_dir/spool")));
-  EXPECT_EQ(r.status, to_int(exit_code::usage)) << r.err;
+  EXPECT_EQ(r.exit_code, to_int(exit_code::usage)) << r.err;
   EXPECT_NE(r.err.find("spool.directory: the spool: " + (dir / "locked_dir") + " is not writable (Permission denied)"), std::string::npos) << r.err;
   ::chmod((dir / "locked_dir").c_str(), 0755);
 }

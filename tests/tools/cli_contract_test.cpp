@@ -39,23 +39,10 @@ const fs::path k_bundled = k_source_dir / "sim/data/Capture0002.c3d";
 // A recording the daemon made (replay of the bundled file, 4 markers): its frames start at 0.
 const fs::path k_daemon_recording = k_source_dir / "fuzz/drivers/corpus_ksr/bundled_4markers_gap.ksr";
 
-struct run_result {
-  int exit_code = -1;
-  std::string out, err;
-};
+using knotstream::test::run_result;
 
 run_result run(const temp_dir& dir, const std::string& exe, std::vector<std::string> args) {
-  static int n = 0;
-  const std::string out = dir / ("out-" + std::to_string(n) + ".txt"), err = dir / ("err-" + std::to_string(n) + ".txt");
-  ++n;
-  run_result r;
-  {
-    child_process p(exe, std::move(args), {}, {out, err});
-    r.exit_code = p.wait_exit(60s);
-  }
-  r.out = read_text(out);
-  r.err = read_text(err);
-  return r;
+  return knotstream::test::run_to_exit(exe, dir, std::move(args));
 }
 
 run_result tool(const temp_dir& dir, std::vector<std::string> args) { return run(dir, k_tool, std::move(args)); }

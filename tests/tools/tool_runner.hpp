@@ -17,26 +17,12 @@
 
 namespace knotstream::test::tools {
 
-struct run_result {
-  int exit_code = -1;  ///< -1: still running after the limit (then killed)
-  std::string out, err;
-};
+using knotstream::test::run_result;
 
-/// Run `tool` with `args` until it exits or `limit` passes (then it is killed), its output in
-/// files of `dir`.
+/// Run `tool` with `args` to completion (bounded), its output captured (test::run_to_exit).
 inline run_result run_tool(const std::string& tool, const temp_dir& dir, std::vector<std::string> args,
                            std::chrono::milliseconds limit = std::chrono::seconds(60)) {
-  static std::atomic<int> n{0};
-  const int i = n++;
-  const std::string out = dir / ("run-" + std::to_string(i) + ".out"), err = dir / ("run-" + std::to_string(i) + ".err");
-  run_result r;
-  {
-    child_process p(tool, std::move(args), {}, {out, err});
-    r.exit_code = p.wait_exit(limit);
-  }
-  r.out = read_text(out);
-  r.err = read_text(err);
-  return r;
+  return run_to_exit(tool, dir, std::move(args), limit);
 }
 
 /// The tool's standard output as JSON; a test failure (and an empty object) when it is not.

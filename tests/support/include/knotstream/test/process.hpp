@@ -237,4 +237,27 @@ class watchdog {
   std::thread thread_;
 };
 
+/// What a program that ran to completion printed, and how it exited.
+struct run_result {
+  int exit_code = -1;  ///< -1: still running after the limit (then killed)
+  std::string out, err;
+};
+
+/// Run `exe` with `args` until it exits or `limit` passes (then it is killed), its standard
+/// output and error captured in files of `dir`.
+inline run_result run_to_exit(const std::string& exe, const temp_dir& dir, std::vector<std::string> args,
+                              std::chrono::milliseconds limit = std::chrono::seconds(60)) {
+  static std::atomic<int> n{0};
+  const int i = n++;
+  const std::string out = dir / ("run-" + std::to_string(i) + ".out"), err = dir / ("run-" + std::to_string(i) + ".err");
+  run_result r;
+  {
+    child_process p(exe, std::move(args), {}, {out, err});
+    r.exit_code = p.wait_exit(limit);
+  }
+  r.out = read_text(out);
+  r.err = read_text(err);
+  return r;
+}
+
 }  // namespace knotstream::test
