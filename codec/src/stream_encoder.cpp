@@ -457,8 +457,17 @@ struct stream_encoder::impl {
   // (Tried, with the version 2 grammar: zero whenever the next knot is one frame on, 3 % smaller on white noise and 9 %
   // larger on the corpus at 0.1 mm, where a bound below the markers' noise makes knots dense on real
   // motion; docs/notes/codec-measurements.md.)
+  // The chosen tangent's next segment (what extend's next step would compute again): its reach
+  // and end knot, for the samples after s[0].
+  struct next_segment {
+    bool valid = false;
+    std::int64_t reach = 0;
+    grid3 p{}, v{};
+    double err = 0;
+  };
   void choose_free_tangent(const channel& c, const pending_sample* s, std::int64_t avail, const grid3& p,
-                           grid3& v) const {
+                           grid3& v, next_segment& next) const {
+    next.valid = false;
     if (avail < 2) return;  // nothing to look ahead at: keep the honest tangent
     auto bits = [](std::int64_t x) {
       const auto u = std::uint64_t(detail::abs64(x));
@@ -487,6 +496,7 @@ struct stream_encoder::impl {
         best_reach = reach;
         best_cost = cost;
         pick = i;
+        next = next_segment{true, reach, np, nv, e};
       }
     }
     v = cands[pick];
@@ -496,12 +506,22 @@ struct stream_encoder::impl {
   std::size_t extend(channel& c, const pending_sample* s, std::size_t m, std::int64_t target) {
     std::size_t used = 0;
     if (c.st.last_frame < target && m > 0) build_sums(c, s, m);  // hist + s: the run's samples
+    next_segment next;  // found by the previous step's free-tangent choice
     while (c.st.last_frame < target && used < m) {
       const std::int64_t avail = std::int64_t(m - used);
       grid3 bp{}, bv{};
       double err = 0;
-      const std::int64_t best = longest(c.last, s + used, avail, bp, bv, err);
-      if (best == 1 && grammar.dense_step) choose_free_tangent(c, s + used, avail, bp, bv);
+      std::int64_t best = 0;
+      if (next.valid) {
+        best = next.reach;
+        bp = next.p;
+        bv = next.v;
+        err = next.err;
+      } else {
+        best = longest(c.last, s + used, avail, bp, bv, err);
+      }
+      next.valid = false;
+      if (best == 1 && grammar.dense_step) choose_free_tangent(c, s + used, avail, bp, bv, next);
       note_latency(s[used].frame);
       note_error(err);
       emit_knot(c, c.st.last_frame + best, bp, bv);
