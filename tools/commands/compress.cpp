@@ -208,8 +208,8 @@ void setup_compress(CLI::App& app) {
       ->check(CLI::IsMember({1, 2}))
       ->capture_default_str();
   cmd->add_option("--codec-version", a->codec_version,
-                  "stream mode: codec layout version (docs/codec-format.md), 2 (the default) or 1 (what "
-                  "decoders before codec version 2 read)")
+                  "stream mode: codec layout version (docs/codec-format.md): 3 (the default), or 2 or 1 "
+                  "for decoders that read no later one")
       ->check(CLI::Range(int(codec::k_codec_oldest_version), int(codec::k_codec_version)))
       ->capture_default_str();
   cmd->add_flag("-q,--quiet", a->quiet, "print nothing on success");
