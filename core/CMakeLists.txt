@@ -1,5 +1,6 @@
 # knotstream::core — vocabulary types (trajectory, vec3, result). Standard library only.
 add_library(knotstream_core
+  src/channel.cpp
   src/trajectory.cpp
   src/units.cpp
 )

@@ -11,6 +11,11 @@ void trajectory::resize(std::size_t frame_count) {
   valid.assign(frames * labels.size(), 0);
 }
 
+const std::string& trajectory::unit(std::size_t c) const {
+  static const std::string mm = "mm";
+  return units.empty() ? mm : units[c];
+}
+
 std::size_t trajectory::valid_count(std::size_t marker) const {
   std::size_t n = 0;
   for (std::size_t f = 0; f < frames; ++f) n += is_valid(f, marker) ? 1 : 0;

@@ -8,12 +8,53 @@
 #include <string>
 #include <vector>
 
+#include "knotstream/core/channel.hpp"
 #include "knotstream/core/frame.hpp"
 #include "knotstream/core/vec3.hpp"
 
 namespace knotstream {
 
-/// Frames × markers × xyz in millimetres, with a validity flag per sample.
+/// Analog channels recorded beside the points (force plates, EMG), kept exactly as the source
+/// stored them: the stored numbers (a C3D's int16 or float words) with the scale and offset that
+/// turn them into values, so that a file written from them holds the same words.
+struct analog_set {
+  double rate_hz = 0;                  ///< samples per second of every channel, > 0
+  std::uint32_t samples_per_frame = 1; ///< analog samples per point frame (rate_hz / point rate)
+  std::vector<std::string> labels;     ///< one per channel (trimmed)
+  std::vector<std::string> descriptions;  ///< one per channel (may be empty strings)
+  std::vector<std::string> units;      ///< one per channel ("V", "N", "Nmm"; may be empty)
+  std::vector<double> scale;           ///< one per channel: value = (stored - offset) * scale * general_scale
+  std::vector<double> offset;          ///< one per channel
+  double general_scale = 1;
+  /// Stored numbers, sample-major: sample s (0 .. frames × samples_per_frame) of channel c at
+  /// s * channel_count() + c. Floats hold int16 words exactly.
+  std::vector<float> stored;
+
+  [[nodiscard]] std::size_t channel_count() const { return labels.size(); }
+  [[nodiscard]] std::size_t sample_count() const {
+    return labels.empty() ? 0 : stored.size() / labels.size();
+  }
+  /// The value of sample s of channel c in units[c].
+  [[nodiscard]] double value(std::size_t s, std::size_t c) const {
+    return (double(stored[s * labels.size() + c]) - offset[c]) * scale[c] * general_scale;
+  }
+};
+
+/// The source's own description of a trial that knotstream does not interpret (a C3D parameter
+/// section: FORCE_PLATFORM, EVENT, SUBJECTS, ...), kept byte for byte so that a file written
+/// from the trial carries it again.
+struct source_parameters {
+  /// Serialised (PARAMETERS record): 1 = a C3D parameter section (its blocks as stored, from the
+  /// section's first byte; `processor` says how to read its numbers). 0: none.
+  std::uint8_t format = 0;
+  std::uint8_t processor = 0;          ///< C3D processor byte (84 Intel, 85 DEC, 86 MIPS)
+  std::vector<std::uint8_t> bytes;
+  [[nodiscard]] bool empty() const { return format == 0 || bytes.empty(); }
+};
+
+/// Frames × channels × xyz, with a validity flag per sample. A channel is a marker (positions in
+/// millimetres) or a model output stored as a point (an angle in degrees, a moment in Nmm, ...:
+/// kinds[c] and units[c] say which; its values stay in that unit, never converted as lengths).
 ///
 /// Layout is frame-major: sample (f, m) is at index f * marker_count() + m. An invalid sample
 /// (occluded marker, NaN in the file, ...) has valid == 0 and its position is unspecified (readers
@@ -27,6 +68,19 @@ struct trajectory {
   std::vector<vec3> positions_mm;       ///< frames * markers positions, frame-major
   std::vector<std::uint8_t> valid;      ///< frames * markers flags: 1 valid, 0 missing
   std::vector<std::string> warnings;    ///< what the reader noticed but could read past
+  /// One per channel, or empty: every channel a marker. Model outputs keep their own unit.
+  std::vector<channel_kind> kinds;
+  /// One per channel ("mm" for markers, "deg", "N", "Nmm/kg", ...), or empty: every channel "mm".
+  std::vector<std::string> units;
+  analog_set analog;                    ///< analog channels (none: no labels)
+  source_parameters parameters;         ///< the source's parameter section, when kept
+
+  /// The kind of channel c (marker when `kinds` is empty).
+  [[nodiscard]] channel_kind kind(std::size_t c) const {
+    return kinds.empty() ? channel_kind::marker : kinds[c];
+  }
+  /// The unit of channel c's values ("mm" when `units` is empty).
+  [[nodiscard]] const std::string& unit(std::size_t c) const;
 
   [[nodiscard]] std::size_t marker_count() const { return labels.size(); }
   [[nodiscard]] std::size_t index(std::size_t frame, std::size_t marker) const {
