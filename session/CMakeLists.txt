@@ -8,6 +8,8 @@ add_library(knotstream_session
   src/session_pipeline.cpp
   src/compress_to_recording.cpp
   src/compression_ratio.cpp
+  src/trial_records.cpp
+  src/bound_check.cpp
 )
 add_library(knotstream::session ALIAS knotstream_session)
 target_include_directories(knotstream_session PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>

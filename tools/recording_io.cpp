@@ -8,7 +8,9 @@
 
 #include "command.hpp"
 #include "knotstream/client/recording_file.hpp"
+#include "knotstream/session/bound_check.hpp"
 #include "knotstream/session/sample_decoder.hpp"
+#include "knotstream/session/trial_records.hpp"
 #include "knotstream/core/frame.hpp"
 #include "knotstream/protocol/recording.hpp"
 
@@ -40,9 +42,11 @@ void build_trajectory(const protocol::descriptor& desc, const std::vector<sessio
 recording_scan scan_recording(const std::filesystem::path& path) {
   recording_scan out;
   session::sample_decoder decoder;
+  session::trial_records trial;
   std::vector<session::decoded_frame> frames;
   auto summary = client::read_recording_file(path, [&](const protocol::record& r) {
     const auto& m = r.body;
+    trial.on_record(r);
     ++out.records_by_type[protocol::type_of(m)];
     if (const auto seq = protocol::session_seq(m)) {
       if (!out.first_seq) out.first_seq = seq;
@@ -84,7 +88,11 @@ recording_scan scan_recording(const std::filesystem::path& path) {
   out.stopped = summary->stopped;
   out.knots = decoder.stats().knots;
   out.undecoded_batches = decoder.stats().batches_unusable;
-  if (!out.descriptors.empty()) build_trajectory(out.descriptors.front(), frames, out.trajectory);
+  if (!out.descriptors.empty()) {
+    build_trajectory(out.descriptors.front(), frames, out.trajectory);
+    if (auto ok = trial.apply(out.descriptors.front(), out.trajectory); !ok && !out.codec_error) out.codec_error = ok.err();
+  }
+  out.analog_values = trial.analog_values();
   return out;
 }
 
@@ -162,6 +170,8 @@ decoded_recording read_recording_as_trajectory(const std::filesystem::path& path
   for (const auto& s : scan.skips) out.skipped_records += s.seq_end - s.seq_begin;
   for (const auto& d : scan.drops) out.dropped_frames += d.frame_end - d.frame_begin;
   out.error_bound_mm = scan.descriptors.front().error_bound_mm;
+  out.channels = session::channel_bounds(scan.descriptors.front());
+  out.bytes_by_type = scan.bytes_by_type;
   return out;
 }
 

@@ -46,8 +46,10 @@ struct recording_scan {
   std::uint64_t knot_payload_bytes = 0;
   std::uint64_t undecoded_batches = 0;  ///< KNOTS the decoder had no state for (after a SKIP)
   std::uint64_t frames_end = 0;     ///< frame_end of the last KNOTS (device frame number)
+  std::uint64_t analog_values = 0;  ///< analog numbers the ANALOG records carry
 
-  /// The decoded frames of the first epoch, from its DESCRIPTOR's first frame.
+  /// The decoded frames of the first epoch, from its DESCRIPTOR's first frame, with the trial's
+  /// channel kinds and units, parameters and analog data (session::trial_records).
   knotstream::trajectory trajectory;
 };
 
@@ -73,6 +75,9 @@ struct decoded_recording {
   std::uint64_t skipped_records = 0;  ///< SKIPs in the file
   std::uint64_t dropped_frames = 0;   ///< DROPs in the file
   double error_bound_mm = 0;          ///< the bound the DESCRIPTOR states
+  /// Each channel's kind, unit and bound (session::channel_bounds of the first DESCRIPTOR).
+  std::vector<protocol::channel_info> channels;
+  std::map<protocol::record_type, std::uint64_t> bytes_by_type;  ///< framing included
 };
 
 /// Decode every frame of a recording. Throws command_error on an unreadable file, and with

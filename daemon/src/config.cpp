@@ -168,6 +168,19 @@ handler error_bound_key() {
   };
 }
 
+// codec.error_bound_angle and its kin: a model output's bound, in a unit of its kind.
+handler model_bound_key(channel_kind kind) {
+  return [kind](const toml::node& n, config& c) -> result<void> {
+    const auto* v = n.as_string();
+    if (v == nullptr) return make_error("must be a string with a unit (" + std::string(bound_units(kind)) + ")");
+    auto q = parse_bound(v->get(), kind);
+    if (!q) return q.err();
+    if (!(q->value > 0)) return make_error("must be above 0");
+    *c.codec.model_bounds.of(kind) = *q;
+    return {};
+  };
+}
+
 handler batch_interval_key() {
   using namespace std::chrono_literals;
   return [](const toml::node& n, config& c) -> result<void> {
@@ -218,6 +231,16 @@ const std::vector<key_row>& key_table() {
       {{"source.device_rate_hz", "--device-rate", fv::real, "frame rate to set on the device, 60-1000 Hz (0 = keep)", ""},
        real_key([](config& c) -> auto& { return c.source.device_rate_hz; }, -1e-300, 1000)},
       {{"codec.error_bound", "--error-bound", fv::text, "ErrLim, e.g. 5mm or 0.5cm", ""}, error_bound_key()},
+      {{"codec.error_bound_angle", "--error-bound-angle", fv::text, "bound of joint angles (model outputs), e.g. 0.1deg", ""},
+       model_bound_key(channel_kind::angle)},
+      {{"codec.error_bound_force", "--error-bound-force", fv::text, "bound of joint forces, e.g. 0.01N (N/kg channels: per kg)", ""},
+       model_bound_key(channel_kind::force)},
+      {{"codec.error_bound_moment", "--error-bound-moment", fv::text, "bound of joint moments, e.g. 1Nmm (Nmm/kg channels: per kg)", ""},
+       model_bound_key(channel_kind::moment)},
+      {{"codec.error_bound_power", "--error-bound-power", fv::text, "bound of joint powers, e.g. 0.01W (W/kg channels: per kg)", ""},
+       model_bound_key(channel_kind::power)},
+      {{"codec.error_bound_scalar", "--error-bound-scalar", fv::text, "bound of other model outputs, in their own unit, e.g. 0.001", ""},
+       model_bound_key(channel_kind::scalar)},
       {{"codec.max_latency", "--max-latency", fv::text, "e.g. 100ms", ""},
        duration_key<std::chrono::milliseconds>([](config& c) -> auto& { return c.codec.max_latency; }, 1ms, 60s)},
       {{"codec.batch_interval", "--batch-interval", fv::text, "a KNOTS batch this often, e.g. 10ms, or auto (default)", ""},
@@ -383,6 +406,7 @@ result<void> validate(const config& c) {
 session::pipeline_config pipeline_config_for(const codec_config& c) {
   session::pipeline_config pc;
   pc.error_bound_mm = c.error_bound_mm;
+  pc.model_bounds = c.model_bounds;
   pc.max_latency = std::chrono::duration_cast<std::chrono::microseconds>(c.max_latency);
   pc.sync_interval = c.sync_interval;
   pc.batch_interval = std::chrono::duration_cast<std::chrono::microseconds>(c.batch_interval);

@@ -43,6 +43,8 @@ std::optional<session::source_identity> identity_of(const drivers::frame_source&
   out.rate_hz = id->rate_hz;
   out.device_model = id->model + (id->firmware.empty() ? "" : " fw " + id->firmware);
   out.device_serial = id->serial;
+  out.kinds = id->kinds;
+  out.units = id->units;
   return out;
 }
 

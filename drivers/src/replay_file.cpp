@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "knotstream/session/sample_decoder.hpp"
+#include "knotstream/session/trial_records.hpp"
 #include "knotstream/formats/c3d.hpp"
 #include "knotstream/formats/load.hpp"
 #include "knotstream/formats/trc.hpp"
@@ -62,6 +63,9 @@ bool known_file_type(std::uint16_t type) {
     case rt::skip:
     case rt::time:
     case rt::device_event:
+    case rt::parameters:
+    case rt::analog_setup:
+    case rt::analog:
     case rt::index: return true;
     default: return false;
   }
@@ -158,6 +162,7 @@ result<trajectory> decode_knotstream_recording(std::span<const std::uint8_t> fil
   session::sample_decoder decoder;
   std::vector<session::decoded_frame> frames;
   std::optional<protocol::descriptor> desc;
+  session::trial_records trial;  // what the session says of the trial beyond its samples
   bool ended = false;  // the last session in the file has its END
   for (const auto& r : contents.records) {
     if (const auto* d = std::get_if<protocol::descriptor>(&r.body)) {
@@ -170,6 +175,7 @@ result<trajectory> decode_knotstream_recording(std::span<const std::uint8_t> fil
       }
     }
     if (std::holds_alternative<protocol::end>(r.body)) ended = true;
+    trial.on_record(r);
     if (auto res = decoder.on_record(r, frames); !res)
       return make_error("knotstream recording: the codec rejects a record: " + res.err().message);
   }
@@ -203,6 +209,7 @@ result<trajectory> decode_knotstream_recording(std::span<const std::uint8_t> fil
     return make_error("knotstream recording spans " + std::to_string(rows) + " frames of " +
                       std::to_string(t.labels.size()) + " markers: too long to replay from memory");
   t.resize(static_cast<std::size_t>(rows));
+  if (auto ok = trial.apply(*desc, t); !ok) return make_error("knotstream recording: " + ok.err().message);
   for (const auto& f : frames) {
     if (f.frame < desc->first_frame) continue;
     const auto row = static_cast<std::size_t>(f.frame - desc->first_frame);

@@ -140,14 +140,19 @@ std::string replay_source::describe() const {
 }
 
 std::optional<source_identity> replay_source::identity() const {
-  return source_identity{rec_.labels, rec_.rate_hz, "replay", {}, {}};
+  return source_identity{rec_.labels, rec_.rate_hz, "replay", {}, {}, rec_.kinds, rec_.units};
 }
 
 bool replay_source::played_through() const { return frames_.load() >= rec_.frames; }
 
 std::vector<std::string> replay_source::warnings() const {
-  if (!cut_) return {};
-  return {"replay of " + name_ + ": the knotstream recording was " + cut_->describe() + "; only those are played"};
+  std::vector<std::string> w;
+  if (cut_) w.push_back("replay of " + name_ + ": the knotstream recording was " + cut_->describe() + "; only those are played");
+  if (const auto n = rec_.analog.channel_count(); n > 0)
+    w.push_back("replay of " + name_ + ": its " + std::to_string(n) +
+                " analog channels are not streamed (a session carries the points; `knotstream compress` keeps "
+                "analog data in a file)");
+  return w;
 }
 
 void replay_source::run(frame_sink& sink) {

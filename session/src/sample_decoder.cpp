@@ -1,5 +1,6 @@
 #include "knotstream/session/sample_decoder.hpp"
 
+#include <cmath>
 #include <optional>
 
 #include "knotstream/codec/run_sampler.hpp"
@@ -22,6 +23,8 @@ const codec::hermite_basis_rows& shared_basis() {
 struct sample_decoder::impl {
   std::optional<codec::knot_decoder> decoder;
   std::vector<std::string> labels;
+  std::vector<proto::channel_info> channels;  // the DESCRIPTOR's channel table (empty: markers)
+  std::vector<double> unscale;                // per channel 2^-scale_exponent (empty: all 1)
   bool usable = false;                   // decoder state matches the stream
   std::optional<std::int64_t> next;      // next frame to emit
   std::int64_t latency = 0;              // codec max_latency_frames
@@ -49,9 +52,11 @@ struct sample_decoder::impl {
     // Channel by channel, each walking its runs once (decoder->sample per sample, searched).
     for (std::size_t c = 0; c < channels; ++c) {
       codec::run_sampler s(decoder->runs(c), &shared_basis());
+      // A model output comes from the codec in units of its bound: back to its own (exact).
+      const double k = unscale.empty() ? 1.0 : unscale[c];
       for (std::size_t i = first; i < out.size(); ++i) {
         if (auto p = s.at(from + std::int64_t(i - first) - origin)) {
-          out[i].positions_mm[c] = *p;
+          out[i].positions_mm[c] = k == 1.0 ? *p : vec3{p->x * k, p->y * k, p->z * k};
           out[i].valid[c] = 1;
         }
       }
@@ -71,6 +76,7 @@ sample_decoder::sample_decoder(sample_decoder&&) noexcept = default;
 sample_decoder& sample_decoder::operator=(sample_decoder&&) noexcept = default;
 
 const std::vector<std::string>& sample_decoder::labels() const { return impl_->labels; }
+const std::vector<proto::channel_info>& sample_decoder::channels() const { return impl_->channels; }
 const sample_decoder_stats& sample_decoder::stats() const { return impl_->stats; }
 
 void sample_decoder::finish(std::vector<decoded_frame>& out) { impl_->flush(out); }
@@ -87,6 +93,9 @@ result<void> sample_decoder::on_record(const proto::record& r, std::vector<decod
     }
     s.decoder.emplace(std::move(*created));
     s.labels = d->labels;
+    s.channels = d->channels;
+    s.unscale.clear();
+    for (const auto& ch : d->channels) s.unscale.push_back(std::ldexp(1.0, -ch.scale_exponent));
     s.latency = std::int64_t(s.decoder->descriptor().max_latency_frames);
     // A fresh decoder matches a fresh encoder: valid for a stream that starts here. A late
     // joiner gets a SKIP next, which waits for the SYNC.

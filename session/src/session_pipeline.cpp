@@ -4,6 +4,8 @@
 #include <cassert>
 #include <cmath>
 #include <optional>
+#include <span>
+#include <sstream>
 
 #include "knotstream/codec/stream_encoder.hpp"
 #include "knotstream/protocol/compact.hpp"
@@ -17,7 +19,100 @@ std::string clip(std::string s, std::size_t n) {
   return s;
 }
 
+std::string fmt_quantity(const quantity& q) {
+  std::ostringstream o;
+  o << q.value;
+  if (!q.unit.empty()) o << ' ' << q.unit;
+  return o.str();
+}
+
+// The DESCRIPTOR's channel table: empty when every channel is a marker, else one entry per
+// channel with the power of two its values are scaled by for the codec.
+result<std::vector<protocol::channel_info>> channel_table(const pipeline_config& cfg, const source_identity& id) {
+  if (!id.kinds.empty() && id.kinds.size() != id.labels.size())
+    return make_error("the source gives " + std::to_string(id.kinds.size()) + " channel kinds for " +
+                      std::to_string(id.labels.size()) + " channels");
+  if (!id.units.empty() && id.units.size() != id.labels.size())
+    return make_error("the source gives " + std::to_string(id.units.size()) + " channel units for " +
+                      std::to_string(id.labels.size()) + " channels");
+  const bool any = std::any_of(id.kinds.begin(), id.kinds.end(), [](channel_kind k) { return is_model_output(k); });
+  if (!any) return std::vector<protocol::channel_info>{};
+  const double e_codec = cfg.error_bound_mm;
+  std::vector<protocol::channel_info> table(id.labels.size());
+  for (std::size_t c = 0; c < table.size(); ++c) {
+    auto& ch = table[c];
+    ch.kind = id.kinds[c];
+    if (!is_model_output(ch.kind)) {
+      ch.error_bound = e_codec;
+      continue;
+    }
+    ch.unit = clip(id.units.empty() ? std::string() : id.units[c], 255);
+    const quantity* q = cfg.model_bounds.of(ch.kind);
+    const std::string kind(to_string(ch.kind));
+    const auto b = q ? in_unit(*q, ch.unit) : std::nullopt;
+    if (!b) {
+      return make_error("channel '" + id.labels[c] + "' is " + (kind == "angle" ? "an " : "a ") + kind + " in '" +
+                        ch.unit + "': the " + kind + " bound (" + (q ? fmt_quantity(*q) : std::string("none")) +
+                        ") is not in a unit that converts to it; give the " + kind + " bound in '" + ch.unit + "'");
+    }
+    if (!(*b > 0) || !std::isfinite(*b)) {
+      return make_error("the " + kind + " bound must be above 0 (channel '" + id.labels[c] + "')");
+    }
+    // The smallest e with e_codec × 2^-e ≤ b: exact scaling by a power of two.
+    int e = static_cast<int>(std::ceil(std::log2(e_codec / *b)));
+    while (e < 64 && std::ldexp(e_codec, -e) > *b) ++e;
+    while (e > -64 && std::ldexp(e_codec, -(e - 1)) <= *b) --e;
+    if (e > 64 || e < -64 || std::ldexp(e_codec, -e) > *b) {
+      return make_error("the " + kind + " bound of channel '" + id.labels[c] + "' is too far from the marker bound");
+    }
+    ch.error_bound = *b;
+    ch.scale_exponent = static_cast<std::int8_t>(e);
+  }
+  return table;
+}
+
 }  // namespace
+
+const quantity* model_output_bounds::of(channel_kind kind) const noexcept {
+  return const_cast<model_output_bounds*>(this)->of(kind);
+}
+
+quantity* model_output_bounds::of(channel_kind kind) noexcept {
+  switch (kind) {
+    case channel_kind::marker: return nullptr;
+    case channel_kind::angle: return &angle;
+    case channel_kind::force: return &force;
+    case channel_kind::moment: return &moment;
+    case channel_kind::power: return &power;
+    case channel_kind::scalar: return &scalar;
+  }
+  return nullptr;
+}
+
+source_identity source_identity::of(const trajectory& t) {
+  source_identity id;
+  id.labels = t.labels;
+  id.rate_hz = t.rate_hz;
+  id.kinds = t.kinds;
+  id.units = t.units;
+  id.parameters = t.parameters;
+  const auto& a = t.analog;
+  if (a.channel_count() > 0) {
+    id.analog.rate_hz = a.rate_hz;
+    id.analog.samples_per_frame = a.samples_per_frame;
+    id.analog.general_scale = a.general_scale;
+    id.analog.channels.resize(a.channel_count());
+    for (std::size_t c = 0; c < a.channel_count(); ++c) {
+      auto& ch = id.analog.channels[c];
+      ch.label = clip(a.labels[c], 255);
+      ch.description = c < a.descriptions.size() ? clip(a.descriptions[c], 255) : std::string();
+      ch.unit = c < a.units.size() ? clip(a.units[c], 255) : std::string();
+      ch.scale = a.scale[c];
+      ch.offset = a.offset[c];
+    }
+  }
+  return id;
+}
 
 struct session_pipeline::impl {
   pipeline_config cfg;
@@ -46,9 +141,17 @@ struct session_pipeline::impl {
   std::vector<vec3> positions;
   std::vector<std::uint8_t> valid;
   std::vector<codec::batch> batches;
+  std::vector<protocol::channel_info> channels;  // the DESCRIPTOR's table (empty: markers only)
+  std::vector<double> codec_scale;               // per channel 2^scale_exponent (empty: all 1)
+  std::uint64_t analog_end = 0;                  // ANALOG records cover frames below this
 
-  impl(const pipeline_config& c, const source_identity& i, codec::stream_encoder e)
-      : cfg(c), id(i), encoder(std::move(e)), seq(c.first_seq) {
+  impl(const pipeline_config& c, const source_identity& i, codec::stream_encoder e,
+       std::vector<protocol::channel_info> table)
+      : cfg(c), id(i), encoder(std::move(e)), seq(c.first_seq), channels(std::move(table)) {
+    if (!channels.empty()) {
+      codec_scale.resize(channels.size());
+      for (std::size_t ch = 0; ch < channels.size(); ++ch) codec_scale[ch] = std::ldexp(1.0, channels[ch].scale_exponent);
+    }
     const auto frames_of = [&](std::chrono::milliseconds d) {
       return std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::llround(double(d.count()) * id.rate_hz / 1000.0)));
     };
@@ -101,7 +204,28 @@ struct session_pipeline::impl {
     d.device_serial = clip(id.device_serial, 255);
     d.labels = id.labels;
     d.codec_descriptor = codec::serialize(encoder.descriptor());
+    if (!channels.empty()) {
+      d.position_units = protocol::units::per_channel;
+      d.channels = channels;
+    }
     emit(std::move(d), record_kind::descriptor, out);
+  }
+
+  // What the source says of the trial beyond its channels, right after the session's start.
+  void emit_source_records(std::vector<logged_record>& out) {
+    if (!id.parameters.empty()) {
+      protocol::parameters p;
+      p.seq = seq;
+      p.format = id.parameters.format;
+      p.processor = id.parameters.processor;
+      p.section = id.parameters.bytes;
+      emit(std::move(p), record_kind::data, out);
+    }
+    if (!id.analog.channels.empty()) {
+      protocol::analog_setup a = id.analog;
+      a.seq = seq;
+      emit(std::move(a), record_kind::data, out);
+    }
   }
 
   void emit_sync(std::vector<logged_record>& out) {
@@ -207,11 +331,19 @@ result<session_pipeline> session_pipeline::create(const pipeline_config& config,
     // The encoder clamps to its latency in frames: this only ever shortens the batch.
     ec.batch_frames = static_cast<std::uint32_t>(std::max<std::size_t>(1, config.batch_max_samples / id.labels.size()));
   }
+  auto table = channel_table(config, id);
+  if (!table) return table.err();
+  if (!id.analog.channels.empty()) {
+    if (id.analog.channels.size() > 65535) return make_error("the source has more than 65535 analog channels");
+    if (!(id.analog.rate_hz > 0) || !std::isfinite(id.analog.rate_hz) || id.analog.samples_per_frame == 0 ||
+        id.analog.samples_per_frame > 65535)
+      return make_error("the source's analog channels have no rate");
+  }
   auto enc = codec::stream_encoder::create(ec);
   if (!enc) return make_error("codec: " + enc.err().message);
   source_identity clipped = id;
   for (auto& l : clipped.labels) l = clip(l, 255);
-  return session_pipeline(std::make_unique<impl>(config, clipped, std::move(*enc)));
+  return session_pipeline(std::make_unique<impl>(config, clipped, std::move(*enc), std::move(*table)));
 }
 
 void session_pipeline::push(const frame& f, std::int64_t utc_ns, std::vector<logged_record>& out) {
@@ -232,6 +364,8 @@ void session_pipeline::push(const frame& f, std::int64_t utc_ns, std::vector<log
     s.emit_descriptor(out);
     s.emit_sync(out);
     s.emit_time(f, f.counter, utc_ns, out);
+    s.emit_source_records(out);
+    s.analog_end = f.counter;
   }
   std::uint64_t frame_no = static_cast<std::uint64_t>(static_cast<std::int64_t>(f.counter) + s.rebase);
   if (frame_no < s.next_frame || frame_no - s.next_frame > s.max_jump) {
@@ -247,7 +381,17 @@ void session_pipeline::push(const frame& f, std::int64_t utc_ns, std::vector<log
   const std::size_t n = f.marker_count();
   s.valid.resize(n);
   for (std::size_t m = 0; m < n; ++m) s.valid[m] = f.valid(m) ? 1 : 0;
-  auto r = s.encoder.push(static_cast<std::int64_t>(frame_no - s.first_frame), f.positions_mm, s.valid, s.batches);
+  std::span<const vec3> values = f.positions_mm;
+  if (!s.codec_scale.empty()) {
+    // Model outputs go through the codec in units of their own bound (exact: powers of two).
+    s.positions.resize(n);
+    for (std::size_t m = 0; m < n; ++m) {
+      const double k = s.codec_scale[m];
+      s.positions[m] = vec3{f.positions_mm[m].x * k, f.positions_mm[m].y * k, f.positions_mm[m].z * k};
+    }
+    values = s.positions;
+  }
+  auto r = s.encoder.push(static_cast<std::int64_t>(frame_no - s.first_frame), values, s.valid, s.batches);
   assert(r.ok());
   (void)r;
   s.counters.frames_in += 1;
@@ -275,6 +419,27 @@ void session_pipeline::device_event(protocol::device_event_kind kind, const std:
   e.text = clip(text, protocol::k_max_text_length);
   s.emit(e, record_kind::data, out);
 }
+
+void session_pipeline::push_analog(std::uint64_t frame_begin, std::uint64_t frame_end, std::vector<float> stored,
+                                   std::vector<logged_record>& out) {
+  auto& s = *impl_;
+  const auto& a = s.id.analog;
+  const std::uint64_t values_per_frame = std::uint64_t(a.samples_per_frame) * a.channels.size();
+  assert(s.started && !s.finished && frame_begin < frame_end && frame_begin >= s.analog_end &&
+         stored.size() == (frame_end - frame_begin) * values_per_frame);
+  if (!s.started || s.finished || a.channels.empty() || frame_begin >= frame_end || frame_begin < s.analog_end ||
+      stored.size() != (frame_end - frame_begin) * values_per_frame)
+    return;
+  protocol::analog r;
+  r.seq = s.seq;
+  r.frame_begin = frame_begin;
+  r.frame_end = frame_end;
+  r.stored = std::move(stored);
+  s.analog_end = frame_end;
+  s.emit(std::move(r), record_kind::data, out);
+}
+
+const std::vector<protocol::channel_info>& session_pipeline::channels() const noexcept { return impl_->channels; }
 
 void session_pipeline::request_sync() noexcept { impl_->sync_requested = true; }
 

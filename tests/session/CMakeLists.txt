@@ -11,6 +11,6 @@ foreach(_h IN LISTS _ks_session_headers)
 endforeach()
 
 knotstream_add_test(session_tests
-  SOURCES compression_ratio_test.cpp sample_decoder_test.cpp session_pipeline_test.cpp worst_case_test.cpp
+  SOURCES compression_ratio_test.cpp sample_decoder_test.cpp session_pipeline_test.cpp trial_test.cpp worst_case_test.cpp
           ${_ks_session_header_tus}
   LIBS knotstream::session knotstream::formats knotstream::codec knotstream::protocol)

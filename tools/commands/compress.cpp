@@ -10,13 +10,17 @@
 // error bound: a compress that printed a ratio has also proved the bound on this input.
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
+#include <iterator>
 #include <memory>
 #include <string>
 
 #include "command.hpp"
 #include "knotstream/client/recording_file.hpp"
+#include "knotstream/session/bound_check.hpp"
 #include "knotstream/session/sample_decoder.hpp"
 #include "knotstream/codec/compress.hpp"
 #include "knotstream/core/units.hpp"
@@ -38,8 +42,28 @@ struct compress_args {
   std::string sync_interval = "10s";
   int file_version = protocol::k_recording_version;
   int codec_version = codec::k_codec_version;
+  /// --err-angle and its kin, as typed (empty: the default of session::model_output_bounds).
+  std::string model_bounds[std::size(k_channel_kinds)];
   bool quiet = false;
 };
+
+// The model outputs' bounds: the defaults, with those given on the command line.
+session::model_output_bounds model_bounds_of(const compress_args& a) {
+  session::model_output_bounds b;
+  for (std::size_t i = 0; i < std::size(k_channel_kinds); ++i) {
+    const channel_kind k = k_channel_kinds[i];
+    if (a.model_bounds[i].empty() || b.of(k) == nullptr) continue;
+    auto q = parse_bound(a.model_bounds[i], k);
+    if (!q) throw command_error("--err-" + std::string(to_string(k)) + ": " + q.err().message, exit_code::usage);
+    if (!(q->value > 0)) throw command_error("--err-" + std::string(to_string(k)) + " must be positive", exit_code::usage);
+    *b.of(k) = *q;
+  }
+  return b;
+}
+
+std::string describe_quantity(const quantity& q) {
+  return fmt::format("{}{}{}", q.value, q.unit.empty() ? "" : " ", q.unit);
+}
 
 // What was written, for the summary.
 struct written {
@@ -57,6 +81,16 @@ protocol::recording_options file_options(const compress_args& a) {
 // The offline modes: one DESCRIPTOR, the codec's payloads as KNOTS, END. No SYNC (a whole-channel
 // payload has no restart point) and no GAP (the decoder reports missing samples from the runs).
 written write_offline(const compress_args& a, const trajectory& t, double bound_mm, codec::compress_mode mode) {
+  // The offline codecs bound every channel as a marker and write the points alone: a trial with
+  // more is refused rather than cut down.
+  const auto outputs = static_cast<std::size_t>(std::count_if(t.kinds.begin(), t.kinds.end(), is_model_output));
+  if (outputs > 0 || t.analog.channel_count() > 0 || !t.parameters.empty()) {
+    throw command_error(fmt::format("--mode {} keeps marker positions only, and {} holds {} model outputs, {} analog "
+                                    "channels{}: use --mode stream (the default), which keeps them",
+                                    a.mode, a.input, outputs, t.analog.channel_count(),
+                                    t.parameters.empty() ? "" : " and a parameter section"),
+                        exit_code::usage);
+  }
   codec::compress_options o;
   o.config.error_bound_mm = bound_mm;
   o.mode = mode;
@@ -119,13 +153,12 @@ written write_stream(const compress_args& a, const trajectory& t, double bound_m
   // A file has no clock to correlate (its device times follow from the rate): a TIME record at
   // each restart point is enough for a reader that seeks.
   pc.time_interval = pc.sync_interval;
-  session::source_identity id;
-  id.labels = t.labels;
-  id.rate_hz = t.rate_hz;
+  pc.model_bounds = model_bounds_of(a);
+  auto id = session::source_identity::of(t);
   id.device_model = "file";
   id.device_serial = std::filesystem::path(a.input).filename().string();
   auto rec = session::compress_to_recording(t, pc, id, file_options(a));
-  if (!rec) throw command_error("codec: " + rec.err().describe());
+  if (!rec) throw command_error(rec.err().describe(), exit_code::usage);
   written w;
   w.file = std::move(rec->bytes);
   const auto& c = rec->counters;
@@ -168,25 +201,54 @@ void run_compress(const compress_args& a) {
   os.close();
   if (!os) throw command_error("writing " + a.output + " failed");
 
-  // Prove the bound on this input with the decoder, reading the file just written.
+  // Prove the bound on this input with the decoder, reading the file just written: each channel
+  // in its own unit against its own bound, and the analog data and parameters kept exactly.
   auto decoded = read_recording_as_trajectory(a.output);
-  const auto err = codec::compare(*t, decoded.trajectory, *bound);
+  const auto check = session::check_bounds(*t, decoded.trajectory, decoded.channels);
+  const auto& da = decoded.trajectory.analog;
+  const bool analog_kept = da.labels == t->analog.labels && da.scale == t->analog.scale &&
+                           da.offset == t->analog.offset && da.stored.size() == t->analog.stored.size() &&
+                           std::memcmp(da.stored.data(), t->analog.stored.data(), da.stored.size() * sizeof(float)) == 0;
+  const bool parameters_kept = decoded.trajectory.parameters.bytes == t->parameters.bytes;
   if (!a.quiet) {
     const auto ratio = session::measure_ratio(t->frames, t->marker_count(), file.size(), w.payload_bytes);
-    fmt::print("{}: {} frames x {} markers at {:.3f} Hz ({:.1f} s), ErrLim {} mm, mode {}{}\n", a.input,
+    fmt::print("{}: {} frames x {} channels at {:.3f} Hz ({:.1f} s), ErrLim {} mm, mode {}{}\n", a.input,
                t->frames, t->marker_count(), t->rate_hz, t->duration_s(), *bound, a.mode,
                a.mode == "stream" ? ", max latency " + a.max_latency : std::string());
     fmt::print("  knots {}  records {}  syncs {}  gaps {}\n", w.knots, w.records, w.syncs, w.gaps);
     // The ratio of what is stored (the file's bytes), with the knot payload's beside it.
     fmt::print("  {} bytes written, {} of knot payload: ratio {} against {} bytes of float32 xyz\n", file.size(),
                w.payload_bytes, session::describe(ratio), ratio.raw_bytes);
-    fmt::print("  decoded back: max error {:.4f} mm, rms {:.4f} mm over {} valid samples, {} violations\n",
-               err.max_mm, err.rms_mm, err.samples, err.violations);
+    for (const auto& g : check.groups) {
+      fmt::print("  decoded back: {} {} ({}): max error {:.4f} {}, rms {:.4f} {} over {} valid samples, bound {} {}, "
+                 "{} violations\n",
+                 g.channels, g.kind == channel_kind::marker ? "markers" : to_string(g.kind), g.unit, g.max, g.unit,
+                 g.rms, g.unit, g.samples, g.bound, g.unit, g.violations);
+    }
+    if (const auto n = t->analog.channel_count(); n > 0) {
+      const auto it = decoded.bytes_by_type.find(protocol::record_type::analog);
+      const std::uint64_t stored = it == decoded.bytes_by_type.end() ? 0 : it->second;
+      const std::uint64_t raw = t->analog.stored.size() * sizeof(float);
+      fmt::print("  analog: {} channels at {:.3f} Hz, {} samples each, {} bytes in ANALOG records for {} of float32 "
+                 "({:.2f}x), {}\n",
+                 n, t->analog.rate_hz, t->analog.sample_count(), stored, raw, stored ? double(raw) / double(stored) : 0.0,
+                 analog_kept ? "lossless (checked)" : "NOT kept");
+    } else {
+      fmt::print("  analog: none in the input\n");
+    }
+    if (!t->parameters.empty())
+      fmt::print("  parameters: {} bytes of the source's parameter section, {}\n", t->parameters.bytes.size(),
+                 parameters_kept ? "kept byte for byte (checked)" : "NOT kept");
   }
-  if (err.violations != 0 || err.validity_mismatches != 0) {
-    throw command_error(fmt::format("error bound violated: {} samples over {} mm, {} validity mismatches",
-                                    err.violations, *bound, err.validity_mismatches),
+  if (check.violations() != 0 || check.validity_mismatches != 0) {
+    throw command_error(fmt::format("error bound violated: {} samples over their channel's bound, {} validity mismatches",
+                                    check.violations(), check.validity_mismatches),
                         exit_code::out_of_bound);
+  }
+  if (!analog_kept || !parameters_kept) {
+    throw command_error(std::string("the file written does not give back the input's ") +
+                            (!analog_kept ? "analog data" : "parameter section") + " exactly",
+                        exit_code::failure);
   }
 }
 
@@ -212,6 +274,16 @@ void setup_compress(CLI::App& app) {
                   "for decoders that read no later one")
       ->check(CLI::Range(int(codec::k_codec_oldest_version), int(codec::k_codec_version)))
       ->capture_default_str();
+  {
+    const session::model_output_bounds defaults;
+    for (std::size_t i = 0; i < std::size(k_channel_kinds); ++i) {
+      const channel_kind k = k_channel_kinds[i];
+      if (defaults.of(k) == nullptr) continue;
+      cmd->add_option("--err-" + std::string(to_string(k)), a->model_bounds[i],
+                      fmt::format("stream mode: bound of {} channels (model outputs), in {} (default {})",
+                                  to_string(k), bound_units(k), describe_quantity(*defaults.of(k))));
+    }
+  }
   cmd->add_flag("-q,--quiet", a->quiet, "print nothing on success");
   cmd->callback([a] { run_compress(*a); });
 }

@@ -5,7 +5,7 @@
 #include <memory>
 
 #include "command.hpp"
-#include "knotstream/codec/compress.hpp"
+#include "knotstream/session/bound_check.hpp"
 #include "knotstream/formats/load.hpp"
 #include "recording_io.hpp"
 
@@ -42,11 +42,16 @@ void run_decode(const decode_args& a) {
                                     d.trajectory.marker_count()),
                         exit_code::out_of_bound);
   }
-  const auto e = codec::compare(*ref, d.trajectory, d.error_bound_mm);
-  fmt::print("  against {}: max error {:.4f} mm (bound {} mm), rms {:.4f} mm over {} valid samples, "
-             "{} violations, {} validity mismatches\n",
-             a.reference, e.max_mm, d.error_bound_mm, e.rms_mm, e.samples, e.violations, e.validity_mismatches);
-  if (e.violations != 0 || e.validity_mismatches != 0) throw command_error("the recording is not within its bound", exit_code::out_of_bound);
+  // Each channel in its own unit against its own bound (the DESCRIPTOR's channel table).
+  const auto e = session::check_bounds(*ref, d.trajectory, d.channels);
+  for (const auto& g : e.groups) {
+    fmt::print("  against {}: {} {} ({}): max error {:.4f} {} (bound {} {}), rms {:.4f} {} over {} valid samples, "
+               "{} violations\n",
+               a.reference, g.channels, g.kind == channel_kind::marker ? "markers" : to_string(g.kind), g.unit, g.max,
+               g.unit, g.bound, g.unit, g.rms, g.unit, g.samples, g.violations);
+  }
+  if (e.validity_mismatches != 0) fmt::print("  {} validity mismatches\n", e.validity_mismatches);
+  if (e.violations() != 0 || e.validity_mismatches != 0) throw command_error("the recording is not within its bound", exit_code::out_of_bound);
 }
 
 void setup_decode(CLI::App& app) {

@@ -37,6 +37,8 @@ struct marker_row {
   std::size_t valid = 0;
   std::size_t samples = 0;
   bool model_output = false;
+  knotstream::channel_kind kind = knotstream::channel_kind::marker;
+  std::string unit = "mm";
 };
 
 // A list in the report (a recording's gaps, drops, ...): objects for JSON, lines for text.
@@ -68,13 +70,30 @@ void add_trajectory(report& r, const knotstream::trajectory& t) {
   r.units = t.original_units;
   r.warnings = t.warnings;
   r.markers.resize(t.marker_count());
+  json kinds = json::object();
   for (std::size_t m = 0; m < t.marker_count(); ++m) {
-    r.markers[m].label = t.labels[m];
-    r.markers[m].samples = t.frames;
+    auto& row = r.markers[m];
+    row.label = t.labels[m];
+    row.samples = t.frames;
+    row.kind = t.kind(m);
+    row.unit = t.unit(m);
+    row.model_output = knotstream::is_model_output(row.kind);
+    const std::string key = fmt::format("{} ({})", knotstream::to_string(row.kind), row.unit);
+    kinds[key] = kinds.value(key, 0) + 1;
   }
   for (std::size_t f = 0; f < t.frames; ++f) {
     for (std::size_t m = 0; m < t.marker_count(); ++m) r.markers[m].valid += t.is_valid(f, m) ? 1 : 0;
   }
+  // Each kind with its unit: a joint angle is in degrees, whatever POINT:UNITS says.
+  r.details["channels"] = kinds;
+  const auto& a = t.analog;
+  if (a.channel_count() > 0) {
+    r.details["analog"] = fmt::format("{} channels at {} Hz ({} per frame), {} samples each", a.channel_count(),
+                                      a.rate_hz, a.samples_per_frame, a.sample_count());
+  } else {
+    r.details["analog"] = "none";
+  }
+  if (!t.parameters.empty()) r.details["parameter_section_bytes"] = t.parameters.bytes.size();
 }
 
 json parameter_json(const fmts::c3d_parameter& p) {
@@ -109,9 +128,6 @@ knotstream::result<report> describe_c3d(const fs::path& path) {
   report out;
   out.format = "C3D";
   add_trajectory(out, r->points);
-  for (std::size_t m = 0; m < out.markers.size() && m < info.model_output.size(); ++m) {
-    out.markers[m].model_output = info.model_output[m] != 0;
-  }
   auto& d = out.details;
   d["processor"] = fmt::format("{} ({})", fmts::to_string(info.processor), int(info.processor));
   d["storage"] = std::string(fmts::to_string(info.storage));
@@ -218,6 +234,15 @@ knotstream::result<report> describe_recording(const fs::path& path) {
     d["source_serial"] = desc->device_serial;
     d["epochs"] = scan.descriptors.size();
     d["error_bound_mm"] = desc->error_bound_mm;
+    if (!desc->channels.empty()) {
+      // The bound each kind of channel is held to, in its own unit.
+      json bounds = json::object();
+      for (const auto& ch : desc->channels)
+        bounds[fmt::format("{} ({})", knotstream::to_string(ch.kind), ch.unit)] = ch.error_bound;
+      d["error_bounds"] = bounds;
+    }
+    // knotstreamd's sources (the serial and USB devices) deliver marker positions only.
+    if (scan.trajectory.analog.channel_count() == 0) d["analog"] = "none (the source has no analog channels)";
     if (auto c = knotstream::codec::parse_descriptor(desc->codec_descriptor)) {
       d["codec_version"] = int(c->version);
       d["spline_kind"] = to_text(c->kind);
@@ -394,6 +419,8 @@ json to_json(const fs::path& path, const report& r, bool with_parameters) {
     jm["missing"] = m.samples - m.valid;
     jm["missing_share"] = share(m.samples - m.valid, m.samples);
     if (m.model_output) jm["model_output"] = true;
+    jm["kind"] = std::string(knotstream::to_string(m.kind));
+    jm["unit"] = m.unit;
     j["markers"].push_back(std::move(jm));
   }
   j["warnings"] = r.warnings;
@@ -428,7 +455,7 @@ void print_text(const fs::path& path, const report& r, bool with_parameters) {
   fmt::print("frames:      {} (first {}, last {})\n", r.frames, r.first_frame,
              r.first_frame + std::int64_t(r.frames) - 1);
   fmt::print("duration:    {:.3f} s\n", r.rate_hz > 0 ? double(r.frames) / r.rate_hz : 0.0);
-  fmt::print("units:       {} (reported in mm)\n", r.units);
+  fmt::print("units:       {} (markers reported in mm; model outputs in their own units)\n", r.units);
   fmt::print("markers:     {}{}\n", r.markers.size(),
              model > 0 ? fmt::format(" ({} model outputs)", model) : "");
   fmt::print("missing:     {:.1f}% of {} samples\n", 100.0 * share(samples - valid, samples), samples);
@@ -452,7 +479,8 @@ void print_text(const fs::path& path, const report& r, bool with_parameters) {
   for (std::size_t i = 0; i < r.markers.size(); ++i) {
     const auto& m = r.markers[i];
     fmt::print("  {:>4}  {:<{}}  {:>7}  {:>7.1f}%{}\n", i + 1, m.label, width, m.valid,
-               100.0 * share(m.samples - m.valid, m.samples), m.model_output ? "  (model output)" : "");
+               100.0 * share(m.samples - m.valid, m.samples),
+               m.model_output ? fmt::format("  (model output: {}, {})", knotstream::to_string(m.kind), m.unit) : "");
   }
   if (!r.warnings.empty()) {
     fmt::print("\nwarnings:\n");

@@ -18,6 +18,7 @@
 #include "knotstream/codec/knot_decoder.hpp"
 #include "knotstream/core/units.hpp"
 #include "knotstream/formats/load.hpp"
+#include "knotstream/session/session_pipeline.hpp"
 
 namespace {
 
@@ -60,13 +61,26 @@ void run_plot(const plot_args& a) {
   }
   const std::size_t m = std::size_t(it - t->labels.begin());
   const double rate = t->rate_hz > 0 ? t->rate_hz : 1.0;
+  // A model output is plotted in its own unit, with its kind's default bound (what compress
+  // holds it to), not with --err, which is a length.
+  const std::string unit = t->unit(m);
+  double bound_value = mm;
+  if (const quantity* q = session::model_output_bounds{}.of(t->kind(m))) {
+    const auto b = in_unit(*q, unit);
+    if (!b) {
+      throw tools::command_error("marker '" + a.marker + "' is a model output in '" + unit +
+                                     "', which its kind's bound does not convert to",
+                                 exit_code::usage);
+    }
+    bound_value = *b;
+  }
 
   // Curve points (time s, position) per run, and knots (time s, position).
   std::vector<std::vector<std::pair<double, vec3>>> curves;
   std::vector<std::pair<double, vec3>> knots;
   // Every mode through its file format and the decoder: the knots and curve a reader gets.
   codec::compress_options o;
-  o.config.error_bound_mm = mm;
+  o.config.error_bound_mm = bound_value;
   o.config.max_latency = *latency;
   if (a.mode == "offline") o.mode = codec::compress_mode::offline;
   else if (a.mode == "sync") o.mode = codec::compress_mode::sync;
@@ -92,8 +106,9 @@ void run_plot(const plot_args& a) {
   std::string svg = fmt::format(
       "<svg xmlns='http://www.w3.org/2000/svg' width='{}' height='{}' font-family='sans-serif' font-size='12'>\n"
       "<rect width='100%' height='100%' fill='white'/>\n"
-      "<text x='{}' y='18' font-size='14'>{} — marker {}, ErrLim {:.2f} mm, {} mode: {} knots</text>\n",
-      W, total_h, left, a.input, a.marker, mm, a.mode, knots.size());
+      "<text x='{}' y='18' font-size='14'>{} — {} {}, ErrLim {:g} {}, {} mode: {} knots</text>\n",
+      W, total_h, left, a.input, t->kind(m) == channel_kind::marker ? "marker" : to_string(t->kind(m)), a.marker,
+      bound_value, unit, a.mode, knots.size());
   const double t_max = std::max(1e-9, double(t->frames) / rate);
   for (int ax = 0; ax < 3; ++ax) {
     double lo = std::numeric_limits<double>::infinity(), hi = -lo;
@@ -120,7 +135,7 @@ void run_plot(const plot_args& a) {
       f = e;
     }
     svg += fmt::format("<rect x='{}' y='{}' width='{}' height='{}' fill='none' stroke='#888'/>\n", left, y0, W - left - right, H);
-    svg += fmt::format("<text x='8' y='{}'>{} (mm)</text>\n", y0 - 6, "xyz"[ax]);
+    svg += fmt::format("<text x='8' y='{}'>{} ({})</text>\n", y0 - 6, "xyz"[ax], unit);
     for (const double v : ticks(lo, hi, 5)) {
       svg += fmt::format("<line x1='{}' y1='{:.2f}' x2='{}' y2='{:.2f}' stroke='#ddd'/>"
                          "<text class='ytick' x='{}' y='{:.2f}' text-anchor='end'>{:g}</text>\n",

@@ -55,6 +55,7 @@ void run_tail(const tail_args& a) {
   session::sample_decoder decoder;
   std::vector<session::decoded_frame> frames;
   std::vector<std::string> labels;
+  std::vector<std::string> units;  // per channel: "mm" for markers, a model output's own unit
   std::vector<std::optional<last_seen>> last;
   std::vector<std::size_t> shown_channels;  // the channels asked for, in the descriptor's order
   std::optional<std::uint64_t> first_frame, newest_frame;
@@ -69,6 +70,8 @@ void run_tail(const tail_args& a) {
     const auto& m = r.body;
     if (const auto* d = std::get_if<protocol::descriptor>(&m)) {
       labels = d->labels;
+      units.assign(labels.size(), "mm");
+      for (std::size_t c = 0; c < d->channels.size() && c < units.size(); ++c) units[c] = d->channels[c].unit;
       last.assign(labels.size(), std::nullopt);
       rate_hz = d->rate_hz;
       shown_channels.clear();
@@ -127,8 +130,8 @@ void run_tail(const tail_args& a) {
                            rate_hz > 0 ? double(*newest_frame + 1 - since) / rate_hz : 0.0);
       } else {
         const auto& p = last[m]->position_mm;
-        out += fmt::format("  {:<{}} {:10.1f} {:10.1f} {:10.1f} mm  (frame {})\n", labels[m], width, p.x, p.y, p.z,
-                           last[m]->frame);
+        out += fmt::format("  {:<{}} {:10.1f} {:10.1f} {:10.1f} {}  (frame {})\n", labels[m], width, p.x, p.y, p.z,
+                           units[m], last[m]->frame);
       }
     }
     if (room < shown_channels.size()) {

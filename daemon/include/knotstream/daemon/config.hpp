@@ -39,6 +39,7 @@ inline constexpr std::uint32_t k_auto_batch_samples = 2048;
 
 struct codec_config {
   double error_bound_mm = 5.0;                       ///< ErrLim, Euclidean, millimetres
+  session::model_output_bounds model_bounds{};       ///< model outputs' bounds, each in its own unit
   std::chrono::milliseconds max_latency{100};        ///< every sample covered by knots within this
   std::chrono::milliseconds sync_interval{1000};     ///< SYNC points this often
   /// A KNOTS batch this often (max_latency when longer); 0 = auto: max_latency, shortened so that

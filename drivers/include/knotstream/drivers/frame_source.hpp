@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "knotstream/core/channel.hpp"
 #include "knotstream/core/frame.hpp"
 #include "knotstream/packets/frame_decoder.hpp"
 
@@ -60,6 +61,8 @@ struct source_identity {
   std::string model;                ///< the device's model ("DVMC-8820"), or "replay"
   std::string firmware;             ///< the device's firmware version; empty for a replay
   std::string serial;               ///< the device's serial number; empty for a replay
+  std::vector<channel_kind> kinds;  ///< per channel (a replay's model outputs), or empty: markers
+  std::vector<std::string> units;   ///< per channel, or empty: every channel in mm
 };
 
 /// A producer of frames with its own thread.

@@ -20,7 +20,9 @@ namespace knotstream::session {
 /// One reconstructed frame: every channel's position, with validity.
 struct decoded_frame {
   std::uint64_t frame = 0;               ///< device frame number
-  std::vector<vec3> positions_mm;        ///< one per channel (unspecified where invalid)
+  /// One per channel (unspecified where invalid): a marker's position in mm, a model output in
+  /// its own unit (sample_decoder::channels).
+  std::vector<vec3> positions_mm;
   std::vector<std::uint8_t> valid;       ///< one per channel: 1 reconstructed, 0 not seen
 };
 
@@ -51,6 +53,9 @@ class sample_decoder {
 
   /// Labels of the current descriptor.
   [[nodiscard]] const std::vector<std::string>& labels() const;
+  /// The current descriptor's channel table: each channel's kind, unit and bound (empty: every
+  /// channel a marker in mm, within DESCRIPTOR.error_bound_mm).
+  [[nodiscard]] const std::vector<protocol::channel_info>& channels() const;
   [[nodiscard]] const sample_decoder_stats& stats() const;
 
  private:

@@ -19,6 +19,7 @@
 #include "knotstream/core/frame.hpp"
 #include "knotstream/core/result.hpp"
 #include "knotstream/core/trajectory.hpp"
+#include "knotstream/core/units.hpp"
 #include "knotstream/session/compression_ratio.hpp"
 #include "knotstream/session/session_record.hpp"
 #include "knotstream/protocol/records.hpp"
@@ -27,10 +28,39 @@ namespace knotstream::session {
 
 /// What the source says about itself when it connects.
 struct source_identity {
-  std::vector<std::string> labels;  ///< one per marker
+  std::vector<std::string> labels;  ///< one per channel
   double rate_hz = 0;               ///< frame rate, > 0
   std::string device_model;
   std::string device_serial;
+  /// One per channel, or empty: every channel a marker (trajectory::kinds).
+  std::vector<channel_kind> kinds;
+  /// One per channel, or empty: every channel in mm (trajectory::units). Model outputs only.
+  std::vector<std::string> units;
+  /// The source's parameter section (a PARAMETERS record after the DESCRIPTOR), if any.
+  source_parameters parameters;
+  /// The source's analog channels (an ANALOG_SETUP after the DESCRIPTOR); none: no channels.
+  /// Their samples come through session_pipeline::push_analog.
+  protocol::analog_setup analog;
+
+  /// The source identity of a trajectory's rows: its labels, rate, kinds, units, parameters and
+  /// analog channels (the device strings left to the caller).
+  [[nodiscard]] static source_identity of(const trajectory& t);
+};
+
+/// The bounds of the model-output channels (channel_kind other than marker), each in a unit of
+/// its kind (knotstream::parse_bound), converted to each channel's own unit. The defaults are
+/// about 0.1 % of the peaks of adult gait (joint angles tens of degrees, forces some N/kg,
+/// moments about 1000 Nmm/kg, powers some W/kg): chosen from the quantities, not tuned on a file.
+struct model_output_bounds {
+  quantity angle{0.1, "deg"};
+  quantity force{0.01, "N"};
+  quantity moment{1, "Nmm"};
+  quantity power{0.01, "W"};
+  quantity scalar{0.001, ""};  ///< a bare number: in each scalar channel's own unit
+
+  /// The bound of `kind`; nullptr for markers (their bound is pipeline_config::error_bound_mm).
+  [[nodiscard]] const quantity* of(channel_kind kind) const noexcept;
+  [[nodiscard]] quantity* of(channel_kind kind) noexcept;
 };
 
 /// The forms each record is made in: only those some consumer of the session reads. Plain value
@@ -48,6 +78,10 @@ struct record_forms {
 /// Parameters of a session. Plain value type.
 struct pipeline_config {
   double error_bound_mm = 5.0;
+  /// Model outputs' bounds. A channel of such a kind goes through the codec scaled by 2^e, the
+  /// smallest power of two for which error_bound_mm × 2^-e is within its bound (exact
+  /// arithmetic); the DESCRIPTOR's channel table says so (docs/protocol.md §4.12.1).
+  model_output_bounds model_bounds{};
   std::chrono::microseconds max_latency{100'000};
   /// A KNOTS batch this often; 0 = max_latency (fewest records). Clamped to [1 frame, max_latency].
   std::chrono::microseconds batch_interval{0};
@@ -112,6 +146,13 @@ class session_pipeline {
   /// The device connected, disconnected or failed: a DEVICE_EVENT.
   void device_event(protocol::device_event_kind kind, const std::string& text,
                     std::vector<logged_record>& out);
+  /// The stored analog numbers of session frames [frame_begin, frame_end) (frame_end −
+  /// frame_begin) × samples_per_frame × channels of identity().analog, sample-major): an ANALOG
+  /// record. After the first push(); frames in increasing order, not overlapping.
+  void push_analog(std::uint64_t frame_begin, std::uint64_t frame_end, std::vector<float> stored,
+                   std::vector<logged_record>& out);
+  /// The channel table of the DESCRIPTOR (empty: every channel a marker in mm).
+  [[nodiscard]] const std::vector<protocol::channel_info>& channels() const noexcept;
   /// A SYNC as soon as possible (SYNC_REQUEST): emitted before the next frame's batch.
   void request_sync() noexcept;
   /// Flush the encoder and emit END. Nothing may be pushed afterwards.
