@@ -49,6 +49,8 @@ kind = "usb"
 usb_id = "04b4:00F1"
 [codec]
 error_bound = "0.5cm"
+error_bound_angle = "0.002rad"
+error_bound_moment = "0.01Nm"
 max_latency = "20ms"
 batch_interval = "5ms"
 [delivery]
@@ -70,6 +72,10 @@ client_queue_bytes = "512KiB"
   EXPECT_EQ(pc.max_latency, std::chrono::microseconds(20'000));
   EXPECT_EQ(pc.batch_interval, std::chrono::microseconds(5'000));
   EXPECT_EQ(pc.batch_max_samples, 0u);
+  // Model outputs' bounds keep the unit they were given in (converted per channel).
+  EXPECT_EQ(pc.model_bounds.angle, (quantity{0.002, "rad"}));
+  EXPECT_EQ(pc.model_bounds.moment, (quantity{0.01, "Nm"}));
+  EXPECT_EQ(pc.model_bounds.force, (quantity{0.01, "N"}));
   const auto pa = pipeline_config_for(a->codec);
   EXPECT_EQ(pa.batch_interval, std::chrono::microseconds(0));
   EXPECT_EQ(pa.batch_max_samples, k_auto_batch_samples);
@@ -94,6 +100,8 @@ INSTANTIATE_TEST_SUITE_P(
     testing::Values(bad_case{"[codec]\nerror_bound = \"-1mm\"", "codec.error_bound"},
                     bad_case{"[codec]\nerror_bound = 5", "codec.error_bound"},
                     bad_case{"[codec]\nmax_latency = \"100\"", "codec.max_latency"},
+                    bad_case{"[codec]\nerror_bound_angle = \"0.1\"", "codec.error_bound_angle: angle bound '0.1' needs a unit"},
+                    bad_case{"[codec]\nerror_bound_force = \"1mm\"", "codec.error_bound_force: unknown force unit"},
                     bad_case{"[codec]\nbatch_interval = \"often\"", "codec.batch_interval"},
                     bad_case{"[codec]\nbatch_interval = \"0ms\"", "codec.batch_interval"},
                     bad_case{"[listen]\nport = 70000", "listen.port"},
