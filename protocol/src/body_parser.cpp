@@ -2,8 +2,10 @@
 
 #include <string>
 
+#include "analog_coding.hpp"
 #include "bytes_io.hpp"
 #include "validate.hpp"
+#include "zstd_frame.hpp"
 
 namespace knotstream::protocol {
 namespace {
@@ -16,9 +18,9 @@ struct parse_state {
   std::string problem;
   std::size_t problem_at = 0;
 
-  void fail(const char* what) {
+  void fail(std::string what) {
     if (problem.empty()) {
-      problem = what;
+      problem = std::move(what);
       problem_at = r.pos();
     }
   }
@@ -47,6 +49,42 @@ struct parse_state {
     if (n > r.remaining()) return fail("pattern count exceeds the body");
     out.reserve(n);
     for (std::uint16_t i = 0; i < n && !r.failed(); ++i) r.str8(out.emplace_back());
+  }
+  // A decoded block, or its error as this field's problem.
+  void take(result<bytes> got, bytes& out) {
+    if (!got) return fail(got.err().message);
+    out = std::move(*got);
+  }
+  // The coded numbers of an ANALOG record (§4.23), their count bounded before anything is allocated.
+  void analog_values(std::uint8_t coding, std::span<const std::uint8_t> frame, std::uint64_t value_count, analog& v) {
+    if (value_count == 0 || value_count > k_max_analog_values) return fail("analog value count outside [1, 16 Mi]");
+    if (v.channel_count == 0) return fail("analog channel count 0");
+    auto got = detail::decode_analog(coding, frame, value_count, v.channel_count);
+    if (!got) return fail(got.err().message);
+    v.stored = std::move(*got);
+  }
+  // The channel table of a DESCRIPTOR with units = 2 (§4.12.1): runs of equal channels.
+  void channel_table(std::size_t channel_count, std::vector<channel_info>& out) {
+    const std::uint16_t runs = r.u16();
+    if (r.failed()) return;
+    if (runs == 0) return fail("channel table has no runs");
+    // A run covers at least one channel and takes at least 13 bytes.
+    if (runs > channel_count || std::size_t(runs) * 13 > r.remaining())
+      return fail("channel table run count exceeds the channels or the body");
+    out.reserve(channel_count);
+    for (std::uint16_t i = 0; i < runs && !r.failed(); ++i) {
+      const std::uint16_t count = r.u16();
+      channel_info c;
+      c.kind = static_cast<channel_kind>(r.u8());
+      r.str8(c.unit);
+      c.error_bound = r.f64();
+      c.scale_exponent = static_cast<std::int8_t>(r.u8());
+      if (r.failed()) return;
+      if (count == 0) return fail("channel table run of 0 channels");
+      if (count > channel_count - out.size()) return fail("channel table runs exceed the channel count");
+      out.insert(out.end(), count, c);
+    }
+    if (!r.failed() && out.size() != channel_count) fail("channel table runs do not cover every channel");
   }
   void text16(std::string& out) {
     const std::size_t at = r.pos();
@@ -155,7 +193,51 @@ template <> void parse_fields(parse_state& p, descriptor& v) {
   if (n > p.r.remaining()) return p.fail("channel count exceeds the body");
   v.labels.reserve(n);
   for (std::uint16_t i = 0; i < n && !p.r.failed(); ++i) p.r.str8(v.labels.emplace_back());
+  if (v.position_units == units::per_channel) p.channel_table(v.labels.size(), v.channels);
   p.r.blob32(v.codec_descriptor);
+}
+template <> void parse_fields(parse_state& p, parameters& v) {
+  v.seq = p.r.u64();
+  v.format = p.r.u8();
+  v.processor = p.r.u8();
+  const std::uint32_t plain_size = p.r.u32();
+  if (p.r.failed()) return;
+  if (plain_size == 0 || plain_size > k_max_parameters_size) return p.fail("PARAMETERS size outside [1, 16 MiB]");
+  std::span<const std::uint8_t> frame;
+  if (!p.r.take(p.r.u32(), frame)) return;
+  p.take(detail::zstd_decompress_exact(frame, plain_size, "PARAMETERS section"), v.section);
+}
+template <> void parse_fields(parse_state& p, analog_setup& v) {
+  v.seq = p.r.u64();
+  v.rate_hz = p.r.f64();
+  v.samples_per_frame = p.r.u16();
+  v.general_scale = p.r.f64();
+  const std::uint16_t n = p.r.u16();
+  // Each channel takes at least 19 bytes (three empty strings, two doubles).
+  if (std::size_t(n) * 19 > p.r.remaining()) return p.fail("analog channel count exceeds the body");
+  v.channels.reserve(n);
+  for (std::uint16_t i = 0; i < n && !p.r.failed(); ++i) {
+    auto& c = v.channels.emplace_back();
+    p.r.str8(c.label);
+    p.r.str8(c.description);
+    p.r.str8(c.unit);
+    c.scale = p.r.f64();
+    c.offset = p.r.f64();
+  }
+}
+template <> void parse_fields(parse_state& p, analog& v) {
+  v.seq = p.r.u64();
+  v.frame_begin = p.r.u64();
+  const std::uint32_t frames = p.r.u32();
+  v.channel_count = p.r.u16();
+  const std::uint8_t coding = p.r.u8();
+  const std::uint32_t value_count = p.r.u32();
+  std::span<const std::uint8_t> frame;
+  if (!p.r.take(p.r.u32(), frame)) return;
+  if (frames == 0) return p.fail("analog frame count 0");
+  if (frames > UINT64_MAX - v.frame_begin) return p.fail("analog frame range overflows");
+  v.frame_end = v.frame_begin + frames;
+  p.analog_values(coding, frame, value_count, v);
 }
 template <> void parse_fields(parse_state& p, knots& v) {
   v.seq = p.r.u64();
@@ -251,6 +333,9 @@ result<message> parse_body(std::uint16_t type, std::span<const std::uint8_t> bod
     case record_type::skip: return parse_as<skip>(body);
     case record_type::time: return parse_as<time_sync>(body);
     case record_type::device_event: return parse_as<device_event>(body);
+    case record_type::parameters: return parse_as<parameters>(body);
+    case record_type::analog_setup: return parse_as<analog_setup>(body);
+    case record_type::analog: return parse_as<analog>(body);
     case record_type::index: return parse_as<index>(body);
   }
   return message(unknown_record{type, bytes(body.begin(), body.end())});

@@ -9,9 +9,9 @@
 #include "bytes_io.hpp"
 #include "knotstream/protocol/body_parser.hpp"
 #include "knotstream/protocol/encoder.hpp"
+#include "analog_coding.hpp"
 #include "validate.hpp"
-
-#include <zstd.h>
+#include "zstd_frame.hpp"
 
 namespace knotstream::protocol {
 namespace {
@@ -65,17 +65,31 @@ void front_code(const std::vector<std::string>& labels, std::vector<std::uint8_t
 void write_labels(byte_writer& w, const std::vector<std::string>& labels) {
   std::vector<std::uint8_t> plain;
   front_code(labels, plain);
-  std::vector<std::uint8_t> packed(ZSTD_compressBound(plain.size()));
-  const std::size_t n = ZSTD_compress(packed.data(), packed.size(), plain.data(), plain.size(), k_label_zstd_level);
-  const bool use_zstd = !ZSTD_isError(n) && n + varint_size(plain.size()) < plain.size();
+  const auto packed = detail::zstd_compress(plain, k_label_zstd_level);
+  const bool use_zstd = packed.size() + varint_size(plain.size()) < plain.size();
   w.varint(labels.size());
   w.u8(use_zstd ? 1 : 0);
   if (use_zstd) {
     w.varint(plain.size());
-    w.vblob(std::span(packed).first(n));
+    w.vblob(packed);
   } else {
     w.raw(plain);
   }
+}
+
+// ---- channel table (§9.3) ------------------------------------------------------------------------
+
+void write_channel_table(byte_writer& w, const std::vector<channel_info>& channels) {
+  std::size_t runs = 0;
+  detail::for_each_channel_run(channels, [&runs](std::size_t, const channel_info&) { ++runs; });
+  w.varint(runs);
+  detail::for_each_channel_run(channels, [&w](std::size_t count, const channel_info& c) {
+    w.varint(count);
+    w.u8(static_cast<std::uint8_t>(c.kind));
+    w.vstr(c.unit);
+    w.f64(c.error_bound);
+    w.zigzag(c.scale_exponent);
+  });
 }
 
 // ---- encoding ----------------------------------------------------------------------------------
@@ -107,13 +121,11 @@ void pack_gaps(std::span<const gap> gaps, std::uint64_t frame_end, std::size_t p
                std::vector<std::uint8_t>& out) {
   std::vector<std::uint8_t> delta;
   delta_code_gaps(gaps, frame_end, delta);
-  std::vector<std::uint8_t> z(ZSTD_compressBound(delta.size()));
-  const std::size_t n = ZSTD_compress(z.data(), z.size(), delta.data(), delta.size(), k_gap_zstd_level);
-  if (ZSTD_isError(n)) return;
+  const auto z = detail::zstd_compress(delta, k_gap_zstd_level);
   byte_writer w(out);
   w.varint(gaps.size());
   w.varint(delta.size());
-  w.vblob(std::span(z).first(n));
+  w.vblob(z);
   if (out.size() + 1 >= plain_size + varint_size(gaps.size())) out.clear();
 }
 
@@ -182,6 +194,7 @@ result<void> write_compact(byte_writer& w, const message& m, const compact_state
           w.vstr(v.device_model);
           w.vstr(v.device_serial);
           write_labels(w, v.labels);
+          if (v.position_units == units::per_channel) write_channel_table(w, v.channels);
           w.raw(v.codec_descriptor);
         } else if constexpr (std::is_same_v<T, knots>) {
           return write_knots(w, v, {}, st, o);
@@ -224,6 +237,34 @@ result<void> write_compact(byte_writer& w, const message& m, const compact_state
           w.u8(static_cast<std::uint8_t>(v.kind));
           w.varint(v.frame);
           w.raw(v.text);
+        } else if constexpr (std::is_same_v<T, parameters>) {
+          if (auto ok = same_seq(v.seq, "PARAMETERS"); !ok) return ok;
+          w.u8(v.format);
+          w.u8(v.processor);
+          w.varint(v.section.size());
+          w.raw(detail::zstd_compress(v.section, detail::k_parameters_zstd_level));
+        } else if constexpr (std::is_same_v<T, analog_setup>) {
+          if (auto ok = same_seq(v.seq, "ANALOG_SETUP"); !ok) return ok;
+          w.f64(v.rate_hz);
+          w.varint(v.samples_per_frame);
+          w.f64(v.general_scale);
+          w.varint(v.channels.size());
+          for (const auto& c : v.channels) {
+            w.vstr(c.label);
+            w.vstr(c.description);
+            w.vstr(c.unit);
+            w.f64(c.scale);
+            w.f64(c.offset);
+          }
+        } else if constexpr (std::is_same_v<T, analog>) {
+          if (auto ok = same_seq(v.seq, "ANALOG"); !ok) return ok;
+          const auto coded = detail::code_analog(v.stored, v.channel_count);
+          w.varint(v.frame_begin);
+          w.varint(v.frame_end - v.frame_begin);
+          w.varint(v.channel_count);
+          w.u8(static_cast<std::uint8_t>(coded.coding));
+          w.varint(v.stored.size());
+          w.raw(coded.frame);
         } else if constexpr (std::is_same_v<T, end>) {
           w.varint(v.seq);
           w.u8(static_cast<std::uint8_t>(v.reason));
@@ -323,14 +364,37 @@ void parse_labels(reader_state& p, std::vector<std::string>& labels) {
   if (p.r.failed()) return;
   // Every label takes 2 to 257 bytes front-coded: a larger claim is refused before allocating.
   if (plain_size < n * 2 || plain_size > n * 257) return p.fail("label block size does not fit the channel count");
-  const auto frame_size = ZSTD_getFrameContentSize(packed.data(), packed.size());
-  if (frame_size != plain_size) return p.fail("label block is not one zstd frame of its stated size");
-  std::vector<std::uint8_t> plain(static_cast<std::size_t>(plain_size));
-  const std::size_t got = ZSTD_decompress(plain.data(), plain.size(), packed.data(), packed.size());
-  if (ZSTD_isError(got) || got != plain.size()) return p.fail("label block does not decompress");
-  byte_reader inner(plain);
+  auto plain = detail::zstd_decompress_exact(packed, plain_size, "label block");
+  if (!plain) return p.fail(plain.err().message);
+  byte_reader inner(*plain);
   parse_front_coded(p, inner, n, labels);
   if (p.problem.empty() && !inner.at_end()) p.fail("bytes left over in the label block");
+}
+
+// Runs of equal channels (§9.3), bounded by the channel count and the body before reserving.
+void parse_channel_table(reader_state& p, std::size_t channel_count, std::vector<channel_info>& out) {
+  const std::uint64_t runs = p.r.varint();
+  if (p.r.failed()) return;
+  if (runs == 0) return p.fail("channel table has no runs");
+  // A run covers at least one channel and takes at least 12 bytes.
+  if (runs > channel_count || runs * 12 > p.r.remaining())
+    return p.fail("channel table run count exceeds the channels or the body");
+  out.reserve(channel_count);
+  for (std::uint64_t i = 0; i < runs && !p.r.failed(); ++i) {
+    const std::uint64_t count = p.r.varint();
+    channel_info c;
+    c.kind = static_cast<channel_kind>(p.r.u8());
+    p.r.vstr(c.unit, 255);
+    c.error_bound = p.r.f64();
+    const std::int64_t e = p.r.zigzag();
+    if (p.r.failed()) return;
+    if (e < -64 || e > 64) return p.fail("channel scale exponent outside [-64, 64]");
+    c.scale_exponent = static_cast<std::int8_t>(e);
+    if (count == 0) return p.fail("channel table run of 0 channels");
+    if (count > channel_count - out.size()) return p.fail("channel table runs exceed the channel count");
+    out.insert(out.end(), static_cast<std::size_t>(count), c);
+  }
+  if (!p.r.failed() && out.size() != channel_count) p.fail("channel table runs do not cover every channel");
 }
 
 template <class T>
@@ -347,7 +411,56 @@ template <> void parse_fields(reader_state& p, descriptor& v) {
   p.r.vstr(v.device_model, 255);
   p.r.vstr(v.device_serial, 255);
   parse_labels(p, v.labels);
+  if (v.position_units == units::per_channel && p.problem.empty()) parse_channel_table(p, v.labels.size(), v.channels);
   p.r.rest(v.codec_descriptor);
+}
+template <> void parse_fields(reader_state& p, parameters& v) {
+  v.seq = p.seq("PARAMETERS");
+  v.format = p.r.u8();
+  v.processor = p.r.u8();
+  const std::uint64_t plain_size = p.r.varint();
+  if (p.r.failed()) return;
+  if (plain_size == 0 || plain_size > k_max_parameters_size) return p.fail("PARAMETERS size outside [1, 16 MiB]");
+  std::span<const std::uint8_t> frame;
+  if (!p.r.take(p.r.remaining(), frame)) return;
+  auto section = detail::zstd_decompress_exact(frame, plain_size, "PARAMETERS section");
+  if (!section) return p.fail(section.err().message);
+  v.section = std::move(*section);
+}
+template <> void parse_fields(reader_state& p, analog_setup& v) {
+  v.seq = p.seq("ANALOG_SETUP");
+  v.rate_hz = p.r.f64();
+  const std::uint64_t spf = p.r.varint();
+  if (spf > 65535) return p.fail("analog samples per frame outside [1, 65535]");
+  v.samples_per_frame = static_cast<std::uint32_t>(spf);
+  v.general_scale = p.r.f64();
+  const std::uint64_t n = p.r.varint();
+  // Each channel takes at least 19 bytes (three empty strings, two doubles).
+  if (n > 65535 || n * 19 > p.r.remaining()) return p.fail("analog channel count exceeds the body");
+  v.channels.reserve(static_cast<std::size_t>(n));
+  for (std::uint64_t i = 0; i < n && !p.r.failed(); ++i) {
+    auto& c = v.channels.emplace_back();
+    p.r.vstr(c.label, 255);
+    p.r.vstr(c.description, 255);
+    p.r.vstr(c.unit, 255);
+    c.scale = p.r.f64();
+    c.offset = p.r.f64();
+  }
+}
+template <> void parse_fields(reader_state& p, analog& v) {
+  v.seq = p.seq("ANALOG");
+  p.range(v.frame_begin, v.frame_end, true, "ANALOG");
+  const std::uint64_t channels = p.r.varint();
+  const std::uint8_t coding = p.r.u8();
+  const std::uint64_t value_count = p.r.varint();
+  std::span<const std::uint8_t> frame;
+  if (!p.r.take(p.r.remaining(), frame) || !p.problem.empty()) return;
+  if (channels == 0 || channels > 65535) return p.fail("analog channel count outside [1, 65535]");
+  v.channel_count = static_cast<std::uint16_t>(channels);
+  if (value_count == 0 || value_count > k_max_analog_values) return p.fail("analog value count outside [1, 16 Mi]");
+  auto got = detail::decode_analog(coding, frame, value_count, v.channel_count);
+  if (!got) return p.fail(got.err().message);
+  v.stored = std::move(*got);
 }
 template <> void parse_fields(reader_state& p, knots& v) {
   v.seq = p.seq("KNOTS");
@@ -378,11 +491,9 @@ template <> void parse_fields(reader_state& p, knots& v) {
       // A GAP takes 3 to 30 bytes delta-coded: a larger claim is refused before allocating.
       if (n == 0 || n > k_max_carried_gaps || delta_size < n * 3 || delta_size > n * 30)
         return p.fail("packed GAP list size out of range");
-      if (ZSTD_getFrameContentSize(z.data(), z.size()) != delta_size)
-        return p.fail("packed GAP list is not one zstd frame of its stated size");
-      delta.resize(static_cast<std::size_t>(delta_size));
-      const std::size_t got = ZSTD_decompress(delta.data(), delta.size(), z.data(), z.size());
-      if (ZSTD_isError(got) || got != delta.size()) return p.fail("packed GAP list does not decompress");
+      auto plain = detail::zstd_decompress_exact(z, delta_size, "packed GAP list");
+      if (!plain) return p.fail(plain.err().message);
+      delta = std::move(*plain);
       list = byte_reader(delta);
     } else if (n == 0 || n > k_max_carried_gaps || n * 3 > p.r.remaining()) {
       return p.fail("carried GAP count out of range");
@@ -607,6 +718,9 @@ result<message> parse_compact_body(std::uint16_t type, std::span<const std::uint
     case record_type::skip: return parse_as<skip>(body, st);
     case record_type::time: return parse_as<time_sync>(body, st);
     case record_type::device_event: return parse_as<device_event>(body, st);
+    case record_type::parameters: return parse_as<parameters>(body, st);
+    case record_type::analog_setup: return parse_as<analog_setup>(body, st);
+    case record_type::analog: return parse_as<analog>(body, st);
     case record_type::end: return parse_as<end>(body, st);
     case record_type::index: return parse_as<index>(body, st);
     default: return parse_body(type, body);  // version 1 bodies (connection records, STATS, unknown)

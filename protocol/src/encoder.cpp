@@ -2,10 +2,12 @@
 
 #include <type_traits>
 
+#include "analog_coding.hpp"
 #include "body_writer.hpp"
 #include "bytes_io.hpp"
 #include "knotstream/protocol/crc32c.hpp"
 #include "validate.hpp"
+#include "zstd_frame.hpp"
 
 namespace knotstream::protocol {
 namespace {
@@ -20,6 +22,19 @@ void write_patterns(byte_writer& w, const std::vector<std::string>& patterns) {
 void write_proof(byte_writer& w, const bytes& proof) {
   w.u8(static_cast<std::uint8_t>(proof.size()));
   w.raw(proof);
+}
+
+void write_channel_table(byte_writer& w, const std::vector<channel_info>& channels) {
+  std::size_t runs = 0;
+  detail::for_each_channel_run(channels, [&runs](std::size_t, const channel_info&) { ++runs; });
+  w.u16(static_cast<std::uint16_t>(runs));
+  detail::for_each_channel_run(channels, [&w](std::size_t count, const channel_info& c) {
+    w.u16(static_cast<std::uint16_t>(count));
+    w.u8(static_cast<std::uint8_t>(c.kind));
+    w.str8(c.unit);
+    w.f64(c.error_bound);
+    w.u8(static_cast<std::uint8_t>(c.scale_exponent));
+  });
 }
 
 }  // namespace
@@ -101,6 +116,7 @@ void detail::write_body_v1(byte_writer& w, const message& m) {
           w.str8(v.device_serial);
           w.u16(static_cast<std::uint16_t>(v.labels.size()));
           for (const auto& l : v.labels) w.str8(l);
+          if (v.position_units == units::per_channel) write_channel_table(w, v.channels);
           w.blob32(v.codec_descriptor);
         } else if constexpr (std::is_same_v<T, knots>) {
           w.u64(v.seq);
@@ -140,6 +156,34 @@ void detail::write_body_v1(byte_writer& w, const message& m) {
           w.u8(static_cast<std::uint8_t>(v.kind));
           w.u64(v.frame);
           w.str16(v.text);
+        } else if constexpr (std::is_same_v<T, parameters>) {
+          w.u64(v.seq);
+          w.u8(v.format);
+          w.u8(v.processor);
+          w.u32(static_cast<std::uint32_t>(v.section.size()));
+          w.blob32(detail::zstd_compress(v.section, detail::k_parameters_zstd_level));
+        } else if constexpr (std::is_same_v<T, analog_setup>) {
+          w.u64(v.seq);
+          w.f64(v.rate_hz);
+          w.u16(static_cast<std::uint16_t>(v.samples_per_frame));
+          w.f64(v.general_scale);
+          w.u16(static_cast<std::uint16_t>(v.channels.size()));
+          for (const auto& c : v.channels) {
+            w.str8(c.label);
+            w.str8(c.description);
+            w.str8(c.unit);
+            w.f64(c.scale);
+            w.f64(c.offset);
+          }
+        } else if constexpr (std::is_same_v<T, analog>) {
+          const auto coded = detail::code_analog(v.stored, v.channel_count);
+          w.u64(v.seq);
+          w.u64(v.frame_begin);
+          w.u32(static_cast<std::uint32_t>(v.frame_end - v.frame_begin));
+          w.u16(v.channel_count);
+          w.u8(static_cast<std::uint8_t>(coded.coding));
+          w.u32(static_cast<std::uint32_t>(v.stored.size()));
+          w.blob32(coded.frame);
         } else if constexpr (std::is_same_v<T, index>) {
           w.u32(static_cast<std::uint32_t>(v.entries.size()));
           for (const auto& e : v.entries) {

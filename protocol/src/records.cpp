@@ -38,6 +38,9 @@ template <> constexpr record_type type_for<drop>() { return record_type::drop; }
 template <> constexpr record_type type_for<skip>() { return record_type::skip; }
 template <> constexpr record_type type_for<time_sync>() { return record_type::time; }
 template <> constexpr record_type type_for<device_event>() { return record_type::device_event; }
+template <> constexpr record_type type_for<parameters>() { return record_type::parameters; }
+template <> constexpr record_type type_for<analog_setup>() { return record_type::analog_setup; }
+template <> constexpr record_type type_for<analog>() { return record_type::analog; }
 template <> constexpr record_type type_for<index>() { return record_type::index; }
 
 result<void> fail(const char* what) { return make_error(what); }
@@ -79,6 +82,9 @@ const char* to_string(record_type type) noexcept {
     case record_type::skip: return "SKIP";
     case record_type::time: return "TIME";
     case record_type::device_event: return "DEVICE_EVENT";
+    case record_type::parameters: return "PARAMETERS";
+    case record_type::analog_setup: return "ANALOG_SETUP";
+    case record_type::analog: return "ANALOG";
     case record_type::index: return "INDEX";
   }
   return "UNKNOWN";
@@ -106,7 +112,10 @@ bool is_session_record(record_type type) noexcept {
     case record_type::gap:
     case record_type::drop:
     case record_type::time:
-    case record_type::device_event: return true;
+    case record_type::device_event:
+    case record_type::parameters:
+    case record_type::analog_setup:
+    case record_type::analog: return true;
     default: return false;
   }
 }
@@ -118,7 +127,9 @@ std::optional<std::uint64_t> session_seq(const message& m) noexcept {
         if constexpr (std::is_same_v<T, end> || std::is_same_v<T, descriptor> ||
                       std::is_same_v<T, knots> || std::is_same_v<T, sync> ||
                       std::is_same_v<T, gap> || std::is_same_v<T, drop> ||
-                      std::is_same_v<T, time_sync> || std::is_same_v<T, device_event>) {
+                      std::is_same_v<T, time_sync> || std::is_same_v<T, device_event> ||
+                      std::is_same_v<T, parameters> || std::is_same_v<T, analog_setup> ||
+                      std::is_same_v<T, analog>) {
           return v.seq;
         } else {
           return std::nullopt;
@@ -184,7 +195,21 @@ result<void> validate_fields(const message& m) {
             if (!std::isfinite(v.rate_hz) || v.rate_hz <= 0) return fail("frame rate must be finite and > 0");
             if (!std::isfinite(v.error_bound_mm) || v.error_bound_mm < 0)
               return fail("error bound must be finite and >= 0");
-            if (v.position_units != units::millimetres) return fail("unknown units");
+            if (v.position_units == units::millimetres) {
+              if (!v.channels.empty()) return fail("a channel table needs units = 2 (per channel)");
+            } else if (v.position_units == units::per_channel) {
+              if (v.channels.size() != v.labels.size()) return fail("channel table does not have one entry per label");
+              if (v.channels.empty()) return fail("a channel table needs at least one channel");
+              for (const auto& c : v.channels) {
+                if (c.unit.size() > 255) return fail("channel unit longer than 255 bytes");
+                if (!std::isfinite(c.error_bound) || c.error_bound < 0)
+                  return fail("channel error bound must be finite and >= 0");
+                if (c.scale_exponent < -64 || c.scale_exponent > 64)
+                  return fail("channel scale exponent outside [-64, 64]");
+              }
+            } else {
+              return fail("unknown units");
+            }
             if (v.device_model.size() > 255 || v.device_serial.size() > 255)
               return fail("device identity longer than 255 bytes");
             if (v.labels.size() > 65535) return fail("more than 65535 channels");
@@ -223,6 +248,38 @@ result<void> validate_fields(const message& m) {
             if (v.text.size() > k_max_text_length) return fail("device event text longer than 1024 bytes");
             return {};
           },
+          [](const parameters& v) -> result<void> {
+            if (v.format == 0) return fail("PARAMETERS format 0");
+            if (v.section.empty()) return fail("PARAMETERS section is empty");
+            if (v.section.size() > k_max_parameters_size) return fail("PARAMETERS section longer than 16 MiB");
+            return {};
+          },
+          [](const analog_setup& v) -> result<void> {
+            if (!std::isfinite(v.rate_hz) || v.rate_hz <= 0) return fail("analog rate must be finite and > 0");
+            if (v.samples_per_frame < 1 || v.samples_per_frame > 65535)
+              return fail("analog samples per frame outside [1, 65535]");
+            if (!std::isfinite(v.general_scale)) return fail("analog general scale is not finite");
+            if (v.channels.empty() || v.channels.size() > 65535) return fail("analog channel count outside [1, 65535]");
+            for (const auto& c : v.channels) {
+              if (c.label.size() > 255 || c.description.size() > 255 || c.unit.size() > 255)
+                return fail("analog channel text longer than 255 bytes");
+              if (!std::isfinite(c.scale) || !std::isfinite(c.offset))
+                return fail("analog channel scale and offset must be finite");
+            }
+            return {};
+          },
+          [](const analog& v) -> result<void> {
+            if (v.frame_begin >= v.frame_end) return fail("analog frame range empty or reversed");
+            if (v.frame_end - v.frame_begin > 0xFFFFFFFFu) return fail("analog frame range longer than 2^32 - 1 frames");
+            if (v.channel_count == 0) return fail("analog channel count 0");
+            if (v.stored.size() > k_max_analog_values) return fail("more than 16 Mi analog values in one record");
+            // Whole samples of every channel, the same number for each frame (the setup's count
+            // per frame is checked by the session rules).
+            if (v.stored.empty() || v.stored.size() % v.channel_count != 0 ||
+                (v.stored.size() / v.channel_count) % (v.frame_end - v.frame_begin) != 0)
+              return fail("analog value count is not frames x samples x channels");
+            return {};
+          },
           [](const index&) -> result<void> { return {}; },
           [](const unknown_record& v) -> result<void> {
             switch (static_cast<record_type>(v.type)) {
@@ -233,6 +290,7 @@ result<void> validate_fields(const message& m) {
               case record_type::sync_request: case record_type::descriptor: case record_type::knots:
               case record_type::sync: case record_type::gap: case record_type::drop:
               case record_type::skip: case record_type::time: case record_type::device_event:
+              case record_type::parameters: case record_type::analog_setup: case record_type::analog:
               case record_type::index: return fail("unknown_record with a known type");
             }
             return {};

@@ -49,8 +49,14 @@ result<void> session_validator::check(const message& m) {
   };
 
   if (const auto* d = std::get_if<descriptor>(&m)) {
-    if (!next.epoch_ || d->epoch != *next.epoch_) next.knots_frame_end_.reset();
+    if (!next.epoch_ || d->epoch != *next.epoch_) {
+      next.knots_frame_end_.reset();
+      next.parameters_seen_ = false;
+      next.analog_setup_.reset();
+      next.analog_frame_end_.reset();
+    }
     next.epoch_ = d->epoch;
+    next.first_frame_ = d->first_frame;
     next.channels_ = static_cast<std::uint16_t>(d->labels.size());
   } else if (const auto* k = std::get_if<knots>(&m)) {
     if (auto r = require_epoch(k->epoch); !r) return r;
@@ -62,6 +68,26 @@ result<void> session_validator::check(const message& m) {
   } else if (const auto* g = std::get_if<gap>(&m)) {
     if (auto r = require_epoch(g->epoch); !r) return r;
     if (g->channel >= *next.channels_) return make_error("GAP channel beyond the channel count");
+  } else if (std::holds_alternative<parameters>(m)) {
+    if (!next.epoch_) return make_error("PARAMETERS needs a DESCRIPTOR first");
+    if (next.parameters_seen_) return make_error("a second PARAMETERS in the epoch");
+    next.parameters_seen_ = true;
+  } else if (const auto* s = std::get_if<analog_setup>(&m)) {
+    if (!next.epoch_) return make_error("ANALOG_SETUP needs a DESCRIPTOR first");
+    if (next.analog_setup_) return make_error("a second ANALOG_SETUP in the epoch");
+    next.analog_setup_ = analog_layout{static_cast<std::uint16_t>(s->channels.size()), s->samples_per_frame};
+  } else if (const auto* a = std::get_if<analog>(&m)) {
+    if (!next.analog_setup_) return make_error("ANALOG before an ANALOG_SETUP in the epoch");
+    if (a->frame_begin < next.first_frame_) return make_error("ANALOG frames before the DESCRIPTOR's first frame");
+    if (next.analog_frame_end_ && a->frame_begin < *next.analog_frame_end_)
+      return make_error("ANALOG frames overlap or go back");
+    if (a->channel_count != next.analog_setup_->channels)
+      return make_error("ANALOG channel count is not the ANALOG_SETUP's");
+    // Counted without overflow: channels × samples per frame fits 32 bits.
+    const std::uint64_t per_frame = std::uint64_t(next.analog_setup_->channels) * next.analog_setup_->samples_per_frame;
+    if (a->stored.size() % per_frame != 0 || a->stored.size() / per_frame != a->frame_end - a->frame_begin)
+      return make_error("ANALOG value count is not frames x samples per frame x channels");
+    next.analog_frame_end_ = a->frame_end;
   } else if (std::holds_alternative<end>(m)) {
     next.ended_ = true;
   }

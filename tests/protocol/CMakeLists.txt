@@ -11,7 +11,7 @@ foreach(_h IN LISTS _ks_protocol_headers)
 endforeach()
 
 knotstream_add_test(protocol_tests
-  SOURCES compact_wire_test.cpp crc32c_test.cpp decoder_test.cpp golden_test.cpp golden_v2_test.cpp recording_test.cpp roundtrip_test.cpp
+  SOURCES analog_records_test.cpp compact_wire_test.cpp crc32c_test.cpp decoder_test.cpp golden_test.cpp golden_v2_test.cpp recording_test.cpp roundtrip_test.cpp
           fuzz_seed_test.cpp step_state_test.cpp
           ${_ks_header_tus}
   LIBS knotstream::protocol)

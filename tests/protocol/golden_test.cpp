@@ -79,7 +79,7 @@ std::vector<golden> goldens() {
   g.push_back({"SYNC_REQUEST", sync_request{}, 0, hex("0d 00 | 00 00 | 00 00 00 00 | 1a 49 32 a6")});
   g.push_back({"DESCRIPTOR",
                descriptor{1, sid(), 1, 100.0, 1, 0.5, units::millimetres, "Sim", "", {"A", "BC"},
-                          bytes{0xde, 0xad, 0xbe}},
+                          bytes{0xde, 0xad, 0xbe}, {}},
                0,
                test::concat({hex("10 00 | 00 00 | 48 00 00 00 | 01 00 00 00 00 00 00 00"), hex(k_sid),
                              hex("01 00 00 00 | 00 00 00 00 00 00 59 40 | 01 00 00 00 00 00 00 00 |"

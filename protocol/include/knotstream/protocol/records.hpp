@@ -11,6 +11,8 @@
 #include <variant>
 #include <vector>
 
+#include "knotstream/core/channel.hpp"
+
 namespace knotstream::protocol {
 
 /// The highest protocol version this library speaks (it speaks 1 too). Version 2 frames the
@@ -29,6 +31,9 @@ inline constexpr std::uint32_t k_max_body_length = 16u * 1024u * 1024u;
 /// Maximum channel patterns in SUBSCRIBE/RESUME and entries in STATS.
 inline constexpr std::size_t k_max_patterns = 1024;
 inline constexpr std::size_t k_max_stats_entries = 1024;
+/// Largest PARAMETERS section (16 MiB) and most numbers in one ANALOG record (16 Mi).
+inline constexpr std::uint32_t k_max_parameters_size = 16u * 1024u * 1024u;
+inline constexpr std::uint32_t k_max_analog_values = 16u * 1024u * 1024u;
 /// Maximum length in bytes of ERROR and DEVICE_EVENT texts.
 inline constexpr std::size_t k_max_text_length = 1024;
 /// Nonce and HMAC-SHA256 proof sizes in bytes.
@@ -61,6 +66,9 @@ enum class record_type : std::uint16_t {
   skip = 0x0015,
   time = 0x0016,
   device_event = 0x0017,
+  parameters = 0x0018,
+  analog_setup = 0x0019,
+  analog = 0x001A,
   index = 0x0020,
 };
 
@@ -104,8 +112,21 @@ enum class end_reason : std::uint8_t { shutdown = 1, source_ended = 2, error = 3
 enum class drop_reason : std::uint8_t { device_reported = 1, counter_jump = 2, host_overflow = 3 };
 enum class skip_reason : std::uint8_t { live_policy = 1, expired = 2, late_join = 3 };
 enum class device_event_kind : std::uint8_t { connected = 1, disconnected = 2, error = 3 };
-/// Units of positions (DESCRIPTOR); version 1 knows millimetres only.
-enum class units : std::uint8_t { millimetres = 1 };
+/// Units of the channels (DESCRIPTOR): every channel a marker position in millimetres, or a
+/// channel table (descriptor::channels) giving each channel's kind, unit and bound.
+enum class units : std::uint8_t { millimetres = 1, per_channel = 2 };
+
+/// One channel of a DESCRIPTOR's channel table (spec §4.12.1).
+struct channel_info {
+  channel_kind kind = channel_kind::marker;  ///< any u8 is accepted (unknown kinds are shown as such)
+  std::string unit = "mm";                   ///< ≤ 255 bytes
+  double error_bound = 0;                    ///< in `unit`, ≥ 0: every decoded sample is within it
+  /// Codec values are the channel's values times 2^scale_exponent (exact); a decoder multiplies
+  /// what the codec gives by 2^-scale_exponent. DESCRIPTOR.error_bound_mm × 2^-scale_exponent
+  /// ≤ error_bound. In [-64, 64].
+  std::int8_t scale_exponent = 0;
+  friend bool operator==(const channel_info&, const channel_info&) = default;
+};
 
 /// CHALLENGE: the server's first record (spec §4.1).
 struct challenge {
@@ -229,13 +250,62 @@ struct descriptor {
   std::uint32_t epoch = 0;
   double rate_hz = 0;          ///< > 0
   std::uint64_t first_frame = 0;
-  double error_bound_mm = 0;   ///< ≥ 0
+  double error_bound_mm = 0;   ///< ≥ 0; the codec's bound, in mm for marker channels
+  /// millimetres: `channels` is empty; per_channel: `channels` has one entry per label.
   protocol::units position_units = units::millimetres;
   std::string device_model;    ///< ≤ 255 bytes
   std::string device_serial;   ///< ≤ 255 bytes
   std::vector<std::string> labels;  ///< one per channel, ≤ 65535 channels, each ≤ 255 bytes
   bytes codec_descriptor;      ///< opaque codec parameters
+  /// With units::per_channel: one per label (written as runs of equal entries, §4.12.1).
+  std::vector<channel_info> channels;
   friend bool operator==(const descriptor&, const descriptor&) = default;
+};
+
+/// PARAMETERS: the source's own parameter section, kept byte for byte (spec §4.21). A session
+/// record; files only (`knotstream compress`), after the DESCRIPTOR.
+struct parameters {
+  std::uint64_t seq = 0;
+  std::uint8_t format = 1;     ///< 1 = a C3D parameter section (knotstream::source_parameters)
+  std::uint8_t processor = 0;  ///< for format 1: the C3D processor byte (84, 85, 86)
+  bytes section;               ///< the section's bytes (zstd-compressed on the wire and in files)
+  friend bool operator==(const parameters&, const parameters&) = default;
+};
+
+/// One channel of an ANALOG_SETUP.
+struct analog_channel {
+  std::string label;        ///< ≤ 255 bytes
+  std::string description;  ///< ≤ 255 bytes
+  std::string unit;         ///< ≤ 255 bytes
+  double scale = 1;         ///< value = (stored - offset) × scale × general_scale; finite
+  double offset = 0;        ///< finite
+  friend bool operator==(const analog_channel&, const analog_channel&) = default;
+};
+
+/// ANALOG_SETUP: the analog channels of the session (spec §4.22). A session record, after the
+/// DESCRIPTOR and before any ANALOG; files only.
+struct analog_setup {
+  std::uint64_t seq = 0;
+  double rate_hz = 0;                   ///< > 0
+  std::uint32_t samples_per_frame = 1;  ///< analog samples per point frame, ≥ 1
+  double general_scale = 1;             ///< finite
+  std::vector<analog_channel> channels; ///< 1 to 65 535
+  friend bool operator==(const analog_setup&, const analog_setup&) = default;
+};
+
+/// ANALOG: the stored analog numbers of point frames [frame_begin, frame_end), lossless (spec
+/// §4.23). A session record; files only.
+struct analog {
+  std::uint64_t seq = 0;
+  std::uint64_t frame_begin = 0;
+  std::uint64_t frame_end = 0;  ///< > frame_begin
+  /// (frame_end − frame_begin) × samples_per_frame × channel count numbers, sample-major
+  /// (knotstream::analog_set::stored). Coded losslessly in the body (§4.23).
+  std::vector<float> stored;
+  /// The ANALOG_SETUP's channel count (≥ 1): the stride of `stored`, whose codings take deltas
+  /// per channel (§4.23).
+  std::uint16_t channel_count = 0;
+  friend bool operator==(const analog&, const analog&) = default;
 };
 
 /// KNOTS: one codec batch completing frames [frame_begin, frame_end) (spec §4.13).
@@ -328,8 +398,8 @@ struct unknown_record {
 /// Any record body.
 using message = std::variant<challenge, hello, welcome, subscribe, resume, ping, pong, heartbeat,
                              error_record, end, stats_request, stats, sync_request, descriptor,
-                             knots, sync, gap, drop, skip, time_sync, device_event, index,
-                             unknown_record>;
+                             knots, sync, gap, drop, skip, time_sync, device_event, parameters,
+                             analog_setup, analog, index, unknown_record>;
 
 /// A decoded record: its flags and body.
 struct record {

@@ -12,7 +12,9 @@ namespace knotstream::protocol {
 
 /// Checks a sequence of decoded records against spec §6: strictly increasing, contiguous
 /// sequence numbers unless a SKIP announces the hole; epochs; nothing epoch-bound before a
-/// DESCRIPTOR; GAP channel within the channel count; KNOTS frame ranges not going back.
+/// DESCRIPTOR; GAP channel within the channel count; KNOTS frame ranges not going back; at most
+/// one PARAMETERS and one ANALOG_SETUP an epoch, ANALOG after the ANALOG_SETUP, its frames from
+/// the DESCRIPTOR's first frame on, in order without overlap, its value count the setup's.
 ///
 /// Plain value type (copy it to carry the state across a reconnection); not synchronised.
 class session_validator {
@@ -44,6 +46,15 @@ class session_validator {
   std::optional<std::uint64_t> pending_skip_end_;  ///< a SKIP starting at last_seq_+1 ends here
   std::optional<std::uint64_t> knots_frame_end_;   ///< within the current epoch
   bool ended_ = false;                             ///< END seen for the current session
+  std::uint64_t first_frame_ = 0;                  ///< the last DESCRIPTOR's first frame
+  // Within the current epoch:
+  bool parameters_seen_ = false;
+  struct analog_layout {
+    std::uint16_t channels = 0;
+    std::uint32_t samples_per_frame = 0;
+  };
+  std::optional<analog_layout> analog_setup_;
+  std::optional<std::uint64_t> analog_frame_end_;
 };
 
 }  // namespace knotstream::protocol

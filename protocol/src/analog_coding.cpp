@@ -1,0 +1,112 @@
+#include "analog_coding.hpp"
+
+#include <bit>
+#include <cmath>
+
+#include "zstd_frame.hpp"
+
+namespace knotstream::protocol::detail {
+namespace {
+
+// Analog records are written once, offline (`knotstream compress`): a high level pays.
+constexpr int k_analog_zstd_level = 12;
+
+// Byte k of every word goes to plane k: the high bytes of slowly varying numbers repeat, and zstd
+// folds planes of repeats far better than interleaved words.
+template <class Word>
+std::vector<std::uint8_t> to_planes(const std::vector<Word>& words) {
+  constexpr std::size_t k = sizeof(Word);
+  std::vector<std::uint8_t> out(words.size() * k);
+  for (std::size_t i = 0; i < words.size(); ++i)
+    for (std::size_t b = 0; b < k; ++b) out[b * words.size() + i] = static_cast<std::uint8_t>(words[i] >> (8 * b));
+  return out;
+}
+
+template <class Word>
+std::vector<Word> from_planes(const std::vector<std::uint8_t>& planes) {
+  constexpr std::size_t k = sizeof(Word);
+  const std::size_t n = planes.size() / k;
+  std::vector<Word> out(n, 0);
+  for (std::size_t b = 0; b < k; ++b)
+    for (std::size_t i = 0; i < n; ++i) out[i] = static_cast<Word>(out[i] | Word(planes[b * n + i]) << (8 * b));
+  return out;
+}
+
+// The 16-bit pattern of each value when every value is an integer of the range [lo, hi] that the
+// float holds exactly (so -0, NaN, fractions and out-of-range numbers rule the coding out).
+bool as_words(std::span<const float> stored, long lo, long hi, std::vector<std::uint16_t>& words) {
+  words.resize(stored.size());
+  for (std::size_t i = 0; i < stored.size(); ++i) {
+    const float f = stored[i];
+    if (!(f >= float(lo) && f <= float(hi))) return false;
+    const long v = std::lround(f);
+    if (std::bit_cast<std::uint32_t>(float(v)) != std::bit_cast<std::uint32_t>(f)) return false;
+    words[i] = static_cast<std::uint16_t>(v);
+  }
+  return true;
+}
+
+// Per channel deltas mod 2^16, the first of each channel from 0; `undo` reverses them.
+void delta_code(std::vector<std::uint16_t>& words, std::size_t channels, bool undo) {
+  std::vector<std::uint16_t> prev(channels, 0);
+  for (std::size_t i = 0; i < words.size(); ++i) {
+    std::uint16_t& p = prev[i % channels];
+    if (undo) {
+      words[i] = static_cast<std::uint16_t>(words[i] + p);
+      p = words[i];
+    } else {
+      const std::uint16_t w = words[i];
+      words[i] = static_cast<std::uint16_t>(w - p);
+      p = w;
+    }
+  }
+}
+
+}  // namespace
+
+coded_analog code_analog(std::span<const float> stored, std::size_t channels) {
+  coded_analog best;
+  std::vector<std::uint32_t> bits(stored.size());
+  for (std::size_t i = 0; i < stored.size(); ++i) bits[i] = std::bit_cast<std::uint32_t>(stored[i]);
+  best.frame = zstd_compress(to_planes(bits), k_analog_zstd_level);
+  const auto try_words = [&](analog_coding coding, long lo, long hi) {
+    std::vector<std::uint16_t> words;
+    if (!as_words(stored, lo, hi, words)) return;
+    delta_code(words, channels, false);
+    auto frame = zstd_compress(to_planes(words), k_analog_zstd_level);
+    if (frame.size() < best.frame.size()) best = {coding, std::move(frame)};
+  };
+  try_words(analog_coding::int16, -32768, 32767);
+  try_words(analog_coding::uint16, 0, 65535);
+  return best;
+}
+
+result<std::vector<float>> decode_analog(std::uint8_t coding, std::span<const std::uint8_t> frame,
+                                         std::uint64_t value_count, std::size_t channels) {
+  std::vector<float> out;
+  switch (static_cast<analog_coding>(coding)) {
+    case analog_coding::float32: {
+      auto plain = zstd_decompress_exact(frame, value_count * 4, "ANALOG values");
+      if (!plain) return plain.err();
+      const auto bits = from_planes<std::uint32_t>(*plain);
+      out.resize(bits.size());
+      for (std::size_t i = 0; i < bits.size(); ++i) out[i] = std::bit_cast<float>(bits[i]);
+      return out;
+    }
+    case analog_coding::int16:
+    case analog_coding::uint16: {
+      auto plain = zstd_decompress_exact(frame, value_count * 2, "ANALOG values");
+      if (!plain) return plain.err();
+      auto words = from_planes<std::uint16_t>(*plain);
+      delta_code(words, channels, true);
+      out.resize(words.size());
+      const bool is_signed = static_cast<analog_coding>(coding) == analog_coding::int16;
+      for (std::size_t i = 0; i < words.size(); ++i)
+        out[i] = is_signed ? float(static_cast<std::int16_t>(words[i])) : float(words[i]);
+      return out;
+    }
+  }
+  return make_error("unknown ANALOG coding " + std::to_string(coding));
+}
+
+}  // namespace knotstream::protocol::detail
