@@ -10,10 +10,11 @@
 #include <limits>
 #include <string>
 #include <string_view>
-#include <unordered_set>
+#include <unordered_map>
 #include <utility>
 
 #include "knotstream/formats/c3d.hpp"
+#include "c3d_parameters.hpp"
 #include "units.hpp"
 
 namespace knotstream::formats {
@@ -146,6 +147,7 @@ result<std::size_t> parse_record(std::span<const std::uint8_t> in, const decoder
     if (type == -1) {
       const std::size_t len = p.dims.empty() ? 1 : p.dims[0];
       const std::size_t n = len == 0 ? 0 : count / len;
+      p.characters.assign(reinterpret_cast<const char*>(data), std::size_t(count));
       p.strings.reserve(n);
       for (std::size_t i = 0; i < n; ++i) {
         p.strings.emplace_back(
@@ -240,11 +242,22 @@ std::optional<std::uint64_t> field_value(const c3d_parameter* p) {
   return *lo;  // a float or byte field is the value itself
 }
 
+}  // namespace
+
+std::vector<c3d_group> detail::parse_c3d_parameters(std::span<const std::uint8_t> in,
+                                                    c3d_processor processor, std::size_t start,
+                                                    std::size_t limit,
+                                                    std::vector<std::string>& warnings) {
+  return parse_parameters(in, decoder{processor}, start, std::min(limit, in.size()), warnings);
+}
+
+namespace {
+
 // ---- point data ------------------------------------------------------------------------------
 
 template <c3d_processor P, bool Float>
 void decode_points(const std::uint8_t* data, std::size_t frames, std::size_t points,
-                   std::size_t frame_bytes, double scale, double to_mm, trajectory& t,
+                   std::size_t frame_bytes, double scale, const double* to_unit, trajectory& t,
                    c3d_missing_counts& missing) {
   constexpr std::size_t w = Float ? 4 : 2;
   const double nan = std::numeric_limits<double>::quiet_NaN();
@@ -278,7 +291,7 @@ void decode_points(const std::uint8_t* data, std::size_t frames, std::size_t poi
         valid = true;
       }
       if (valid) {
-        out[m] = vec3{x * to_mm, y * to_mm, z * to_mm};
+        out[m] = vec3{x * to_unit[m], y * to_unit[m], z * to_unit[m]};
         ok[m] = 1;
       } else {
         out[m] = vec3{nan, nan, nan};
@@ -290,12 +303,12 @@ void decode_points(const std::uint8_t* data, std::size_t frames, std::size_t poi
 
 template <c3d_processor P>
 void decode_points(bool is_float, const std::uint8_t* data, std::size_t frames, std::size_t points,
-                   std::size_t frame_bytes, double scale, double to_mm, trajectory& t,
+                   std::size_t frame_bytes, double scale, const double* to_unit, trajectory& t,
                    c3d_missing_counts& missing) {
   if (is_float) {
-    decode_points<P, true>(data, frames, points, frame_bytes, scale, to_mm, t, missing);
+    decode_points<P, true>(data, frames, points, frame_bytes, scale, to_unit, t, missing);
   } else {
-    decode_points<P, false>(data, frames, points, frame_bytes, scale, to_mm, t, missing);
+    decode_points<P, false>(data, frames, points, frame_bytes, scale, to_unit, t, missing);
   }
 }
 
@@ -543,21 +556,53 @@ result<std::uint64_t> frames_to_read(std::span<const std::uint8_t> in, std::size
   return frames;
 }
 
+// GROUP:NAME, NAME2, NAME3, ... (how C3D continues a list past 255 entries), in order. An
+// empty NAMEn ends the list too: otherwise a hostile file of empty NAMEn makes the callers'
+// loops quadratic in the parameter count.
+std::vector<const c3d_parameter*> continued(const c3d_info& info, std::string_view group,
+                                            std::string_view name) {
+  std::vector<const c3d_parameter*> out;
+  for (int i = 1;; ++i) {
+    const std::string n = i == 1 ? std::string(name) : std::string(name) + std::to_string(i);
+    const auto* p = info.parameter(group, n);
+    if (p == nullptr || (p->strings.empty() && p->numbers.empty())) break;
+    out.push_back(p);
+  }
+  return out;
+}
+
+// The first `count` strings of a continued list (fewer when the file has fewer).
+std::vector<std::string> continued_strings(const c3d_info& info, std::string_view group,
+                                           std::string_view name, std::size_t count) {
+  std::vector<std::string> out;
+  out.reserve(count);
+  for (const auto* p : continued(info, group, name)) {
+    for (const auto& s : p->strings) {
+      if (out.size() == count) return out;
+      out.push_back(s);
+    }
+  }
+  return out;
+}
+
+// The first `count` numbers of a continued list (fewer when the file has fewer).
+std::vector<double> continued_numbers(const c3d_info& info, std::string_view group,
+                                      std::string_view name, std::size_t count) {
+  std::vector<double> out;
+  out.reserve(count);
+  for (const auto* p : continued(info, group, name)) {
+    for (double v : p->numbers) {
+      if (out.size() == count) return out;
+      out.push_back(v);
+    }
+  }
+  return out;
+}
+
 // POINT:LABELS, LABELS2, ...; points without one are named point_<n>.
 void read_labels(const c3d_info& info, trajectory& t) {
   const std::size_t points = info.point_count;
-  t.labels.reserve(points);
-  for (int i = 1; t.labels.size() < points; ++i) {
-    const std::string name = i == 1 ? "LABELS" : "LABELS" + std::to_string(i);
-    const auto* p = info.parameter("POINT", name);
-    // An empty LABELSn ends the list too: otherwise a hostile file of empty LABELSn makes this
-    // loop quadratic in the parameter count.
-    if (p == nullptr || p->strings.empty()) break;
-    for (const auto& s : p->strings) {
-      if (t.labels.size() == points) break;
-      t.labels.push_back(s);
-    }
-  }
+  t.labels = continued_strings(info, "POINT", "LABELS", points);
   std::size_t unnamed = 0;
   for (std::size_t i = 0; i < points; ++i) {
     if (i >= t.labels.size()) t.labels.emplace_back();
@@ -572,21 +617,43 @@ void read_labels(const c3d_info& info, trajectory& t) {
   }
 }
 
-// info.model_output: the points POINT:ANGLES/FORCES/... list as computed by a model.
-void mark_model_outputs(c3d_info& info, const trajectory& t) {
+// The model outputs: the points POINT:ANGLES/FORCES/... list (info.model_output), with their
+// kinds and units (POINT:ANGLE_UNITS, ...) in t.kinds and t.units. A file without model outputs
+// leaves t.kinds and t.units empty: every point a marker in mm.
+void mark_model_outputs(c3d_info& info, trajectory& t) {
   const std::size_t points = info.point_count;
-  // A set, not a nested loop: both lists can be long in a hostile file.
-  std::unordered_set<std::string_view> computed;
-  for (const char* kind : {"ANGLES", "FORCES", "MOMENTS", "POWERS", "SCALARS", "REACTIONS"}) {
-    if (const auto* p = info.parameter("POINT", kind)) {
+  // A map, not a nested loop: both lists can be long in a hostile file. Value: the index of the
+  // first list that names the label.
+  std::unordered_map<std::string_view, std::size_t> computed;
+  for (std::size_t k = 0; k < std::size(detail::k_c3d_model_lists); ++k) {
+    if (const auto* p = info.parameter("POINT", detail::k_c3d_model_lists[k].list)) {
       for (const auto& s : p->strings) {
-        if (!s.empty()) computed.insert(s);
+        if (!s.empty()) computed.emplace(s, k);
       }
     }
   }
   info.model_output.assign(points, 0);
-  for (std::size_t i = 0; i < points && !computed.empty(); ++i) {
-    info.model_output[i] = computed.count(t.labels[i]) != 0 ? 1 : 0;
+  if (computed.empty()) return;
+  std::vector<std::size_t> list_of(points, std::size(detail::k_c3d_model_lists));
+  bool any = false;
+  for (std::size_t i = 0; i < points; ++i) {
+    const auto it = computed.find(t.labels[i]);
+    if (it == computed.end()) continue;
+    info.model_output[i] = 1;
+    list_of[i] = it->second;
+    any = true;
+  }
+  if (!any) return;
+  t.kinds.assign(points, channel_kind::marker);
+  t.units.assign(points, "mm");
+  for (std::size_t i = 0; i < points; ++i) {
+    if (list_of[i] == std::size(detail::k_c3d_model_lists)) continue;
+    const auto& list = detail::k_c3d_model_lists[list_of[i]];
+    t.kinds[i] = list.kind;
+    const auto* u = info.parameter("POINT", list.units_parameter);
+    t.units[i] = u != nullptr && !u->strings.empty() && !u->strings[0].empty()
+                     ? u->strings[0]
+                     : std::string(list.default_unit);
   }
 }
 
@@ -608,28 +675,135 @@ double point_units_to_mm(const c3d_info& info, trajectory& t) {
 }
 
 // The samples of `frames` frames from byte data_at, decoded for the file's processor type.
+// Markers are converted to millimetres (`to_mm`); model outputs keep their own unit.
 void read_samples(std::span<const std::uint8_t> in, std::size_t data_at, std::uint64_t frames,
                   double to_mm, c3d_info& info, trajectory& t) {
   const std::size_t points = info.point_count;
   t.resize(std::size_t(frames));
   if (points == 0 || frames == 0) return;
+  std::vector<double> to_unit(points, to_mm);
+  for (std::size_t i = 0; i < points; ++i) {
+    if (is_model_output(t.kind(i))) to_unit[i] = 1;
+  }
   const std::uint8_t* data = in.data() + data_at;
   const bool is_float = info.storage == c3d_storage::float32;
   const double scale = std::abs(info.point_scale);
   switch (info.processor) {
     case c3d_processor::intel:
       decode_points<c3d_processor::intel>(is_float, data, t.frames, points, info.frame_bytes,
-                                          scale, to_mm, t, info.missing);
+                                          scale, to_unit.data(), t, info.missing);
       break;
     case c3d_processor::dec:
       decode_points<c3d_processor::dec>(is_float, data, t.frames, points, info.frame_bytes,
-                                        scale, to_mm, t, info.missing);
+                                        scale, to_unit.data(), t, info.missing);
       break;
     case c3d_processor::mips:
       decode_points<c3d_processor::mips>(is_float, data, t.frames, points, info.frame_bytes,
-                                         scale, to_mm, t, info.missing);
+                                         scale, to_unit.data(), t, info.missing);
       break;
   }
+}
+
+// The analog channels: ANALOG:USED channels of header word 3 / USED samples per frame, after
+// the points of each frame, stored as the points are (int16 words, unsigned under ANALOG:FORMAT
+// "UNSIGNED", or floats), kept as stored with their labels, scales and offsets.
+void read_analog(std::span<const std::uint8_t> in, std::size_t data_at, std::uint64_t frames,
+                 const c3d_info& info, trajectory& t) {
+  const std::size_t words = info.analog_words_per_frame;
+  const std::size_t channels = info.analog_channels;
+  if (words == 0) return;
+  if (channels == 0 || words % channels != 0) {
+    t.warnings.push_back("header word 3 gives " + num(words) +
+                         " analog values per frame, which ANALOG:USED (" + num(channels) +
+                         ") does not divide into channels; the analog data is not read");
+    return;
+  }
+  analog_set& a = t.analog;
+  a.samples_per_frame = std::uint32_t(words / channels);
+  const auto rate = real_value(info.parameter("ANALOG", "RATE"));
+  if (rate && std::isfinite(*rate) && *rate > 0) {
+    a.rate_hz = *rate;
+  } else {
+    a.rate_hz = t.rate_hz * a.samples_per_frame;
+    t.warnings.push_back("no usable ANALOG:RATE; the analog rate is the frame rate times " +
+                         num(a.samples_per_frame) + " samples per frame");
+  }
+  a.labels = continued_strings(info, "ANALOG", "LABELS", channels);
+  std::size_t unnamed = 0;
+  a.labels.resize(channels);
+  for (std::size_t c = 0; c < channels; ++c) {
+    if (a.labels[c].empty()) {
+      a.labels[c] = "analog_" + std::to_string(c + 1);
+      ++unnamed;
+    }
+  }
+  if (unnamed > 0) {
+    t.warnings.push_back(num(unnamed) + " of " + num(channels) +
+                         " analog channels have no label in ANALOG:LABELS...; named analog_<n>");
+  }
+  a.descriptions = continued_strings(info, "ANALOG", "DESCRIPTIONS", channels);
+  a.descriptions.resize(channels);
+  a.units = continued_strings(info, "ANALOG", "UNITS", channels);
+  a.units.resize(channels);
+  a.scale = continued_numbers(info, "ANALOG", "SCALE", channels);
+  if (a.scale.size() < channels) {
+    t.warnings.push_back("ANALOG:SCALE gives " + num(a.scale.size()) + " of " + num(channels) +
+                         " channel scales; the others are 1");
+    a.scale.resize(channels, 1.0);
+  }
+  a.offset = continued_numbers(info, "ANALOG", "OFFSET", channels);
+  // No ANALOG:OFFSET at all is a file of zero offsets (MACsample); a short list is a warning.
+  if (!a.offset.empty() && a.offset.size() < channels) {
+    t.warnings.push_back("ANALOG:OFFSET gives " + num(a.offset.size()) + " of " + num(channels) +
+                         " channel offsets; the others are 0");
+  }
+  a.offset.resize(channels, 0.0);
+  const auto* format = info.parameter("ANALOG", "FORMAT");
+  const bool is_unsigned = format != nullptr && !format->strings.empty() &&
+                           detail::iequals(format->strings[0], "UNSIGNED");
+  const auto* offset_param = info.parameter("ANALOG", "OFFSET");
+  if (is_unsigned && offset_param != nullptr && offset_param->type == c3d_parameter_type::int16) {
+    // An unsigned file's offsets are unsigned words too (2048 and 32768 both occur).
+    for (double& o : a.offset) {
+      if (o < 0) o += 65536.0;
+    }
+  }
+  const auto gen = real_value(info.parameter("ANALOG", "GEN_SCALE"));
+  a.general_scale = gen && std::isfinite(*gen) ? *gen : 1.0;
+
+  const bool is_float = info.storage == c3d_storage::float32;
+  const std::size_t w = is_float ? 4 : 2;
+  const std::size_t skip = 4 * info.point_count * w;
+  const decoder dec{info.processor};
+  a.stored.resize(std::size_t(frames) * words);
+  float* out = a.stored.data();
+  for (std::size_t f = 0; f < frames; ++f) {
+    const std::uint8_t* p = in.data() + data_at + f * info.frame_bytes + skip;
+    for (std::size_t k = 0; k < words; ++k, p += w) {
+      if (is_float) {
+        *out++ = dec.f32(p);
+      } else {
+        *out++ = is_unsigned ? float(dec.u16(p)) : float(dec.i16(p));
+      }
+    }
+  }
+}
+
+// The parameter section as stored, with the processor that reads its numbers: from its first
+// byte up to the data section (the bytes the reader parsed) when the header's data start is
+// usable, else its declared blocks (within the file).
+void keep_parameters(std::span<const std::uint8_t> in, const header_fields& hf,
+                     const c3d_info& info, trajectory& t) {
+  std::size_t end = hf.param_at + std::max<std::size_t>(info.parameter_blocks, 1) * k_block;
+  if (info.header_data_start > info.parameter_block &&
+      (std::size_t(info.header_data_start) - 1) * k_block <= in.size()) {
+    end = (std::size_t(info.header_data_start) - 1) * k_block;
+  }
+  end = std::min(end, in.size());
+  t.parameters.format = 1;
+  t.parameters.processor = std::uint8_t(info.processor);
+  t.parameters.bytes.assign(in.begin() + std::ptrdiff_t(hf.param_at),
+                            in.begin() + std::ptrdiff_t(end));
 }
 
 }  // namespace
@@ -653,6 +827,8 @@ result<c3d_file> read_c3d(std::span<const std::uint8_t> in) {
   mark_model_outputs(info, t);
   const double to_mm = point_units_to_mm(info, t);
   read_samples(in, *data_at, *frames, to_mm, info, t);
+  read_analog(in, *data_at, *frames, info, t);
+  keep_parameters(in, *header, info, t);
   return file;
 }
 

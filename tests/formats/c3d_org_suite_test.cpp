@@ -37,8 +37,14 @@ const std::map<std::string, std::vector<std::string>> k_expected_warnings = {
     {"sample_16__basketball.c3d", {"no POINT:UNITS"}},
     {"sample_16__giant.c3d", {"no POINT:UNITS"}},
     {"sample_16__golf.c3d", {"no POINT:UNITS"}},
-    {"sample_28__dynamic.C3D", {"no POINT:UNITS"}},
-    {"sample_28__standing.C3D", {"no POINT:UNITS"}},
+    {"sample_28__dynamic.C3D", {"no POINT:UNITS", "no usable ANALOG:RATE"}},
+    {"sample_28__standing.C3D", {"no POINT:UNITS", "no usable ANALOG:RATE"}},
+    // ... and ANALOG:RATE (the analog runs at the frame rate, one sample per frame)
+    {"sample_28__type1.C3D", {"no usable ANALOG:RATE"}},
+    // fewer ANALOG:LABELS than ANALOG:USED channels (the rest are named analog_<n>)
+    {"sample_00__Innovative_Sports_Training__Gait_with_EMG.c3d", {"12 of 32 analog channels have no label"}},
+    {"sample_00__Innovative_Sports_Training__Static_Pose.c3d", {"12 of 32 analog channels have no label"}},
+    {"sample_06__MACsample.c3d", {"10 of 16 analog channels have no label"}},
     {"sample_35__Mega_Electronics_Isokinetic_EMG_Angle_Torque_Sample_File.c3d", {"no POINT:UNITS"}},
     // PhoeniX: POINT:FRAMES one higher than the header, POINT:DATA_START unusable
     {"sample_13__Dance.c3d", {"POINT:FRAMES is 500", "POINT:DATA_START is 0"}},
@@ -50,7 +56,8 @@ const std::map<std::string, std::vector<std::string>> k_expected_warnings = {
     // an empty parameter section: the header alone
     {"sample_20__phasespace_sample.c3d",
      {"no POINT group", "40 of 40 points have no label", "no POINT:UNITS"}},
-    {"sample_24__MotionMonitorC3D.c3d", {"1 of 8 points have no label"}},
+    {"sample_24__MotionMonitorC3D.c3d",
+     {"1 of 8 points have no label", "8 of 16 analog channels have no label"}},
     // POINT:USED 12 against the header's 11 (and 11 labels): only 11 fit the declared frames
     {"sample_27__kyowadengyo.c3d", {"POINT:USED is 12 but header word 2 says 11; using the header"}},
     {"sample_30__emgwl.c3d", {"first frame number is 0"}},

@@ -52,6 +52,7 @@ struct c3d_parameter {
   std::vector<std::uint8_t> dims;     ///< dimensions, first varies fastest; empty: a scalar
   std::vector<double> numbers;        ///< numeric elements (int16 read as signed, byte unsigned)
   std::vector<std::string> strings;   ///< character data split along the first dimension, trimmed
+  std::string characters;             ///< character data as stored (untrimmed, every element)
   std::uint64_t offset = 0;           ///< byte offset of the record in the input
 };
 
@@ -117,9 +118,15 @@ struct c3d_file {
 
 /// Parse a C3D file held in memory. Accepts Intel, DEC and MIPS files, int16 and float storage,
 /// and the inconsistent files described in docs/formats.md (warnings land in
-/// points.warnings). Analog data is skipped. Positions are converted to millimetres from
-/// POINT:UNITS ("mm", "cm", "m"); unknown units keep their values and add a warning.
-/// Missing samples (residual < 0, NaN, x = y = z = 0) are invalid with NaN positions.
+/// points.warnings). Marker positions are converted to millimetres from POINT:UNITS ("mm",
+/// "cm", "m"); unknown units keep their values and add a warning. Model outputs (the points
+/// POINT:ANGLES/FORCES/MOMENTS/POWERS/SCALARS/REACTIONS list) get their kind and their unit
+/// (POINT:ANGLE_UNITS, ...; "deg", "N", "Nmm", "W" when absent) in points.kinds/units and keep
+/// their values as stored; a file without model outputs leaves kinds and units empty.
+/// Missing samples (residual < 0, NaN, x = y = z = 0, model outputs too) are invalid with NaN
+/// positions. Every analog channel lands in points.analog as stored (int16 words, unsigned
+/// under ANALOG:FORMAT "UNSIGNED", or floats) with its label, description, unit, scale and
+/// offset; the parameter section, as stored, in points.parameters (format 1).
 /// Errors name the problem and its byte offset. Never throws on bad data; allocates at most a
 /// small multiple of bytes.size(). Thread-safe (no shared state).
 result<c3d_file> read_c3d(std::span<const std::uint8_t> bytes);
