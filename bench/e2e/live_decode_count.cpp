@@ -56,7 +56,9 @@ std::vector<protocol::record> stress_records(double seconds) {
   daemon::codec_config cc;  // knotstreamd's defaults at 5 mm (batch_interval auto)
   cc.error_bound_mm = 5.0;
   const session::pipeline_config pc = daemon::pipeline_config_for(cc);
-  session::source_identity id{t.labels, t.rate_hz, "replay", ""};
+  auto id = session::source_identity::of(t);
+  id.device_model = "replay";
+  id.device_serial = "";
   auto p = session::session_pipeline::create(pc, id);
   if (!p) throw std::runtime_error(p.err().describe());
   std::vector<session::logged_record> logged;

@@ -103,8 +103,14 @@ std::string device_source::describe() const { return description_; }
 std::optional<source_identity> device_source::identity() const {
   std::lock_guard lock(stats_mutex_);
   if (!identity_) return std::nullopt;
-  return source_identity{identity_->labels, double(identity_->rate_hz), identity_->model, identity_->firmware,
-                         identity_->serial};
+  // The device delivers marker positions only: no kinds, every channel in mm.
+  source_identity id;
+  id.labels = identity_->labels;
+  id.rate_hz = double(identity_->rate_hz);
+  id.model = identity_->model;
+  id.firmware = identity_->firmware;
+  id.serial = identity_->serial;
+  return id;
 }
 
 void device_source::publish_stats() {

@@ -140,7 +140,13 @@ std::string replay_source::describe() const {
 }
 
 std::optional<source_identity> replay_source::identity() const {
-  return source_identity{rec_.labels, rec_.rate_hz, "replay", {}, {}, rec_.kinds, rec_.units};
+  source_identity id;
+  id.labels = rec_.labels;
+  id.rate_hz = rec_.rate_hz;
+  id.model = "replay";
+  id.kinds = rec_.kinds;
+  id.units = rec_.units;
+  return id;
 }
 
 bool replay_source::played_through() const { return frames_.load() >= rec_.frames; }

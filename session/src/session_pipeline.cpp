@@ -434,6 +434,7 @@ void session_pipeline::push_analog(std::uint64_t frame_begin, std::uint64_t fram
   r.seq = s.seq;
   r.frame_begin = frame_begin;
   r.frame_end = frame_end;
+  r.channel_count = static_cast<std::uint16_t>(a.channels.size());
   r.stored = std::move(stored);
   s.analog_end = frame_end;
   s.emit(std::move(r), record_kind::data, out);

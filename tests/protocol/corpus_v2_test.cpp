@@ -22,7 +22,10 @@ namespace {
 constexpr double k_bound_mm = 5.0;  // `knotstream compress --err 0.5cm`
 
 session::source_identity identity_of(const trajectory& t) {
-  return session::source_identity{t.labels, t.rate_hz, "file", "corpus"};
+  auto id = session::source_identity::of(t);
+  id.device_model = "file";
+  id.device_serial = "corpus";
+  return id;
 }
 
 session::pipeline_config config() {

@@ -31,7 +31,10 @@ TEST(CompressionRatio, IsRawFloat32XyzOverStoredAndOverPayloadBytes) {
   EXPECT_EQ(describe(empty), "- (payload -)");
 }
 
-source_identity identity_of(const trajectory& t) { return {t.labels, t.rate_hz, "replay", "test"}; }
+source_identity identity_of(const trajectory& t) { auto id = source_identity::of(t);
+  id.device_model = "replay";
+  id.device_serial = "test";
+  return id; }
 
 using test::frame_of;
 

@@ -12,7 +12,10 @@ namespace knotstream::session {
 namespace {
 
 source_identity identity_of(const trajectory& t) {
-  return source_identity{t.labels, t.rate_hz, "replay", "test"};
+  auto id = source_identity::of(t);
+  id.device_model = "replay";
+  id.device_serial = "test";
+  return id;
 }
 
 using test::frame_of;
@@ -199,8 +202,8 @@ TEST(SessionPipeline, SyncOnRequestAndFramesOfTheWrongShapeAreCountedNotEncoded)
 }
 
 TEST(SessionPipeline, RefusesSourcesWithoutMarkersOrRate) {
-  EXPECT_FALSE(session_pipeline::create(pipeline_config{}, source_identity{{}, 100, "", ""}).ok());
-  EXPECT_FALSE(session_pipeline::create(pipeline_config{}, source_identity{{"a"}, 0, "", ""}).ok());
+  EXPECT_FALSE(session_pipeline::create(pipeline_config{}, [] { source_identity id; id.rate_hz = 100; return id; }()).ok());
+  EXPECT_FALSE(session_pipeline::create(pipeline_config{}, [] { source_identity id; id.labels = {"a"}; return id; }()).ok());
 }
 
 }  // namespace

@@ -117,7 +117,9 @@ void expect_bounded(const trajectory& t, double bound_mm) {
   pc.error_bound_mm = bound_mm;
   pc.sync_interval = std::chrono::seconds(10);  // `knotstream compress`'s defaults
   pc.time_interval = pc.sync_interval;
-  const source_identity id{t.labels, t.rate_hz, "file", "worst case"};
+  auto id = source_identity::of(t);
+  id.device_model = "file";
+  id.device_serial = "worst case";
   auto file = compress_to_recording(t, pc, id);
   ASSERT_TRUE(file.ok()) << file.err().describe();
 
