@@ -6,6 +6,7 @@ knotstream_add_test(formats_test
     c3d_roundtrip_test.cpp
     c3d_org_suite_test.cpp
     c3d_trial_test.cpp
+    c3d_trial_roundtrip_test.cpp
     trc_test.cpp
     csv_test.cpp
     load_test.cpp

@@ -139,13 +139,21 @@ struct c3d_write_options {
   double int16_scale = 0;
 };
 
-/// Serialise a trajectory as an Intel C3D file (512-byte blocks: header, parameter section with
-/// POINT, ANALOG, TRIAL and MANUFACTURER groups, then point data; no analog data). Values are
-/// written in t.original_units when that is "mm", "cm" or "m" (else in mm, units kept as
-/// stated), invalid samples as zeros with residual -1. More than 65535 frames are described by
-/// TRIAL:ACTUAL_START_FIELD/END_FIELD. Errors: a label longer than 255 bytes, more than 65535
-/// markers, a negative first frame, a parameter section over 255 blocks, an int16 value out of
-/// range. Never throws on bad data (std::bad_alloc aside).
+/// Serialise a trajectory as an Intel C3D file (512-byte blocks: header, parameter section,
+/// then point and analog data). Marker values are written in t.original_units when that is
+/// "mm", "cm" or "m" (else in mm, units kept as stated), model outputs in their own unit with
+/// POINT:ANGLES/FORCES/MOMENTS/POWERS/SCALARS and *_UNITS from t.kinds and t.units; invalid
+/// samples as zeros with residual -1. Analog channels (t.analog) follow the points of each frame
+/// with their stored numbers unchanged, and the ANALOG group states their labels, descriptions,
+/// units, scale, offset, general scale, rate and FORMAT. A kept C3D parameter section
+/// (t.parameters, format 1) is written again group by group, parameter by parameter (same type,
+/// dimensions and data), but for the parameters that describe the data, which come from the
+/// trajectory (docs/formats.md lists them); without one, the file has POINT, ANALOG, TRIAL and
+/// MANUFACTURER groups. More than 65535 frames are described by TRIAL:ACTUAL_START_FIELD/
+/// END_FIELD. Errors: a label longer than 255 bytes, more than 65535 markers, a negative first
+/// frame, a parameter section over 255 blocks, an int16 value out of range, an analog number
+/// int16 storage cannot hold, inconsistent analog sizes, model outputs of one kind in two units.
+/// Never throws on bad data (std::bad_alloc aside).
 result<std::vector<std::uint8_t>> write_c3d(const trajectory& t, const c3d_write_options& options = {});
 
 }  // namespace knotstream::formats
