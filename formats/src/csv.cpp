@@ -172,6 +172,51 @@ rate_fit fit_rate(const std::vector<double>& times, const std::vector<double>& h
   return best;
 }
 
+// A model output's column: `<label>_x (<kind> <unit>)`, or `(<kind>)` without a unit.
+std::string column_name(const trajectory& t, std::size_t c, const char* axis) {
+  std::string name = t.labels[c] + axis;
+  if (!is_model_output(t.kind(c))) return name;
+  name += " (";
+  name += to_string(t.kind(c));
+  if (!t.unit(c).empty()) name += ' ' + t.unit(c);
+  return name + ')';
+}
+
+// One channel's three header cells: `<label>_x`, `_y`, `_z` (a marker in mm), or those with a
+// model output's ` (<kind> <unit>)`. False when they are neither.
+struct channel_columns {
+  std::string label;
+  channel_kind kind = channel_kind::marker;
+  std::string unit = "mm";
+};
+
+bool parse_columns(const std::string& x, const std::string& y, const std::string& z,
+                   channel_columns& out) {
+  auto ends_with = [](const std::string& s, std::string_view tail) {
+    return s.size() >= tail.size() && s.compare(s.size() - tail.size(), tail.size(), tail) == 0;
+  };
+  if (ends_with(x, "_x")) {
+    const std::string label = x.substr(0, x.size() - 2);
+    if (y == label + "_y" && z == label + "_z") {
+      out = {label, channel_kind::marker, "mm"};
+      return true;
+    }
+  }
+  if (!ends_with(x, ")")) return false;
+  // The label may hold "_x (" itself: try every place the annotation could start.
+  for (std::size_t at = x.find("_x ("); at != std::string::npos; at = x.find("_x (", at + 1)) {
+    const std::string label = x.substr(0, at);
+    const std::string note = x.substr(at + 4, x.size() - at - 5);
+    if (y != label + "_y (" + note + ")" || z != label + "_z (" + note + ")") continue;
+    const std::size_t space = note.find(' ');
+    const auto kind = parse_channel_kind(std::string_view(note).substr(0, space));
+    if (!kind || !is_model_output(*kind)) continue;
+    out = {label, *kind, space == std::string::npos ? std::string() : note.substr(space + 1)};
+    return true;
+  }
+  return false;
+}
+
 std::string number_text(double v) {
   std::string s;
   detail::append_number(s, v);
@@ -208,15 +253,23 @@ result<trajectory> read_csv(std::string_view text, const csv_read_options& optio
   t.original_units = "mm";
   const std::size_t columns = f.size();
   const std::vector<std::string> header = f;
+  bool any_model_output = false;
   for (std::size_t c = 2; c < columns; c += 3) {
-    const std::string& x = f[c];
-    const std::string label = x.size() >= 2 ? x.substr(0, x.size() - 2) : std::string();
-    if (x.size() < 2 || x.compare(x.size() - 2, 2, "_x") != 0 || f[c + 1] != label + "_y" ||
-        f[c + 2] != label + "_z") {
-      return at_line("columns " + std::to_string(c + 1) + " to " + std::to_string(c + 3) + " ('" + x +
-                     "', '" + f[c + 1] + "', '" + f[c + 2] + "') are not <label>_x, <label>_y, <label>_z");
+    channel_columns ch;
+    if (!parse_columns(f[c], f[c + 1], f[c + 2], ch)) {
+      return at_line("columns " + std::to_string(c + 1) + " to " + std::to_string(c + 3) + " ('" +
+                     f[c] + "', '" + f[c + 1] + "', '" + f[c + 2] +
+                     "') are not <label>_x, <label>_y, <label>_z (with ' (<kind> <unit>)' for a "
+                     "model output)");
     }
-    t.labels.push_back(label);
+    t.labels.push_back(ch.label);
+    t.kinds.push_back(ch.kind);
+    t.units.push_back(ch.unit);
+    any_model_output = any_model_output || is_model_output(ch.kind);
+  }
+  if (!any_model_output) {  // every channel a marker: the trajectory says so with no lists
+    t.kinds.clear();
+    t.units.clear();
   }
   const std::size_t markers = t.labels.size();
 
@@ -331,10 +384,10 @@ std::string write_csv(const trajectory& t) {
   std::string out;
   out.reserve(32 + markers * 24 + t.frames * (16 + markers * 36));
   out += "frame,time_s";
-  for (const auto& label : t.labels) {
+  for (std::size_t c = 0; c < markers; ++c) {
     for (const char* axis : {"_x", "_y", "_z"}) {
       out += ',';
-      append_field(out, label + axis);
+      append_field(out, column_name(t, c, axis));
     }
   }
   out += '\n';

@@ -215,6 +215,21 @@ result<std::string> write_trc(const trajectory& t) {
       return make_error("label '" + label + "' holds a tab or line break; TRC cannot store it");
     }
   }
+  // TRC states one unit, mm, for every column: a joint angle written there would read as mm.
+  std::size_t model_outputs = 0;
+  std::string first_model_output;
+  for (std::size_t m = 0; m < markers; ++m) {
+    if (!is_model_output(t.kind(m))) continue;
+    if (model_outputs++ == 0) {
+      first_model_output = t.labels[m] + ": " + std::string(to_string(t.kind(m))) + ", " + t.unit(m);
+    }
+  }
+  if (model_outputs > 0) {
+    return make_error("TRC holds marker positions only, and " + std::to_string(model_outputs) +
+                      " of the " + std::to_string(markers) + " channels are model outputs (" +
+                      first_model_output + (model_outputs > 1 ? ", ..." : "") +
+                      "); write C3D or CSV, which keep their units, or leave them out");
+  }
   std::string out;
   out.reserve(64 + t.frames * (16 + markers * 36));
   auto number = [&](double v) { detail::append_number(out, v); };

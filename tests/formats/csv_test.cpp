@@ -79,6 +79,8 @@ TEST(Csv, CorpusRecordingsRoundTripAsWritten) {
     EXPECT_TRUE(b.warnings.empty()) << name << ": " << b.warnings.front();
     ASSERT_EQ(b.frames, t.frames) << name;
     ASSERT_EQ(b.labels, t.labels) << name;
+    EXPECT_EQ(b.kinds, t.kinds) << name;  // model outputs name their kind and unit
+    EXPECT_EQ(b.units, t.units) << name;
     EXPECT_EQ(b.first_frame, t.first_frame) << name;
     EXPECT_EQ(b.rate_hz, t.rate_hz) << name;  // bit for bit: 65.03642272949219 Hz included
     ASSERT_EQ(b.valid, t.valid) << name;
@@ -100,6 +102,38 @@ TEST(Csv, CorpusRecordingsRoundTripAsWritten) {
     ++files;
   }
   EXPECT_GT(files, 20U);
+}
+
+// A model output's columns say what it is: RCH.08's hip angle in degrees, its moment in Nmm.
+TEST(Csv, ModelOutputColumnsNameTheirKindAndUnit) {
+  KNOTSTREAM_REQUIRE_CORPUS();
+  auto c = knotstream::formats::read_c3d(
+      knotstream::test::read_bytes(knotstream::test::corpus_file("RCH.08.c3d")));
+  ASSERT_TRUE(c.ok());
+  const std::string text = write_csv(c->points);
+  const std::string header = text.substr(0, text.find('\n'));
+  EXPECT_NE(header.find(",LHipAngles_x (angle deg),LHipAngles_y (angle deg),LHipAngles_z (angle deg),"),
+            std::string::npos);
+  EXPECT_NE(header.find(",LHipMoment_x (moment Nmm),"), std::string::npos);
+  EXPECT_NE(header.find(",LASI_x,LASI_y,LASI_z,"), std::string::npos);  // markers as before
+  // A label holding the annotation's own text, and a scalar without a unit.
+  trajectory t;
+  t.labels = {"a_x (angle deg)", "b", "c"};
+  t.kinds = {knotstream::channel_kind::marker, knotstream::channel_kind::scalar,
+             knotstream::channel_kind::angle};
+  t.units = {"mm", "", "deg"};
+  t.labels[2] = "c_x (force N)";
+  t.resize(1);
+  const std::string small = write_csv(t);
+  EXPECT_EQ(small.substr(0, small.find('\n')),
+            "frame,time_s,a_x (angle deg)_x,a_x (angle deg)_y,a_x (angle deg)_z,b_x (scalar),"
+            "b_y (scalar),b_z (scalar),c_x (force N)_x (angle deg),c_x (force N)_y (angle deg),"
+            "c_x (force N)_z (angle deg)");
+  auto back = read_csv(small);
+  ASSERT_TRUE(back.ok()) << back.err().describe();
+  EXPECT_EQ(back->labels, t.labels);
+  EXPECT_EQ(back->kinds, t.kinds);
+  EXPECT_EQ(back->units, t.units);
 }
 
 // The CSV test vectors (docs/test-vectors/*.csv, written to the byte rules of docs/formats.md)

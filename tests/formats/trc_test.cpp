@@ -64,12 +64,35 @@ TEST(Trc, SprintMotionRoundTripIsIdentical) {
   expect_identical(r->points, back->points);
 }
 
+// The marker channels of t (TRC holds no model outputs).
+trajectory markers_of(const trajectory& t) {
+  trajectory m;
+  m.rate_hz = t.rate_hz;
+  m.first_frame = t.first_frame;
+  m.original_units = t.original_units;
+  std::vector<std::size_t> keep;
+  for (std::size_t c = 0; c < t.marker_count(); ++c) {
+    if (knotstream::is_model_output(t.kind(c))) continue;
+    keep.push_back(c);
+    m.labels.push_back(t.labels[c]);
+  }
+  m.resize(t.frames);
+  for (std::size_t f = 0; f < t.frames; ++f) {
+    for (std::size_t k = 0; k < keep.size(); ++k) {
+      m.positions_mm[m.index(f, k)] = t.at(f, keep[k]);
+      m.valid[m.index(f, k)] = t.valid[t.index(f, keep[k])];
+    }
+  }
+  return m;
+}
+
 TEST(Trc, C3dThroughTrcIsIdentical) {
   KNOTSTREAM_REQUIRE_CORPUS();
   // Gaps in all three conventions, metres, a 0-based first frame.
   for (const char* name : {"pyCGM2_CGM24_Walking01.c3d", "Capture0002.c3d", "kinematics_basket_sprint.c3d"}) {
     auto c = knotstream::formats::read_c3d(knotstream::test::read_bytes(knotstream::test::corpus_file(name)));
     ASSERT_TRUE(c.ok());
+    c->points = markers_of(c->points);
     auto text = write_trc(c->points);
     ASSERT_TRUE(text.ok());
     auto back = read_trc(*text);
@@ -188,6 +211,19 @@ TEST(Trc, BrokenInputIsAnError) {
       EXPECT_EQ(p->points.valid.size(), p->points.frames * p->points.marker_count());
     }
   }
+}
+
+// TRC's one Units field cannot say that a column is in degrees: model outputs are refused.
+TEST(Trc, WriterRefusesModelOutputs) {
+  KNOTSTREAM_REQUIRE_CORPUS();
+  auto c = knotstream::formats::read_c3d(
+      knotstream::test::read_bytes(knotstream::test::corpus_file("pyCGM2_CGM24_Walking01.c3d")));
+  ASSERT_TRUE(c.ok());
+  auto text = write_trc(c->points);
+  ASSERT_FALSE(text.ok());
+  EXPECT_NE(text.err().message.find("63 of the 171 channels are model outputs"), std::string::npos)
+      << text.err().describe();
+  EXPECT_TRUE(write_trc(markers_of(c->points)).ok());
 }
 
 TEST(Trc, WriterRejectsTabsInLabels) {

@@ -39,7 +39,8 @@ result<trc_file> read_trc(std::string_view text);
 
 /// Serialise as TRC (PathFileType 4, tab-separated, Units mm, shortest round-trip decimal
 /// values, empty cells for invalid samples). Reading the result gives back identical values and
-/// validity. Never fails on a consistent trajectory; errors when a label holds a tab or newline.
+/// validity. Errors: an inconsistent trajectory, a label holding a tab or newline, and model
+/// outputs (a channel whose kind is not marker): TRC states one length unit for every column.
 result<std::string> write_trc(const trajectory& t);
 
 }  // namespace knotstream::formats
