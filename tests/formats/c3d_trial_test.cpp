@@ -233,7 +233,7 @@ TEST(C3dAnalog, EveryIntelFileHoldsItsAnalogWordsAsStored) {
     }
     ++files;
   }
-  EXPECT_GE(files, 60U);
+  EXPECT_GE(files, 68U);
 }
 
 // The same trial in Intel, DEC and MIPS, int16 and float: the same analog numbers.
