@@ -1,7 +1,8 @@
 // Writes the seed corpus of the protocol fuzzers (run by hand; the output is committed under
 // fuzz/protocol/corpus/): valid streams and recordings of every record type in version 1 and
 // version 2 (docs/protocol.md §9: wire records after a version 2 WELCOME, with bare SYNCs;
-// recordings of blocks, with carried GAPs and seek points), and broken variants of each.
+// recordings of blocks, with carried GAPs and seek points), a session with a channel table and
+// analog records, and broken variants of each.
 // Usage: make_corpus <corpus dir>
 #include <cstdio>
 #include <filesystem>
@@ -197,6 +198,22 @@ int main(int argc, char** argv) {
     std::vector<std::uint8_t> s{std::uint8_t(31 << 3 | 1)};
     append_wire_v2(small_session(), s);
     save(dir / "stream" / "v2_records_small", s);
+  }
+  // A DESCRIPTOR with a channel table, PARAMETERS, ANALOG_SETUP and ANALOG in every coding
+  // (§4.12.1, §4.21-4.23): a version 1 stream, version 2 wire records, both recording versions.
+  {
+    const auto session = knotstream::protocol::test::analog_session();
+    std::vector<std::uint8_t> s{24};
+    encode_preamble(s);
+    for (const auto& m : session) (void)encode(m, s);
+    save(dir / "stream" / "analog_session", s);
+    std::vector<std::uint8_t> w{24};
+    encode_preamble(w);
+    (void)encode(welcome{2, k_cap_all, {}, 1, 5, 6, bytes(32, 9)}, w);
+    append_wire_v2(session, w);
+    save(dir / "stream" / "v2_welcome_analog_session", w);
+    save(dir / "recording" / "analog_session", recording(session, recording_options{.version = 1}));
+    save(dir / "recording" / "v2_analog_session", recording(session, recording_options{.version = 2}));
   }
   save(dir / "stream" / "oversize", {0, 0x4B, 0x4E, 0x53, 0x54, 1, 0, 0, 0, 0x11, 0, 0, 0, 0xFF, 0xFF, 0xFF, 0xFF});
   save(dir / "stream" / "bad_magic", {0, 'G', 'E', 'T', ' ', '/', ' ', 'H', 'T', 'T', 'P'});
