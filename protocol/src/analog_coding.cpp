@@ -22,14 +22,14 @@ std::vector<std::uint8_t> to_planes(const std::vector<Word>& words) {
   return out;
 }
 
+// Word i from byte i of each plane.
 template <class Word>
-std::vector<Word> from_planes(const std::vector<std::uint8_t>& planes) {
+Word from_planes(const std::vector<std::uint8_t>& planes, std::size_t i) {
   constexpr std::size_t k = sizeof(Word);
   const std::size_t n = planes.size() / k;
-  std::vector<Word> out(n, 0);
-  for (std::size_t b = 0; b < k; ++b)
-    for (std::size_t i = 0; i < n; ++i) out[i] = static_cast<Word>(out[i] | Word(planes[b * n + i]) << (8 * b));
-  return out;
+  Word w = 0;
+  for (std::size_t b = 0; b < k; ++b) w = static_cast<Word>(w | Word(planes[b * n + i]) << (8 * b));
+  return w;
 }
 
 // The 16-bit pattern of each value when every value is an integer of the range [lo, hi] that the
@@ -46,19 +46,14 @@ bool as_words(std::span<const float> stored, long lo, long hi, std::vector<std::
   return true;
 }
 
-// Per channel deltas mod 2^16, the first of each channel from 0; `undo` reverses them.
-void delta_code(std::vector<std::uint16_t>& words, std::size_t channels, bool undo) {
+// Per channel deltas mod 2^16, the first of each channel from 0 (decode_analog sums them back).
+void delta_code(std::vector<std::uint16_t>& words, std::size_t channels) {
   std::vector<std::uint16_t> prev(channels, 0);
   for (std::size_t i = 0; i < words.size(); ++i) {
     std::uint16_t& p = prev[i % channels];
-    if (undo) {
-      words[i] = static_cast<std::uint16_t>(words[i] + p);
-      p = words[i];
-    } else {
-      const std::uint16_t w = words[i];
-      words[i] = static_cast<std::uint16_t>(w - p);
-      p = w;
-    }
+    const std::uint16_t w = words[i];
+    words[i] = static_cast<std::uint16_t>(w - p);
+    p = w;
   }
 }
 
@@ -72,7 +67,7 @@ coded_analog code_analog(std::span<const float> stored, std::size_t channels) {
   const auto try_words = [&](analog_coding coding, long lo, long hi) {
     std::vector<std::uint16_t> words;
     if (!as_words(stored, lo, hi, words)) return;
-    delta_code(words, channels, false);
+    delta_code(words, channels);
     auto frame = zstd_compress(to_planes(words), k_analog_zstd_level);
     if (frame.size() < best.frame.size()) best = {coding, std::move(frame)};
   };
@@ -86,23 +81,24 @@ result<std::vector<float>> decode_analog(std::uint8_t coding, std::span<const st
   std::vector<float> out;
   switch (static_cast<analog_coding>(coding)) {
     case analog_coding::float32: {
-      auto plain = zstd_decompress_exact(frame, value_count * 4, "ANALOG values");
+      const auto plain = zstd_decompress_exact(frame, value_count * 4, "ANALOG values");
       if (!plain) return plain.err();
-      const auto bits = from_planes<std::uint32_t>(*plain);
-      out.resize(bits.size());
-      for (std::size_t i = 0; i < bits.size(); ++i) out[i] = std::bit_cast<float>(bits[i]);
+      out.resize(static_cast<std::size_t>(value_count));
+      for (std::size_t i = 0; i < out.size(); ++i) out[i] = std::bit_cast<float>(from_planes<std::uint32_t>(*plain, i));
       return out;
     }
     case analog_coding::int16:
     case analog_coding::uint16: {
-      auto plain = zstd_decompress_exact(frame, value_count * 2, "ANALOG values");
+      const auto plain = zstd_decompress_exact(frame, value_count * 2, "ANALOG values");
       if (!plain) return plain.err();
-      auto words = from_planes<std::uint16_t>(*plain);
-      delta_code(words, channels, true);
-      out.resize(words.size());
       const bool is_signed = static_cast<analog_coding>(coding) == analog_coding::int16;
-      for (std::size_t i = 0; i < words.size(); ++i)
-        out[i] = is_signed ? float(static_cast<std::int16_t>(words[i])) : float(words[i]);
+      out.resize(static_cast<std::size_t>(value_count));
+      std::vector<std::uint16_t> prev(channels, 0);
+      for (std::size_t i = 0; i < out.size(); ++i) {
+        std::uint16_t& p = prev[i % channels];
+        p = static_cast<std::uint16_t>(p + from_planes<std::uint16_t>(*plain, i));
+        out[i] = is_signed ? float(static_cast<std::int16_t>(p)) : float(p);
+      }
       return out;
     }
   }

@@ -1,6 +1,7 @@
 #include "knotstream/protocol/records.hpp"
 
 #include <cmath>
+#include <cstring>
 #include <type_traits>
 
 #include "validate.hpp"
@@ -136,6 +137,12 @@ std::optional<std::uint64_t> session_seq(const message& m) noexcept {
         }
       },
       m);
+}
+
+bool operator==(const analog& a, const analog& b) noexcept {
+  return a.seq == b.seq && a.frame_begin == b.frame_begin && a.frame_end == b.frame_end &&
+         a.channel_count == b.channel_count && a.stored.size() == b.stored.size() &&
+         (a.stored.empty() || std::memcmp(a.stored.data(), b.stored.data(), a.stored.size() * sizeof(float)) == 0);
 }
 
 namespace detail {

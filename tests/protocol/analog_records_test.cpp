@@ -27,42 +27,7 @@ std::vector<std::uint32_t> bits(const std::vector<float>& v) {
   return b;
 }
 void expect_same(const message& got, const message& want) {
-  const auto* a = std::get_if<analog>(&got);
-  const auto* b = std::get_if<analog>(&want);
-  if (a == nullptr || b == nullptr) {
-    EXPECT_TRUE(got == want) << to_string(type_of(want));
-    return;
-  }
-  EXPECT_EQ(bits(a->stored), bits(b->stored));
-  analog x = *a, y = *b;
-  x.stored.clear();
-  y.stored.clear();
-  EXPECT_TRUE(x == y);
-}
-
-// Fed whole, byte by byte and split in two at every byte (test::decode_every_way compares with
-// ==, which a NaN never passes): the records of `want` every time.
-void expect_decodes_to(std::span<const std::uint8_t> bytes, decoder_options o, std::uint16_t version,
-                       const std::vector<message>& want) {
-  const auto decode = [&](const std::vector<std::size_t>& cuts) {
-    record_decoder dec(o);
-    dec.set_record_version(version);
-    std::vector<record> got;
-    std::size_t at = 0;
-    for (std::size_t cut : cuts) {
-      (void)dec.feed(bytes.subspan(at, cut - at), got);
-      at = cut;
-    }
-    (void)dec.feed(bytes.subspan(at), got);
-    EXPECT_FALSE(dec.failure()) << dec.failure()->describe();
-    ASSERT_EQ(got.size(), want.size());
-    for (std::size_t i = 0; i < want.size(); ++i) expect_same(got[i].body, want[i]);
-  };
-  decode({});
-  std::vector<std::size_t> every;
-  for (std::size_t i = 1; i < bytes.size(); ++i) every.push_back(i);
-  decode(every);
-  for (std::size_t cut = 1; cut < bytes.size() && !::testing::Test::HasFailure(); ++cut) decode({cut});
+  EXPECT_TRUE(got == want) << to_string(type_of(want));
 }
 
 std::vector<std::uint8_t> v1_body(const message& m) {
@@ -82,7 +47,10 @@ TEST(AnalogRecords, VersionOneStreamRoundTripsUnderEverySplit) {
     auto ok = encode(m, bytes);
     ASSERT_TRUE(ok.ok()) << to_string(type_of(m)) << ": " << ok.err().describe();
   }
-  expect_decodes_to(bytes, {}, 1, session);
+  const auto d = test::decode_every_way(bytes);
+  ASSERT_FALSE(d.failure) << d.failure->describe();
+  ASSERT_EQ(d.records.size(), session.size());
+  for (std::size_t i = 0; i < session.size(); ++i) expect_same(d.records[i].body, session[i]);
 }
 
 TEST(AnalogRecords, VersionTwoWireRecordsRoundTrip) {
@@ -94,7 +62,16 @@ TEST(AnalogRecords, VersionTwoWireRecordsRoundTrip) {
   }
   decoder_options o;
   o.expect_preamble = false;
-  expect_decodes_to(bytes, o, 2, session);
+  for (std::size_t cut = 0; cut <= bytes.size(); ++cut) {
+    record_decoder dec(o);
+    dec.set_record_version(2);
+    std::vector<record> got;
+    (void)dec.feed(std::span(bytes).first(cut), got);
+    (void)dec.feed(std::span(bytes).subspan(cut), got);
+    ASSERT_FALSE(dec.failure()) << dec.failure()->describe();
+    ASSERT_EQ(got.size(), session.size());
+    for (std::size_t i = 0; i < session.size(); ++i) expect_same(got[i].body, session[i]);
+  }
 }
 
 TEST(AnalogRecords, VersionTwoBodiesLeaveTheSeqOutAndAdvanceTheState) {
@@ -113,6 +90,21 @@ TEST(AnalogRecords, VersionTwoBodiesLeaveTheSeqOutAndAdvanceTheState) {
   std::vector<std::uint8_t> body;
   EXPECT_FALSE(encode_compact_body(make_parameters(99), st, {}, body).ok());
   EXPECT_TRUE(body.empty());
+}
+
+TEST(AnalogRecords, StoredNumbersCompareBitForBit) {
+  const float nan = std::bit_cast<float>(0x7FC01234u);
+  const analog a = make_analog(1, 0, 1, {nan, -0.0f}, 2);
+  analog b = a;
+  EXPECT_TRUE(a == b);
+  b.stored[1] = 0.0f;
+  EXPECT_FALSE(a == b);
+  b = a;
+  b.stored[0] = std::bit_cast<float>(0x7FC01235u);
+  EXPECT_FALSE(a == b);
+  b = a;
+  b.channel_count = 1;
+  EXPECT_FALSE(a == b);
 }
 
 TEST(AnalogRecords, ChannelTableIsWrittenAsRunsOfEqualChannels) {

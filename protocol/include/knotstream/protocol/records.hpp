@@ -305,7 +305,9 @@ struct analog {
   /// The ANALOG_SETUP's channel count (≥ 1): the stride of `stored`, whose codings take deltas
   /// per channel (§4.23).
   std::uint16_t channel_count = 0;
-  friend bool operator==(const analog&, const analog&) = default;
+  /// Equal fields, `stored` compared bit for bit (a NaN equals the same NaN; -0 is not 0): the
+  /// numbers are kept exactly as stored.
+  friend bool operator==(const analog& a, const analog& b) noexcept;
 };
 
 /// KNOTS: one codec batch completing frames [frame_begin, frame_end) (spec §4.13).
