@@ -14,6 +14,11 @@ add_test(NAME spec.test_vectors_are_current
                  $<TARGET_FILE:codec_vectors> ${_golden} ${_vectors} ${CMAKE_CURRENT_BINARY_DIR}/vectors)
 set_tests_properties(spec.test_vectors_are_current PROPERTIES LABELS spec TIMEOUT 120)
 
+# A recording vector with the channel table and the analog records added (with_analog.cpp).
+add_executable(with_analog with_analog.cpp)
+knotstream_target_defaults(with_analog)
+target_link_libraries(with_analog PRIVATE knotstream::protocol)
+
 find_package(Python3 COMPONENTS Interpreter)
 if(Python3_Interpreter_FOUND)
   foreach(_v v1 v2 v2_batch2 v3 v3_noise)
@@ -30,5 +35,16 @@ if(Python3_Interpreter_FOUND)
              COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/decode_recording.py
                      ${_vectors}/${_f}.ksr --expect ${_vectors}/${_f}.csv)
     set_tests_properties(spec.python_decoder_gives_${_name}_csv PROPERTIES LABELS spec TIMEOUT 120)
+  endforeach()
+  # The same recordings with a channel table and PARAMETERS, ANALOG_SETUP and ANALOG records
+  # (docs/protocol.md §4.12.1, §4.21-4.23) decode to the same CSV.
+  foreach(_f stream-v1 stream-v2)
+    string(REPLACE "-" "_" _name "${_f}")
+    add_test(NAME spec.python_decoder_gives_${_name}_csv_with_analog
+             COMMAND ${CMAKE_COMMAND} -DWRITE=$<TARGET_FILE:with_analog> -DPYTHON=${Python3_EXECUTABLE}
+                     -DREADER=${CMAKE_CURRENT_SOURCE_DIR}/decode_recording.py -DIN=${_vectors}/${_f}.ksr
+                     -DOUT=${CMAKE_CURRENT_BINARY_DIR}/${_f}-analog.ksr -DEXPECT=${_vectors}/${_f}.csv
+                     -P ${CMAKE_CURRENT_SOURCE_DIR}/with_analog.cmake)
+    set_tests_properties(spec.python_decoder_gives_${_name}_csv_with_analog PROPERTIES LABELS spec TIMEOUT 120)
   endforeach()
 endif()

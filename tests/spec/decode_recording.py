@@ -8,7 +8,10 @@ library; the stream kind's codec is decode_stream.py, the natural kinds' is here
 Decodes the first epoch as docs/protocol.md §6.3 says (frames first_frame .. first_frame + T)
 into docs/formats.md's CSV and compares it with EXPECTED.csv byte for byte; then, for each SYNC
 with a state, a decoder that starts there must give, from SYNC.frame on, the same rows except the
-samples §4.14 says it cannot have. Every CRC is checked. Exit 0 when everything matches.
+samples §4.14 says it cannot have. Every CRC is checked. A DESCRIPTOR's channel table (§4.12.1)
+scales each channel's samples by 2^-scale_exponent; PARAMETERS, ANALOG_SETUP and ANALOG
+(§4.21-4.23) are read and checked as far as the standard library can (their zstd frames' headers,
+not their content). Exit 0 when everything matches.
 """
 import os
 import struct
@@ -162,7 +165,86 @@ class Reader:
         return self.take(len(self.d) - self.p)
 
 
-DESCRIPTOR, KNOTS, SYNC, SKIP = 0x10, 0x11, 0x12, 0x15
+DESCRIPTOR, KNOTS, SYNC, SKIP, PARAMETERS, ANALOG_SETUP, ANALOG = 0x10, 0x11, 0x12, 0x15, 0x18, 0x19, 0x1A
+
+
+def zigzag(v):
+    return (v >> 1) ^ -(v & 1)
+
+
+def zstd_content_size(frame):
+    """RFC 8878 §3.1.1: the Frame_Content_Size of a zstd frame header (None when absent)."""
+    if int.from_bytes(frame[:4], "little") != 0xFD2FB528 or len(frame) < 5:
+        raise ValueError("not a zstd frame")
+    fhd = frame[4]
+    fcs_flag, single_segment, dict_flag = fhd >> 6, (fhd >> 5) & 1, fhd & 3
+    at = 5 + (0 if single_segment else 1) + (0, 1, 2, 4)[dict_flag]
+    size = (1 if single_segment else 0, 2, 4, 8)[fcs_flag]
+    if size == 0:
+        return None
+    if len(frame) < at + size:
+        raise ValueError("zstd frame header cut short")
+    v = int.from_bytes(frame[at:at + size], "little")
+    return v + 256 if size == 2 else v
+
+
+def check_frame(frame, size, what):
+    """§4.21/§4.23: one zstd frame whose header states `size` as its content size."""
+    if zstd_content_size(frame) != size:
+        raise ValueError("%s: the zstd frame does not state its size %d" % (what, size))
+
+
+def channel_table(b, n, count, text, signed_exponent):
+    """§4.12.1 (version 1: u16 counts, str8, i8) or §9.3 (varints, vstr, zigzag)."""
+    runs = count()
+    if not 1 <= runs <= n:
+        raise ValueError("channel table run count out of range")
+    table = []
+    for _ in range(runs):
+        c, kind, unit, bound, e = count(), b.u(1), text().decode(), b.f64(), signed_exponent()
+        if c < 1 or len(table) + c > n or not -64 <= e <= 64 or not bound >= 0 or bound == float("inf"):
+            raise ValueError("channel table run out of range")
+        table += [{"kind": kind, "unit": unit, "error_bound": bound, "scale_exponent": e}] * c
+    if len(table) != n:
+        raise ValueError("channel table does not cover the channels")
+    return table
+
+
+def descriptor_channels(d, b, version):
+    if d["units"] == 1:
+        return [{"kind": 1, "unit": "mm", "error_bound": d["error_bound_mm"], "scale_exponent": 0}] * len(d["labels"])
+    if d["units"] != 2:
+        raise ValueError("unknown units %d" % d["units"])
+    if version == 1:
+        return channel_table(b, len(d["labels"]), lambda: b.u(2), lambda: b.take(b.u(1)),
+                             lambda: int.from_bytes(b.take(1), "little", signed=True))
+    return channel_table(b, len(d["labels"]), b.varint, lambda: b.take(b.varint()), lambda: zigzag(b.varint()))
+
+
+def analog_values(r):
+    """§4.23: the coded values' bounds and their zstd frame's stated size (its content needs zstd)."""
+    if not 1 <= r["frame_count"] or not 1 <= r["channel_count"] or r["coding"] not in (1, 2, 3):
+        raise ValueError("ANALOG field out of range")
+    if not 1 <= r["value_count"] <= 1 << 24 or r["value_count"] % (r["frame_count"] * r["channel_count"]):
+        raise ValueError("ANALOG value count out of range")
+    check_frame(r["values"], r["value_count"] * (4 if r["coding"] == 1 else 2), "ANALOG")
+    return r
+
+
+def analog_setup(b, count, text):
+    r = {"rate_hz": b.f64(), "samples_per_frame": count(), "general_scale": b.f64()}
+    r["channels"] = [{"label": text().decode(), "description": text().decode(), "unit": text().decode(),
+                      "scale": b.f64(), "offset": b.f64()} for _ in range(count())]
+    if not r["rate_hz"] > 0 or not 1 <= r["samples_per_frame"] <= 65535 or not r["channels"]:
+        raise ValueError("ANALOG_SETUP field out of range")
+    return r
+
+
+def parameters(r):
+    if r["format"] == 0 or not 1 <= r["plain_size"] <= 1 << 24:
+        raise ValueError("PARAMETERS field out of range")
+    check_frame(r["section"], r["plain_size"], "PARAMETERS")
+    return r
 
 
 def records_v1(data):
@@ -182,6 +264,7 @@ def records_v1(data):
                  "first_frame": b.u(8), "error_bound_mm": b.f64(), "units": b.u(1)}
             b.take(b.u(1)), b.take(b.u(1))  # device model, serial
             d["labels"] = [b.take(b.u(1)).decode() for _ in range(b.u(2))]
+            d["channels"] = descriptor_channels(d, b, 1)
             d["codec"] = b.take(b.u(4))
             yield DESCRIPTOR, d
         elif rtype == KNOTS:
@@ -191,6 +274,17 @@ def records_v1(data):
             yield SYNC, {"seq": b.u(8), "epoch": b.u(4), "frame": b.u(8), "state": b.take(b.u(4))}
         elif rtype == SKIP:
             yield SKIP, {}
+        elif rtype == PARAMETERS:
+            yield PARAMETERS, parameters({"seq": b.u(8), "format": b.u(1), "processor": b.u(1), "plain_size": b.u(4),
+                                          "section": b.take(b.u(4))})
+        elif rtype == ANALOG_SETUP:
+            b.u(8)  # seq
+            yield ANALOG_SETUP, analog_setup(b, lambda: b.u(2), lambda: b.take(b.u(1)))
+        elif rtype == ANALOG:
+            yield ANALOG, analog_values({"seq": b.u(8), "frame_begin": b.u(8), "frame_count": b.u(4),
+                                         "channel_count": b.u(2), "coding": b.u(1), "value_count": b.u(4),
+                                         "values": b.take(b.u(4))})
+        # other types: skipped by their length (§3.4)
 
 
 def records_v2(data):
@@ -223,7 +317,9 @@ def records_v2(data):
                     shared = b.u(1)
                     prev = prev[:shared] + b.take(b.varint())
                     labels.append(prev.decode())
-                d["labels"], d["codec"] = labels, b.rest()
+                d["labels"] = labels
+                d["channels"] = descriptor_channels(d, b, 2)
+                d["codec"] = b.rest()
                 position = d["first_frame"]  # (a new epoch of the same session would keep it)
                 yield DESCRIPTOR, d
             elif rtype == KNOTS:
@@ -244,6 +340,15 @@ def records_v2(data):
             elif rtype == SKIP:
                 position = None
                 yield SKIP, {}
+            elif rtype == PARAMETERS:
+                yield PARAMETERS, parameters({"format": b.u(1), "processor": b.u(1), "plain_size": b.varint(),
+                                              "section": b.rest()})
+            elif rtype == ANALOG_SETUP:
+                yield ANALOG_SETUP, analog_setup(b, b.varint, lambda: b.take(b.varint()))
+            elif rtype == ANALOG:
+                yield ANALOG, analog_values({"frame_begin": b.varint(), "frame_count": b.varint(),
+                                             "channel_count": b.varint(), "coding": b.u(1),
+                                             "value_count": b.varint(), "values": b.rest()})
 
 
 def rows(dec, desc, frames, missing=lambda c, f: False):
@@ -253,9 +358,15 @@ def rows(dec, desc, frames, missing=lambda c, f: False):
         cells = [str(n), number(i / desc["rate_hz"])]
         for c in range(len(dec.ch)):
             p = None if missing(c, i) else dec.sample(c, i)
-            cells += [number(v) for v in p] if p else ["", "", ""]
+            # §4.12.1: the codec gives the channel's values times 2^e (exact both ways).
+            e = desc["channels"][c]["scale_exponent"]
+            cells += [number(v * 2.0 ** -e) for v in p] if p else ["", "", ""]
         out.append(",".join(cells) + "\n")
     return out
+
+
+def runs(channels):
+    return sum(1 for i, c in enumerate(channels) if i == 0 or c != channels[i - 1])
 
 
 def main():
@@ -306,8 +417,10 @@ def main():
             print("a decoder starting at the SYNC of frame %d differs" % r["frame"], file=sys.stderr)
             ok = False
         joins += 1
-    print("%s: version %d, %d frames x %d markers, %d late joins, %s" % (
-        sys.argv[1], version, len(full), len(dec.ch), joins, "as expected" if ok else "DIFFERENT"))
+    analog = sum(1 for k, _ in recs if k in (PARAMETERS, ANALOG_SETUP, ANALOG))
+    print("%s: version %d, %d frames x %d channels (%d runs), %d late joins, %d parameter/analog records, %s" % (
+        sys.argv[1], version, len(full), len(dec.ch), runs(desc["channels"]), joins, analog,
+        "as expected" if ok else "DIFFERENT"))
     return 0 if ok else 1
 
 
