@@ -8,8 +8,10 @@
 namespace knotstream::protocol::detail {
 namespace {
 
-// Analog records are written once, offline (`knotstream compress`): a high level pays.
-constexpr int k_analog_zstd_level = 12;
+// Analog records are written offline (`knotstream compress`). On the analog sets of the c3d.org
+// samples (4.06 M values) level 9 gives 1.24 bytes a value at 1.5 M values/s; 12 is 1 % smaller
+// at 0.9 M/s, 19 15 % smaller at 0.2 M/s (too slow for a long capture), 3 4 % larger at 3.9 M/s.
+constexpr int k_analog_zstd_level = 9;
 
 // Byte k of every word goes to plane k: the high bytes of slowly varying numbers repeat, and zstd
 // folds planes of repeats far better than interleaved words.
