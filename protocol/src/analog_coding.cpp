@@ -3,6 +3,7 @@
 #include <bit>
 #include <cmath>
 
+#include "knotstream/protocol/records.hpp"
 #include "zstd_frame.hpp"
 
 namespace knotstream::protocol::detail {
@@ -80,6 +81,8 @@ coded_analog code_analog(std::span<const float> stored, std::size_t channels) {
 
 result<std::vector<float>> decode_analog(std::uint8_t coding, std::span<const std::uint8_t> frame,
                                          std::uint64_t value_count, std::size_t channels) {
+  if (value_count == 0 || value_count > k_max_analog_values) return make_error("analog value count outside [1, 16 Mi]");
+  if (channels == 0 || channels > 65535) return make_error("analog channel count outside [1, 65535]");
   std::vector<float> out;
   switch (static_cast<analog_coding>(coding)) {
     case analog_coding::float32: {

@@ -26,8 +26,9 @@ struct coded_analog {
 /// The smallest applicable coding of `stored` (sample-major, `channels` ≥ 1 a sample).
 coded_analog code_analog(std::span<const float> stored, std::size_t channels);
 
-/// `value_count` values (already bounded by the caller) from a coded frame. Every coding gives the
-/// written float bits back exactly.
+/// `value_count` values of `channels` a sample from a coded frame: both counts are bounded (1 to
+/// k_max_analog_values, 1 to 65 535), and the frame's stated size checked, before anything is
+/// allocated. Every coding gives the written float bits back exactly.
 result<std::vector<float>> decode_analog(std::uint8_t coding, std::span<const std::uint8_t> frame,
                                          std::uint64_t value_count, std::size_t channels);
 

@@ -50,19 +50,6 @@ struct parse_state {
     out.reserve(n);
     for (std::uint16_t i = 0; i < n && !r.failed(); ++i) r.str8(out.emplace_back());
   }
-  // A decoded block, or its error as this field's problem.
-  void take(result<bytes> got, bytes& out) {
-    if (!got) return fail(got.err().message);
-    out = std::move(*got);
-  }
-  // The coded numbers of an ANALOG record (§4.23), their count bounded before anything is allocated.
-  void analog_values(std::uint8_t coding, std::span<const std::uint8_t> frame, std::uint64_t value_count, analog& v) {
-    if (value_count == 0 || value_count > k_max_analog_values) return fail("analog value count outside [1, 16 Mi]");
-    if (v.channel_count == 0) return fail("analog channel count 0");
-    auto got = detail::decode_analog(coding, frame, value_count, v.channel_count);
-    if (!got) return fail(got.err().message);
-    v.stored = std::move(*got);
-  }
   // The channel table of a DESCRIPTOR with units = 2 (§4.12.1): runs of equal channels.
   void channel_table(std::size_t channel_count, std::vector<channel_info>& out) {
     const std::uint16_t runs = r.u16();
@@ -205,7 +192,9 @@ template <> void parse_fields(parse_state& p, parameters& v) {
   if (plain_size == 0 || plain_size > k_max_parameters_size) return p.fail("PARAMETERS size outside [1, 16 MiB]");
   std::span<const std::uint8_t> frame;
   if (!p.r.take(p.r.u32(), frame)) return;
-  p.take(detail::zstd_decompress_exact(frame, plain_size, "PARAMETERS section"), v.section);
+  auto section = detail::zstd_decompress_exact(frame, plain_size, "PARAMETERS section");
+  if (!section) return p.fail(section.err().message);
+  v.section = std::move(*section);
 }
 template <> void parse_fields(parse_state& p, analog_setup& v) {
   v.seq = p.r.u64();
@@ -237,7 +226,9 @@ template <> void parse_fields(parse_state& p, analog& v) {
   if (frames == 0) return p.fail("analog frame count 0");
   if (frames > UINT64_MAX - v.frame_begin) return p.fail("analog frame range overflows");
   v.frame_end = v.frame_begin + frames;
-  p.analog_values(coding, frame, value_count, v);
+  auto got = detail::decode_analog(coding, frame, value_count, v.channel_count);
+  if (!got) return p.fail(got.err().message);
+  v.stored = std::move(*got);
 }
 template <> void parse_fields(parse_state& p, knots& v) {
   v.seq = p.r.u64();

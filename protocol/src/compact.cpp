@@ -455,9 +455,8 @@ template <> void parse_fields(reader_state& p, analog& v) {
   const std::uint64_t value_count = p.r.varint();
   std::span<const std::uint8_t> frame;
   if (!p.r.take(p.r.remaining(), frame) || !p.problem.empty()) return;
-  if (channels == 0 || channels > 65535) return p.fail("analog channel count outside [1, 65535]");
+  if (channels > 65535) return p.fail("analog channel count outside [1, 65535]");
   v.channel_count = static_cast<std::uint16_t>(channels);
-  if (value_count == 0 || value_count > k_max_analog_values) return p.fail("analog value count outside [1, 16 Mi]");
   auto got = detail::decode_analog(coding, frame, value_count, v.channel_count);
   if (!got) return p.fail(got.err().message);
   v.stored = std::move(*got);

@@ -83,9 +83,10 @@ result<void> session_validator::check(const message& m) {
       return make_error("ANALOG frames overlap or go back");
     if (a->channel_count != next.analog_setup_->channels)
       return make_error("ANALOG channel count is not the ANALOG_SETUP's");
-    // Counted without overflow: channels × samples per frame fits 32 bits.
+    // Counted without overflow: channels × samples per frame fits 32 bits. (0 only for a setup
+    // whose fields the caller did not validate.)
     const std::uint64_t per_frame = std::uint64_t(next.analog_setup_->channels) * next.analog_setup_->samples_per_frame;
-    if (a->stored.size() % per_frame != 0 || a->stored.size() / per_frame != a->frame_end - a->frame_begin)
+    if (per_frame == 0 || a->stored.size() % per_frame != 0 || a->stored.size() / per_frame != a->frame_end - a->frame_begin)
       return make_error("ANALOG value count is not frames x samples per frame x channels");
     next.analog_frame_end_ = a->frame_end;
   } else if (std::holds_alternative<end>(m)) {

@@ -407,7 +407,7 @@ TEST(AnalogRecords, MalformedAnalogBodiesAreRefused) {
   ASSERT_TRUE(parse_body(k_analog, good).ok());
   expect_refused(k_analog, with(8, UINT64_MAX - 2, 8), "overflows");
   expect_refused(k_analog, with(16, 0, 4), "frame count 0");
-  expect_refused(k_analog, with(20, 0, 2), "channel count 0");
+  expect_refused(k_analog, with(20, 0, 2), "channel count outside");
   expect_refused(k_analog, with(22, 4, 1), "unknown ANALOG coding");
   expect_refused(k_analog, with(22, 0, 1), "unknown ANALOG coding");
   expect_refused(k_analog, with(22, 1, 1), "not one zstd frame of its stated size");  // 2-byte words as floats
