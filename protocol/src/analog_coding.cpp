@@ -10,8 +10,9 @@ namespace knotstream::protocol::detail {
 namespace {
 
 // Analog records are written offline (`knotstream compress`). On the analog sets of the c3d.org
-// samples (4.06 M values) level 9 gives 1.24 bytes a value at 1.5 M values/s; 12 is 1 % smaller
-// at 0.9 M/s, 19 15 % smaller at 0.2 M/s (too slow for a long capture), 3 4 % larger at 3.9 M/s.
+// samples (4.06 M values, every coding tried) level 9 gives 1.244 bytes a value at 3.2 M values/s;
+// 12 is 0.7 % smaller at 1.9 M/s, 19 15 % smaller at 0.4 M/s (24 s for 10 min of 16 channels at
+// 1 kHz), 3 4 % larger at 7.6 M/s.
 constexpr int k_analog_zstd_level = 9;
 
 // Byte k of every word goes to plane k: the high bytes of slowly varying numbers repeat, and zstd
