@@ -115,6 +115,7 @@ result<quantity> parse_bound(std::string_view text, channel_kind kind) {
 std::optional<double> in_unit(const quantity& q, std::string_view unit) {
   const auto [from, from_per_kg] = per_kilogram(q.unit);
   const auto [to, to_per_kg] = per_kilogram(trim(unit));
+  if (q.unit.empty()) return q.value;  // a bare number: in the channel's own unit
   if (from_per_kg && !to_per_kg) return std::nullopt;  // a normalised bound on absolute values
   if (from == to) return q.value;
   for (const channel_kind k : k_channel_kinds) {

@@ -111,7 +111,7 @@ void session_state::end_session(protocol::end_reason reason) {
     log_->info("session ended: {} frames, {} dropped, {} knots in {} KNOTS records, {} payload bytes, "
                "{} record bytes (version 1, as spooled): ratio {}",
                c.frames_in, c.frames_dropped, c.knots, c.knot_records, c.payload_bytes, c.record_bytes,
-               session::describe({c.raw_bytes, c.record_bytes, c.payload_bytes}));
+               session::describe({c.raw_bytes, c.record_bytes, c.payload_bytes, 0}));
   }
   if (spool_) spool_->flush();
 }

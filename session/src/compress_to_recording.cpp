@@ -33,24 +33,24 @@ result<recording_file> compress_to_recording(const trajectory& t, const pipeline
     return {};
   };
   const std::uint64_t base = t.first_frame > 0 ? static_cast<std::uint64_t>(t.first_frame) : 0;
-  // Analog samples go in ANALOG records of a second of frames each (what id.analog describes:
-  // t.analog, through source_identity::of), after the frames' own records.
-  const std::size_t analog_per_frame = id.analog.channels.empty() ? 0 : t.analog.samples_per_frame * t.analog.channel_count();
-  if (analog_per_frame > 0 && t.analog.stored.size() != t.frames * analog_per_frame)
+  // Analog numbers go in ANALOG records of a second of frames each (what id.analog describes:
+  // t.analog, through source_identity::of), each after the records of its last frame.
+  if (!id.analog.channels.empty() && t.analog.stored.size() != t.frames * t.analog.samples_per_frame * t.analog.channel_count())
     return make_error("the analog data holds " + std::to_string(t.analog.stored.size()) + " numbers, not " +
-                      std::to_string(t.frames * analog_per_frame) + " (" + std::to_string(t.frames) + " frames)");
-  const std::size_t analog_block = std::max<std::size_t>(1, static_cast<std::size_t>(std::llround(t.rate_hz)));
-  std::size_t analog_from = 0;
+                      std::to_string(t.frames) + " frames of " + std::to_string(t.analog.samples_per_frame) + " x " +
+                      std::to_string(t.analog.channel_count()));
+  auto analog = id.analog.channels.empty()
+                    ? std::vector<protocol::analog>{}
+                    : analog_records(t, base, std::max<std::size_t>(1, static_cast<std::size_t>(std::llround(t.rate_hz))));
+  std::size_t next_analog = 0;
   for (std::size_t i = 0; i < t.frames; ++i) {
     frame f = t.frame_at(i);
     f.counter = base + i;
     f.device_time_us = static_cast<std::uint64_t>(double(i) * 1e6 / t.rate_hz);
     pipeline->push(f, 0, out);
-    if (analog_per_frame > 0 && (i + 1 - analog_from == analog_block || i + 1 == t.frames)) {
-      const auto first = t.analog.stored.begin() + static_cast<std::ptrdiff_t>(analog_from * analog_per_frame);
-      const auto last = t.analog.stored.begin() + static_cast<std::ptrdiff_t>((i + 1) * analog_per_frame);
-      pipeline->push_analog(base + analog_from, base + i + 1, std::vector<float>(first, last), out);
-      analog_from = i + 1;
+    while (next_analog < analog.size() && analog[next_analog].frame_end <= base + i + 1) {
+      auto& r = analog[next_analog++];
+      pipeline->push_analog(r.frame_begin, r.frame_end, std::move(r.stored), out);
     }
     if (auto ok = write(); !ok) return ok.err();
   }

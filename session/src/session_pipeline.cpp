@@ -26,8 +26,8 @@ std::string fmt_quantity(const quantity& q) {
   return o.str();
 }
 
-// The DESCRIPTOR's channel table: empty when every channel is a marker, else one entry per
-// channel with the power of two its values are scaled by for the codec.
+}  // namespace
+
 result<std::vector<protocol::channel_info>> channel_table(const pipeline_config& cfg, const source_identity& id) {
   if (!id.kinds.empty() && id.kinds.size() != id.labels.size())
     return make_error("the source gives " + std::to_string(id.kinds.size()) + " channel kinds for " +
@@ -71,7 +71,25 @@ result<std::vector<protocol::channel_info>> channel_table(const pipeline_config&
   return table;
 }
 
-}  // namespace
+std::vector<protocol::analog> analog_records(const trajectory& t, std::uint64_t first_frame,
+                                             std::size_t frames_per_record) {
+  std::vector<protocol::analog> out;
+  const auto& a = t.analog;
+  const std::size_t per_frame = std::size_t(a.samples_per_frame) * a.channel_count();
+  if (per_frame == 0 || a.stored.size() != t.frames * per_frame) return out;
+  frames_per_record = std::max<std::size_t>(1, frames_per_record);
+  for (std::size_t from = 0; from < t.frames; from += frames_per_record) {
+    const std::size_t to = std::min(t.frames, from + frames_per_record);
+    protocol::analog r;
+    r.frame_begin = first_frame + from;
+    r.frame_end = first_frame + to;
+    r.channel_count = static_cast<std::uint16_t>(a.channel_count());
+    r.stored.assign(a.stored.begin() + static_cast<std::ptrdiff_t>(from * per_frame),
+                    a.stored.begin() + static_cast<std::ptrdiff_t>(to * per_frame));
+    out.push_back(std::move(r));
+  }
+  return out;
+}
 
 const quantity* model_output_bounds::of(channel_kind kind) const noexcept {
   return const_cast<model_output_bounds*>(this)->of(kind);

@@ -135,12 +135,12 @@ TEST(Trial, MarkersOnlyKeepTheMillimetreDescriptor) {
 
 TEST(Trial, ABoundThatCannotBeGivenInAChannelsUnitIsRefused) {
   auto t = gait_with_model_outputs(50);
-  t.units[2] = "grad";
+  t.units[2] = t.units[3] = t.units[4] = "grad";
   const auto p = session_pipeline::create(pipeline_config{}, source_identity::of(t));
   ASSERT_FALSE(p.ok());
   EXPECT_NE(p.err().message.find("'LHipAngles'"), std::string::npos) << p.err().message;
   EXPECT_NE(p.err().message.find("'grad'"), std::string::npos) << p.err().message;
-  // Given in the channel's own unit, it is taken.
+  // Given in the channels' own unit, it is taken.
   pipeline_config pc;
   pc.model_bounds.angle = quantity{0.1, "grad"};
   EXPECT_TRUE(session_pipeline::create(pc, source_identity::of(t)).ok());

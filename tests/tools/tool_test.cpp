@@ -116,9 +116,17 @@ TEST(Convert, Version1RecordingBecomesVersion2WithTheSameSamples) {
   const auto c = run_tool(dir, {"convert", v1, v2});
   ASSERT_EQ(c.exit_code, 0) << c.out << c.err;
   EXPECT_NE(c.out.find("same samples"), std::string::npos) << c.out;
-  EXPECT_LT(fs::file_size(v2), fs::file_size(v1) * 2 / 3);
   const auto i1 = parse_json(run_tool(dir, {"info", v1, "--json"}));
   const auto i2 = parse_json(run_tool(dir, {"info", v2, "--json"}));
+  // Version 2 frames the session's records in fewer bytes; the analog data and parameters are
+  // zstd blocks of the same size in both.
+  const auto trial_bytes = [](const json& i) {
+    double n = 0;
+    for (const char* t : {"PARAMETERS", "ANALOG_SETUP", "ANALOG"}) n += i["details"]["bytes_by_type"].value(t, 0.0);
+    return n;
+  };
+  EXPECT_GT(trial_bytes(i1), 0.0);
+  EXPECT_LT(double(fs::file_size(v2)) - trial_bytes(i2), (double(fs::file_size(v1)) - trial_bytes(i1)) * 2 / 3);
   EXPECT_EQ(i1["details"]["format_version"], 1);
   EXPECT_EQ(i2["details"]["format_version"], 2);
   EXPECT_EQ(i1["frames"], i2["frames"]);
@@ -234,11 +242,16 @@ TEST(Ratio, CompressInfoAndReportPrintTheSameRatioOfTheFileSize) {
   const auto j = parse_json(run_tool(dir, {"info", ksr, "--json"}));
   const double payload = j["details"]["knot_payload_bytes"].get<double>();
   ASSERT_GT(payload, 0.0);
+  // The file holds the source's analog channels too (16 at 240 Hz): the base of the file's ratio
+  // is the whole trial as float32, the payload's the xyz alone.
+  const double analog = src["frames"].get<double>() * src["details"]["analog_values_per_frame"].get<double>() * 4;
+  ASSERT_GT(analog, 0.0);
   EXPECT_EQ(j["ratio"]["raw_bytes"].get<double>(), raw);
+  EXPECT_EQ(j["ratio"]["analog_raw_bytes"].get<double>(), analog);
   EXPECT_EQ(j["ratio"]["stored_bytes"].get<double>(), file);
-  EXPECT_DOUBLE_EQ(j["ratio"]["stored"].get<double>(), raw / file);
+  EXPECT_DOUBLE_EQ(j["ratio"]["stored"].get<double>(), (raw + analog) / file);
   EXPECT_DOUBLE_EQ(j["ratio"]["payload"].get<double>(), raw / payload);
-  const std::string expected = one_decimal(raw / file) + " (payload " + one_decimal(raw / payload) + ")";
+  const std::string expected = one_decimal((raw + analog) / file) + " (payload " + one_decimal(raw / payload) + ")";
   EXPECT_EQ(ratio_text(c.out), expected) << c.out;
   EXPECT_EQ(ratio_text(text.out), expected) << text.out;
 
@@ -248,7 +261,7 @@ TEST(Ratio, CompressInfoAndReportPrintTheSameRatioOfTheFileSize) {
   const auto b = parse_json(rep)["files"][0]["bounds"][0];
   EXPECT_EQ(b["stream"]["file_bytes"].get<double>(), file);
   EXPECT_EQ(b["stream"]["payload_bytes"].get<double>(), payload);
-  EXPECT_DOUBLE_EQ(b["stream"]["ratio"].get<double>(), raw / file);
+  EXPECT_DOUBLE_EQ(b["stream"]["ratio"].get<double>(), (raw + analog) / file);
   EXPECT_DOUBLE_EQ(b["stream"]["payload_ratio"].get<double>(), raw / payload);
 }
 

@@ -11,6 +11,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
@@ -81,20 +82,30 @@ protocol::recording_options file_options(const compress_args& a) {
 // The offline modes: one DESCRIPTOR, the codec's payloads as KNOTS, END. No SYNC (a whole-channel
 // payload has no restart point) and no GAP (the decoder reports missing samples from the runs).
 written write_offline(const compress_args& a, const trajectory& t, double bound_mm, codec::compress_mode mode) {
-  // The offline codecs bound every channel as a marker and write the points alone: a trial with
-  // more is refused rather than cut down.
-  const auto outputs = static_cast<std::size_t>(std::count_if(t.kinds.begin(), t.kinds.end(), is_model_output));
-  if (outputs > 0 || t.analog.channel_count() > 0 || !t.parameters.empty()) {
-    throw command_error(fmt::format("--mode {} keeps marker positions only, and {} holds {} model outputs, {} analog "
-                                    "channels{}: use --mode stream (the default), which keeps them",
-                                    a.mode, a.input, outputs, t.analog.channel_count(),
-                                    t.parameters.empty() ? "" : " and a parameter section"),
-                        exit_code::usage);
+  // The whole trial, as in stream mode: model outputs through the codec in units of their bound
+  // (the channel table), the source's parameters and analog data in their own records.
+  session::pipeline_config pc;
+  pc.error_bound_mm = bound_mm;
+  pc.model_bounds = model_bounds_of(a);
+  const auto id = session::source_identity::of(t);
+  auto table = session::channel_table(pc, id);
+  if (!table) throw command_error(table.err().describe(), exit_code::usage);
+  trajectory scaled;
+  const trajectory* input = &t;
+  if (!table->empty()) {
+    scaled = t;
+    for (std::size_t f = 0; f < t.frames; ++f)
+      for (std::size_t c = 0; c < t.marker_count(); ++c) {
+        const double k = std::ldexp(1.0, (*table)[c].scale_exponent);
+        auto& p = scaled.positions_mm[scaled.index(f, c)];
+        p = vec3{p.x * k, p.y * k, p.z * k};
+      }
+    input = &scaled;
   }
   codec::compress_options o;
   o.config.error_bound_mm = bound_mm;
   o.mode = mode;
-  auto s = codec::compress_trajectory(t, o);
+  auto s = codec::compress_trajectory(*input, o);
   if (!s) throw command_error("codec: " + s.err().describe());
   const std::uint64_t base = t.first_frame > 0 ? static_cast<std::uint64_t>(t.first_frame) : 0;
   written w;
@@ -115,7 +126,28 @@ written write_offline(const compress_args& a, const trajectory& t, double bound_
   d.labels = t.labels;
   for (auto& l : d.labels) l = l.substr(0, 255);
   d.codec_descriptor = s->descriptor;
+  if (!table->empty()) {
+    d.position_units = protocol::units::per_channel;
+    d.channels = *table;
+  }
   append(d);
+  if (!id.parameters.empty()) {
+    protocol::parameters p;
+    p.seq = seq++;
+    p.format = id.parameters.format;
+    p.processor = id.parameters.processor;
+    p.section = id.parameters.bytes;
+    append(p);
+  }
+  if (!id.analog.channels.empty()) {
+    auto setup = id.analog;
+    setup.seq = seq++;
+    append(setup);
+    for (auto& r : session::analog_records(t, base, static_cast<std::size_t>(std::max(1.0, std::round(t.rate_hz))))) {
+      r.seq = seq++;
+      append(r);
+    }
+  }
   std::uint64_t payload_bytes = 0;
   for (std::size_t i = 0; i < s->records.size(); ++i) {
     protocol::knots k;
@@ -211,14 +243,16 @@ void run_compress(const compress_args& a) {
                            std::memcmp(da.stored.data(), t->analog.stored.data(), da.stored.size() * sizeof(float)) == 0;
   const bool parameters_kept = decoded.trajectory.parameters.bytes == t->parameters.bytes;
   if (!a.quiet) {
-    const auto ratio = session::measure_ratio(t->frames, t->marker_count(), file.size(), w.payload_bytes);
+    const auto ratio =
+        session::measure_ratio(t->frames, t->marker_count(), file.size(), w.payload_bytes, t->analog.stored.size());
     fmt::print("{}: {} frames x {} channels at {:.3f} Hz ({:.1f} s), ErrLim {} mm, mode {}{}\n", a.input,
                t->frames, t->marker_count(), t->rate_hz, t->duration_s(), *bound, a.mode,
                a.mode == "stream" ? ", max latency " + a.max_latency : std::string());
     fmt::print("  knots {}  records {}  syncs {}  gaps {}\n", w.knots, w.records, w.syncs, w.gaps);
     // The ratio of what is stored (the file's bytes), with the knot payload's beside it.
-    fmt::print("  {} bytes written, {} of knot payload: ratio {} against {} bytes of float32 xyz\n", file.size(),
-               w.payload_bytes, session::describe(ratio), ratio.raw_bytes);
+    fmt::print("  {} bytes written, {} of knot payload: ratio {} against {} bytes of float32 xyz{}\n", file.size(),
+               w.payload_bytes, session::describe(ratio), ratio.raw_bytes,
+               ratio.analog_raw_bytes ? fmt::format(" and {} of float32 analog", ratio.analog_raw_bytes) : std::string());
     for (const auto& g : check.groups) {
       fmt::print("  decoded back: {} {} ({}): max error {:.4f} {}, rms {:.4f} {} over {} valid samples, bound {} {}, "
                  "{} violations\n",

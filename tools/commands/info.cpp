@@ -267,7 +267,7 @@ knotstream::result<report> describe_recording(const fs::path& path) {
   d["file_bytes"] = scan.file_size;
   if (desc != nullptr) {
     out.ratio = knotstream::session::measure_ratio(frames_complete, desc->labels.size(), scan.file_size,
-                                                   scan.knot_payload_bytes);
+                                                   scan.knot_payload_bytes, scan.analog_values);
   }
   d["records"] = scan.records;
   json by_type = json::object();
@@ -407,7 +407,7 @@ json to_json(const fs::path& path, const report& r, bool with_parameters) {
   j["missing_share"] = share(samples - valid, samples);
   if (r.ratio) {
     j["ratio"] = {{"stored", r.ratio->stored()}, {"payload", r.ratio->payload()}, {"raw_bytes", r.ratio->raw_bytes},
-                  {"stored_bytes", r.ratio->bytes}, {"payload_bytes", r.ratio->payload_bytes}};
+                  {"analog_raw_bytes", r.ratio->analog_raw_bytes}, {"stored_bytes", r.ratio->bytes}, {"payload_bytes", r.ratio->payload_bytes}};
   }
   j["details"] = r.details;
   for (const auto& sec : r.sections) j[sec.name] = sec.items;
@@ -460,8 +460,10 @@ void print_text(const fs::path& path, const report& r, bool with_parameters) {
              model > 0 ? fmt::format(" ({} model outputs)", model) : "");
   fmt::print("missing:     {:.1f}% of {} samples\n", 100.0 * share(samples - valid, samples), samples);
   if (r.ratio) {
-    fmt::print("ratio:       {}: {} bytes of float32 xyz over {} stored, {} of knot payload\n",
-               knotstream::session::describe(*r.ratio), r.ratio->raw_bytes, r.ratio->bytes, r.ratio->payload_bytes);
+    fmt::print("ratio:       {}: {} bytes of float32 xyz{} over {} stored, {} of knot payload\n",
+               knotstream::session::describe(*r.ratio), r.ratio->raw_bytes,
+               r.ratio->analog_raw_bytes ? fmt::format(" and {} of float32 analog", r.ratio->analog_raw_bytes) : std::string(),
+               r.ratio->bytes, r.ratio->payload_bytes);
   }
   for (const auto& [key, value] : r.details.items()) fmt::print("  {:<28} {}\n", key, plain(value));
   for (const auto& sec : r.sections) {

@@ -44,6 +44,7 @@ struct report_args {
 struct row {  // one file × bound
   double frames = 0, markers = 0;
   std::uint64_t raw_bytes = 0;  // session::raw_xyz_bytes
+  std::uint64_t analog_values = 0;  // analog numbers the file also stores
   // stream: the codec's run (knots, errors, speed) and the file compress writes (bytes)
   double s_knots = 0, s_max = 0, s_rms2 = 0, s_samples = 0, s_lat_ms = 0, enc_s = 0, dec_s = 0;
   std::uint64_t s_file = 0, s_payload = 0;
@@ -85,9 +86,7 @@ std::pair<std::uint64_t, std::uint64_t> stream_file_bytes(const std::string& fil
   pc.max_latency = std::chrono::microseconds(lat_us);
   pc.sync_interval = std::chrono::seconds(10);
   pc.time_interval = pc.sync_interval;
-  session::source_identity id;
-  id.labels = t.labels;
-  id.rate_hz = t.rate_hz;
+  auto id = session::source_identity::of(t);
   id.device_model = "file";
   id.device_serial = std::filesystem::path(file).filename().string();
   auto f = session::compress_to_recording(t, pc, id);
@@ -95,8 +94,32 @@ std::pair<std::uint64_t, std::uint64_t> stream_file_bytes(const std::string& fil
   return {f->bytes.size(), f->counters.payload_bytes};
 }
 
-session::compression_ratio ratio_of(std::uint64_t raw, std::uint64_t bytes, std::uint64_t payload) {
-  return {raw, bytes, payload};
+session::compression_ratio ratio_of(std::uint64_t raw, std::uint64_t bytes, std::uint64_t payload,
+                                    std::uint64_t analog_values = 0) {
+  return {raw, bytes, payload, analog_values * session::k_raw_analog_bytes};
+}
+
+// The codecs are compared on marker trajectories (the paper's data): model outputs stored as
+// points are left out, and said so; the analog data stays, in the file column's bytes and base.
+trajectory markers_only(trajectory t, const std::string& file) {
+  if (t.kinds.empty()) return t;
+  std::vector<std::size_t> keep;
+  for (std::size_t c = 0; c < t.marker_count(); ++c)
+    if (!is_model_output(t.kind(c))) keep.push_back(c);
+  std::fprintf(stderr, "knotstream report: %s: %zu model outputs (joint angles, moments, ...) left out: the codecs are compared on its %zu markers\n",
+               file.c_str(), t.marker_count() - keep.size(), keep.size());
+  trajectory m = t;
+  m.kinds.clear();
+  m.units.clear();
+  m.labels.clear();
+  for (const auto c : keep) m.labels.push_back(t.labels[c]);
+  m.resize(t.frames);
+  for (std::size_t f = 0; f < t.frames; ++f)
+    for (std::size_t i = 0; i < keep.size(); ++i) {
+      m.positions_mm[m.index(f, i)] = t.at(f, keep[i]);
+      m.valid[m.index(f, i)] = t.valid[t.index(f, keep[i])];
+    }
+  return m;
 }
 
 double paper_cr_async(double markers, double frames, double units) { return units > 0 ? (markers + 1) * frames / units : 0; }
@@ -129,6 +152,7 @@ bound_result measure_bound(const std::string& file, const trajectory& t, double 
   r.frames = double(t.frames);
   r.markers = double(t.marker_count());
   r.raw_bytes = session::raw_xyz_bytes(t.frames, t.marker_count());
+  r.analog_values = t.analog.stored.size();
   codec::compress_options o;
   o.config.error_bound_mm = mm;
   o.config.max_latency = std::chrono::microseconds(lat_us);
@@ -175,6 +199,7 @@ bound_result measure_bound(const std::string& file, const trajectory& t, double 
 // Adds one file's row to the aggregate of its bound.
 void accumulate(row& T, const row& r) {
   T.raw_bytes += r.raw_bytes;
+  T.analog_values += r.analog_values;
   T.frames += r.frames;
   T.s_knots += r.s_knots;
   T.s_file += r.s_file;
@@ -203,7 +228,7 @@ void accumulate(row& T, const row& r) {
 json bound_json(double err_cm, const bound_result& m, bool no_sync) {
   const row& r = m.r;
   const double slots = r.frames * r.markers;
-  const auto s = ratio_of(r.raw_bytes, r.s_file, r.s_payload);
+  const auto s = ratio_of(r.raw_bytes, r.s_file, r.s_payload, r.analog_values);
   const auto o = ratio_of(r.raw_bytes, 0, r.o_payload);
   const auto k = ratio_of(r.raw_bytes, 0, r.k_payload);
   json j = {{"err_cm", err_cm},
@@ -228,7 +253,7 @@ json bound_json(double err_cm, const bound_result& m, bool no_sync) {
 
 void print_bound_line(double err_cm, const bound_result& m, bool no_sync) {
   const row& r = m.r;
-  const auto s = ratio_of(r.raw_bytes, r.s_file, r.s_payload);
+  const auto s = ratio_of(r.raw_bytes, r.s_file, r.s_payload, r.analog_values);
   std::printf("  %4.1f cm  stream %7.0f knots CR %6.2f  file %9llu B ratio %-22s  max %6.3f rms %6.3f mm  "
               "viol %zu  lat %5.1f ms | offline CR %6.2f payload %7.1fx",
               err_cm, r.s_knots, paper_cr_async(r.markers, r.frames, 3 * r.s_knots),
@@ -252,7 +277,7 @@ json aggregate_bound(double err_cm, const row& T, bool print, bool no_sync) {
   const double o_cr = T.o_knots > 0 ? units / (2 * T.o_knots) : 0;
   const double k_cr = T.k_frames > 0 ? T.frames / T.k_frames : 0;
   const double rms = T.s_samples > 0 ? std::sqrt(T.s_rms2 / T.s_samples) : 0;
-  const auto s = ratio_of(T.raw_bytes, T.s_file, T.s_payload);
+  const auto s = ratio_of(T.raw_bytes, T.s_file, T.s_payload, T.analog_values);
   const double o_payload = ratio_of(T.raw_bytes, 0, T.o_payload).payload();
   const double k_payload = ratio_of(T.raw_bytes, 0, T.k_payload).payload();
   if (print) {
@@ -305,7 +330,7 @@ void run_report(const report_args& a) {
     const std::string& file = a.files[i];
     // A corpus takes tens of seconds: say which file is being measured.
     std::fprintf(stderr, "knotstream report: %s (%zu of %zu)\n", file.c_str(), i + 1, a.files.size());
-    const trajectory t = tools::load_input(file);
+    const trajectory t = markers_only(tools::load_input(file), file);
     tools::print_reader_warnings(file, t.warnings);
     json jf = {{"file", file}, {"frames", t.frames}, {"markers", t.marker_count()}, {"rate_hz", t.rate_hz}, {"bounds", json::array()}};
     for (std::size_t b = 0; b < bounds_cm.size(); ++b) {

@@ -124,6 +124,18 @@ struct session_counters {
   [[nodiscard]] double payload_ratio() const { return compression_ratio{raw_bytes, 0, payload_bytes}.payload(); }
 };
 
+/// The DESCRIPTOR's channel table of a session of `id` under `config` (what session_pipeline
+/// uses): empty when every channel is a marker; else one entry per channel, a model output's with
+/// its bound converted to its unit and the power of two its values are scaled by for the codec.
+/// Errors: a bound that does not convert to a channel's unit, kinds or units not one per channel.
+[[nodiscard]] result<std::vector<protocol::channel_info>> channel_table(const pipeline_config& config,
+                                                                        const source_identity& id);
+
+/// A trajectory's analog numbers cut into ANALOG records of `frames_per_record` point frames
+/// (seq left 0), frame numbers from `first_frame`: what a file of the trial stores.
+[[nodiscard]] std::vector<protocol::analog> analog_records(const trajectory& t, std::uint64_t first_frame,
+                                                           std::size_t frames_per_record);
+
 /// The session state machine. Not thread-safe (one owner: the io_context). Never throws except
 /// std::bad_alloc.
 class session_pipeline {
