@@ -6,6 +6,7 @@ find_package(Threads REQUIRED)
 
 add_library(knotstream_client
   src/auth.cpp
+  src/byte_sink.cpp
   src/connection.cpp
   src/recorder_stop.cpp
   src/recording_file.cpp

@@ -1,7 +1,5 @@
 #include "knotstream/client/recording_file.hpp"
 
-#include <unistd.h>
-
 #include <cerrno>
 #include <cstring>
 #include <string>
@@ -60,24 +58,33 @@ result<recording_summary> read_recording_file(const std::filesystem::path& path,
   return summary;
 }
 
-recording_file_writer::~recording_file_writer() {
-  if (file_) std::fclose(file_);
-}
+recording_file_writer::~recording_file_writer() = default;
 
 result<void> recording_file_writer::create(const std::filesystem::path& path,
                                            const protocol::recording_options& options) {
-  if (file_) return make_error("recording_file_writer already open");
-  file_ = std::fopen(path.c_str(), "wb");
-  if (!file_) return io_error("cannot create", path);
+  if (sink_) return make_error("recording_file_writer already open");
+  auto sink = file_sink::create(path);
+  if (!sink) return sink.err();
+  return create(std::move(*sink), options);
+}
+
+result<void> recording_file_writer::create(std::unique_ptr<byte_sink> sink,
+                                           const protocol::recording_options& options) {
+  if (sink_) return make_error("recording_file_writer already open");
+  sink_ = std::move(sink);
   buffer_.clear();
+  cuts_.clear();
+  written_ = 0;
+  tail_dirty_ = false;
   writer_ = protocol::recording_writer{options};
   writer_.begin(buffer_);
+  take(0);
   return flush();
 }
 
 result<protocol::session_validator> recording_file_writer::open_append(const std::filesystem::path& path,
                                                                        const protocol::recording_options& fresh) {
-  if (file_) return make_error("recording_file_writer already open");
+  if (sink_) return make_error("recording_file_writer already open");
   auto summary = read_recording_file(path, nullptr);
   if (!summary) return summary.err();
   if (summary->corruption) return make_error("cannot append to " + path.string() + ": " + summary->corruption->describe());
@@ -85,49 +92,82 @@ result<protocol::session_validator> recording_file_writer::open_append(const std
   std::error_code ec;
   std::filesystem::resize_file(path, summary->complete_size, ec);
   if (ec) return make_error("cannot truncate " + path.string() + ": " + ec.message());
-  file_ = std::fopen(path.c_str(), "ab");
-  if (!file_) return io_error("cannot open", path);
   if (summary->complete_size == 0) {
     // Nothing complete, not even the header: start the file afresh.
-    buffer_.clear();
-    writer_ = protocol::recording_writer{fresh};
-    writer_.begin(buffer_);
-    if (auto ok = flush(); !ok) return ok.err();
+    auto sink = file_sink::create(path);
+    if (!sink) return sink.err();
+    if (auto ok = create(std::move(*sink), fresh); !ok) return ok.err();
     return protocol::session_validator{};
   }
+  auto sink = file_sink::append_to(path);
+  if (!sink) return sink.err();
+  sink_ = std::move(*sink);
+  buffer_.clear();
+  cuts_.clear();
+  written_ = summary->complete_size;
+  tail_dirty_ = false;
   writer_.resume(summary->position);
   return summary->state;
 }
 
+void recording_file_writer::take(std::size_t before) {
+  if (buffer_.size() > before) cuts_.push_back(buffer_.size());
+}
+
 result<void> recording_file_writer::append(const protocol::message& m, std::uint16_t flags) {
-  if (!file_) return make_error("recording_file_writer not open");
-  return writer_.append(m, buffer_, flags);
+  if (!sink_) return make_error("recording_file_writer not open");
+  const std::size_t before = buffer_.size();
+  auto ok = writer_.append(m, buffer_, flags);
+  take(before);
+  return ok;
 }
 
 result<void> recording_file_writer::flush(bool durable) {
-  if (!file_) return make_error("recording_file_writer not open");
+  if (!sink_) return make_error("recording_file_writer not open");
+  const std::size_t before = buffer_.size();
   writer_.flush(buffer_);  // a version 2 file: close the open block
-  if (!buffer_.empty()) {
-    const std::size_t n = std::fwrite(buffer_.data(), 1, buffer_.size(), file_);
-    if (n != buffer_.size()) {
-      // Keep what was not written: a later flush retries it (disk full is reported, not fatal).
-      buffer_.erase(buffer_.begin(), buffer_.begin() + std::ptrdiff_t(n));
-      return make_error(std::string("write failed: ") + std::strerror(errno));
-    }
-    buffer_.clear();
+  take(before);
+  // A failed write the file could not be cut back from: cut it now, or write nothing after it.
+  if (tail_dirty_) {
+    if (auto t = sink_->truncate(written_); !t) return t;
+    tail_dirty_ = false;
   }
-  if (std::fflush(file_) != 0) return make_error(std::string("flush failed: ") + std::strerror(errno));
-  if (durable && ::fsync(fileno(file_)) != 0) return make_error(std::string("fsync failed: ") + std::strerror(errno));
+  if (!buffer_.empty()) {
+    const auto w = sink_->write(buffer_);
+    if (w.failure || w.written < buffer_.size()) {
+      // Keep the whole records or blocks that went in; cut the file back to the end of the last
+      // of them, and hold the rest (the same bytes are written again by the next flush).
+      std::size_t kept = 0, units = 0;
+      while (units < cuts_.size() && cuts_[units] <= w.written) kept = cuts_[units++];
+      if (w.written > kept) {
+        if (auto t = sink_->truncate(written_ + kept); !t) tail_dirty_ = true;
+      }
+      written_ += kept;
+      buffer_.erase(buffer_.begin(), buffer_.begin() + std::ptrdiff_t(kept));
+      cuts_.erase(cuts_.begin(), cuts_.begin() + std::ptrdiff_t(units));
+      for (auto& c : cuts_) c -= kept;
+      return w.failure ? *w.failure : make_error("write took " + std::to_string(w.written) + " of " +
+                                                 std::to_string(buffer_.size() + kept) + " bytes");
+    }
+    written_ += buffer_.size();
+    buffer_.clear();
+    cuts_.clear();
+  }
+  if (durable) return sink_->sync();
   return {};
 }
 
 result<void> recording_file_writer::close(bool with_index) {
-  if (!file_) return make_error("recording_file_writer not open");
+  if (!sink_) return make_error("recording_file_writer not open");
   result<void> r;
-  if (with_index) r = writer_.finish(buffer_);
+  if (with_index) {
+    const std::size_t before = buffer_.size();
+    r = writer_.finish(buffer_);
+    take(before);
+  }
   if (auto f = flush(true); r.ok() && !f.ok()) r = f;
-  if (std::fclose(file_) != 0 && r.ok()) r = make_error(std::string("close failed: ") + std::strerror(errno));
-  file_ = nullptr;
+  if (auto c = sink_->close(); r.ok() && !c.ok()) r = c;
+  sink_.reset();
   return r;
 }
 

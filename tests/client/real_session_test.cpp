@@ -5,6 +5,8 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <limits>
+#include <memory>
 
 #include "knotstream/client/recording_file.hpp"
 #include "knotstream/session/sample_decoder.hpp"
@@ -12,6 +14,7 @@
 #include "knotstream/formats/load.hpp"
 #include "knotstream/protocol/encoder.hpp"
 #include "knotstream/protocol/record_decoder.hpp"
+#include "knotstream/protocol/recording.hpp"
 #include "knotstream/test/corpus.hpp"
 
 namespace knotstream::client {
@@ -141,6 +144,132 @@ TEST(RealSession, BundledRecordingThroughFileAndStream) {
   std::printf("real session: %zu frames x %zu markers, %zu samples checked, %zu records, %zu stream bytes "
               "(ratio vs float32 xyz: %.1f)\n",
               t->frames, t->marker_count(), checked, session.size(), bytes.size(), raw_bytes / double(bytes.size()));
+}
+
+
+// A disk the test controls: it takes bytes up to its capacity, and fails the next `refuse` writes
+// outright (nothing written), as a disk that is full, or a device that errs.
+struct fake_disk {
+  std::vector<std::uint8_t> bytes;
+  std::size_t capacity = std::numeric_limits<std::size_t>::max();
+  int refuse = 0;
+  std::uint64_t writes_failed = 0;
+};
+
+class fake_sink final : public byte_sink {
+ public:
+  explicit fake_sink(std::shared_ptr<fake_disk> d) : d_(std::move(d)) {}
+  write_result write(std::span<const std::uint8_t> b) override {
+    write_result r;
+    if (d_->refuse > 0) {
+      --d_->refuse;
+      ++d_->writes_failed;
+      r.failure = make_error("writing fake: Input/output error");
+      return r;
+    }
+    r.written = std::min(b.size(), d_->capacity - std::min(d_->capacity, d_->bytes.size()));
+    d_->bytes.insert(d_->bytes.end(), b.begin(), b.begin() + std::ptrdiff_t(r.written));
+    if (r.written < b.size()) {
+      ++d_->writes_failed;
+      r.failure = make_error("writing fake: No space left on device");
+    }
+    return r;
+  }
+  result<void> truncate(std::uint64_t size) override {
+    if (size > d_->bytes.size()) return make_error("truncate past the end");
+    d_->bytes.resize(size);
+    return {};
+  }
+  result<void> sync() override { return {}; }
+  result<void> close() override { return {}; }
+
+ private:
+  std::shared_ptr<fake_disk> d_;
+};
+
+// The recorder's rhythm: a flush after every `every` records (its tick), then close. `on_flush`
+// sees each flush's result and may change the disk.
+template <class F>
+result<void> write_through(const std::vector<proto::message>& session, const std::shared_ptr<fake_disk>& disk,
+                           std::uint16_t version, std::size_t every, F on_flush) {
+  recording_file_writer w;
+  if (auto ok = w.create(std::make_unique<fake_sink>(disk), {.version = version}); !ok) return ok;
+  for (std::size_t i = 0; i < session.size(); ++i) {
+    if (auto ok = w.append(session[i]); !ok) return ok;
+    if ((i + 1) % every == 0) on_flush(w, w.flush());
+  }
+  return w.close();
+}
+
+// issue #18 item 14: a disk that fills during a recording and then frees. Every failed write is
+// reported by the flush that met it (never a success while bytes are held), the file is at every
+// moment a whole recording that is a prefix of the file an unlimited disk gets (cut back to its
+// last whole block or record, nothing torn, nothing missing), and once the disk frees the held
+// bytes are written: the same file, byte for byte. A disk that stays full leaves a whole prefix.
+TEST(RealSession, ADiskThatFillsAndFreesLeavesTheSameFileAndAFullOneAWholePrefix) {
+  const auto path = knotstream::test::bundled_recording();
+  if (!std::filesystem::exists(path)) GTEST_SKIP() << "bundled recording missing: " << path;
+  auto t = formats::load_recording(path);
+  ASSERT_TRUE(t.ok()) << t.err().describe();
+  codec::encoder_stats stats;
+  const auto session = encode_session(*t, stats);
+  constexpr std::size_t k_every = 1;  // 50 records: a flush after each
+
+  for (const std::uint16_t version : {1, 2}) {
+    SCOPED_TRACE("version " + std::to_string(version));
+    auto whole = std::make_shared<fake_disk>();
+    ASSERT_TRUE(write_through(session, whole, version, k_every, [](auto&, const result<void>& ok) {
+                  EXPECT_TRUE(ok.ok());
+                }).ok());
+    const auto& reference = whole->bytes;
+    const auto is_whole_prefix = [&](const std::vector<std::uint8_t>& b) {
+      const auto c = proto::read_recording(b);
+      return b.size() <= reference.size() && std::equal(b.begin(), b.end(), reference.begin()) && !c.failure &&
+             c.discarded_bytes == 0;
+    };
+
+    // Fills at a third of the recording, frees after six failed flushes, fails two writes later.
+    auto disk = std::make_shared<fake_disk>();
+    disk->capacity = reference.size() / 3;
+    std::size_t failed = 0, refused = 0, held_max = 0, checks = 0;
+    bool freed = false;
+    auto r = write_through(session, disk, version, k_every, [&](recording_file_writer& w, const result<void>& ok) {
+      // Seen at once: a flush succeeds exactly when nothing is held.
+      EXPECT_EQ(ok.ok(), w.held_bytes() == 0) << (ok ? "" : ok.err().describe());
+      EXPECT_EQ(w.written_size(), disk->bytes.size());
+      EXPECT_TRUE(is_whole_prefix(disk->bytes)) << disk->bytes.size() << " bytes on the disk";
+      ++checks;
+      if (!ok && freed) ++refused;
+      if (!ok && !freed) {
+        EXPECT_NE(ok.err().message.find("No space left on device"), std::string::npos) << ok.err().describe();
+        held_max = std::max<std::size_t>(held_max, w.held_bytes());
+        if (++failed == 6) {
+          disk->capacity = std::numeric_limits<std::size_t>::max();
+          disk->refuse = 2;
+          freed = true;
+        }
+      }
+    });
+    ASSERT_TRUE(r.ok()) << r.err().describe();
+    EXPECT_TRUE(freed);
+    EXPECT_EQ(refused, 2u);
+    EXPECT_EQ(disk->writes_failed, 8u);
+    EXPECT_GT(held_max, 0u);
+    EXPECT_TRUE(disk->bytes == reference) << disk->bytes.size() << " bytes, " << reference.size() << " expected";
+    std::printf("version %u: %zu flushes checked, %zu failed on a full disk (up to %zu bytes held), "
+                "then %zu refused; the file equals the one written without a fault (%zu bytes)\n",
+                unsigned(version), checks, failed, held_max, refused, reference.size());
+
+    // A disk that stays full: close fails, and the file is a whole prefix, cut on a record.
+    auto full = std::make_shared<fake_disk>();
+    full->capacity = reference.size() / 2;
+    r = write_through(session, full, version, k_every, [](auto&, const result<void>&) {});
+    ASSERT_FALSE(r.ok());
+    EXPECT_TRUE(is_whole_prefix(full->bytes));
+    EXPECT_GT(full->bytes.size(), reference.size() / 2 - 4200) << "more was cut than the last block";
+    const auto c = proto::read_recording(full->bytes);
+    EXPECT_GT(c.records.size(), session.size() / 3);
+  }
 }
 
 }  // namespace

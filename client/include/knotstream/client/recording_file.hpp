@@ -8,9 +8,11 @@
 #include <filesystem>
 #include <functional>
 #include <map>
+#include <memory>
 #include <optional>
 #include <vector>
 
+#include "knotstream/client/byte_sink.hpp"
 #include "knotstream/client/recorder_stop.hpp"
 #include "knotstream/core/result.hpp"
 #include "knotstream/protocol/recording.hpp"
@@ -43,6 +45,11 @@ result<recording_summary> read_recording_file(const std::filesystem::path& path,
 
 /// Appends records to a recording file. Not synchronised; errors are results, never throws
 /// except std::bad_alloc.
+///
+/// The file is always a valid recording (docs/protocol.md §7) up to its last whole record or
+/// version 2 block: a write that fails (a full disk) is cut back to there, and the bytes not
+/// written are held, in order, and offered again by the next flush(), so that a disk that fills
+/// and then frees loses nothing and leaves the same file as one that never filled.
 class recording_file_writer {
  public:
   recording_file_writer() = default;
@@ -53,24 +60,39 @@ class recording_file_writer {
   /// Create (or replace) `path` and write the file header (format version 2 unless `options`
   /// say otherwise).
   result<void> create(const std::filesystem::path& path, const protocol::recording_options& options = {});
+  /// The same on `sink`, an empty file (a test's fake disk).
+  result<void> create(std::unique_ptr<byte_sink> sink, const protocol::recording_options& options = {});
   /// Open an existing recording to continue it: reads it, cuts off a partial tail, and returns
   /// the session state to resume from (protocol::session_validator; pass it in
   /// client_options::resume_state). A corrupt file is an error.
   /// A file without even a whole header is started afresh with `fresh`.
   result<protocol::session_validator> open_append(const std::filesystem::path& path,
                                                   const protocol::recording_options& fresh = {});
-  /// Append one record (validated as a reader would).
+  /// Append one record (validated as a reader would), to memory: flush() writes it.
   result<void> append(const protocol::message& m, std::uint16_t flags = 0);
-  /// Push written bytes to the operating system (fflush), and to the disk when `durable` (fsync).
+  /// Write every record appended so far, and push it to the disk when `durable` (fsync). On a
+  /// failure the file ends at its last whole record or block and the rest is held for the next
+  /// flush (held_bytes()); the failure is returned (it names errno's text).
   result<void> flush(bool durable = false);
-  /// Append the INDEX of SYNC points and close.
+  /// Append the INDEX of SYNC points, flush durably and close. Bytes that still cannot be
+  /// written are lost (the file stays whole up to written_size()) and the failure returned.
   result<void> close(bool with_index = true);
+  /// Bytes of the recording so far (the file's size once every byte is written).
   [[nodiscard]] std::uint64_t size() const { return writer_.size(); }
+  /// Bytes in the file: whole records or blocks, a valid recording.
+  [[nodiscard]] std::uint64_t written_size() const { return written_; }
+  /// Bytes appended but not in the file: held in memory after a failed write, or not flushed yet.
+  [[nodiscard]] std::uint64_t held_bytes() const { return buffer_.size() + writer_.pending_bytes(); }
 
  private:
-  std::FILE* file_ = nullptr;
+  void take(std::size_t before);  // bytes the writer appended since `before` end a whole unit
+
+  std::unique_ptr<byte_sink> sink_;
   protocol::recording_writer writer_;
-  std::vector<std::uint8_t> buffer_;
+  std::vector<std::uint8_t> buffer_;  ///< bytes not yet in the file, from written_ on
+  std::vector<std::size_t> cuts_;     ///< offsets in buffer_ where a whole record or block ends
+  std::uint64_t written_ = 0;
+  bool tail_dirty_ = false;           ///< the file may end past written_ (a truncate failed)
 };
 
 }  // namespace knotstream::client
