@@ -5,8 +5,12 @@
 #include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>
+#include <sys/resource.h>
 
+#include <cerrno>
 #include <chrono>
+#include <cstring>
+#include <memory>
 #include <csignal>
 #include <filesystem>
 #include <fstream>
@@ -328,6 +332,96 @@ TEST(Tail, ShowsTheChannelsAskedForMarksHiddenMarkersAndFitsItsRows) {
       EXPECT_NE(u.find("... 64 more of 73 markers"), std::string::npos) << u;
     }
   }
+}
+
+
+// issue #18 item 14: the recorder's disk refuses writes. A file size limit stands in for a full
+// disk (ulimit -f: write(2) fails with EFBIG as it fails with ENOSPC on a full one; no root, no
+// mount), raised from outside (prlimit(2)) when the disk "frees".
+
+// `record` under a soft file size limit of `blocks` x 512 bytes (sh's ulimit -f), in a child.
+std::unique_ptr<knotstream::test::child_process> record_with_file_limit(const temp_dir& dir, const std::string& tag,
+                                                                        int blocks, std::vector<std::string> args) {
+  std::vector<std::string> sh{"-c", "ulimit -S -f " + std::to_string(blocks) + " && exec \"$0\" \"$@\"", k_tool};
+  sh.insert(sh.end(), args.begin(), args.end());
+  return std::make_unique<knotstream::test::child_process>(
+      "/bin/sh", std::move(sh), std::vector<std::string>{},
+      knotstream::test::child_process::output{dir / (tag + ".out"), dir / (tag + ".err")});
+}
+
+std::size_t count_of(const std::string& text, const std::string& what) {
+  std::size_t n = 0;
+  for (auto at = text.find(what); at != std::string::npos; at = text.find(what, at + what.size())) ++n;
+  return n;
+}
+
+TEST(Record, ADiskThatRefusesWritesIsReportedAtOnceAndWhatArrivesMeanwhileIsWrittenWhenItFrees) {
+  KNOTSTREAM_REQUIRE_CORPUS();
+  knotstream::test::watchdog w(120s, "Record.ADiskThatRefusesWrites...");
+  temp_dir dir("record-disk-frees");
+  auto d = looped_daemon(dir, "knotstreamd");
+  ASSERT_TRUE(d.ready()) << read_text(dir / "knotstreamd.log");
+  const std::string rec = dir / "rec.ksr", err = dir / "rec.err";
+  auto p = record_with_file_limit(dir, "rec", 32, {"record", d.endpoint, "-o", rec});  // 16 KiB
+  // Said at once (not at the end), with where the file is whole up to.
+  ASSERT_TRUE(wait_until([&] { return read_text(err).find("holding what arrives in memory") != std::string::npos; },
+                         30s, "the recorder to report the refused write"))
+      << read_text(err);
+  EXPECT_NE(read_text(err).find("File too large; the file is whole up to byte"), std::string::npos) << read_text(err);
+  // Three ticks of the status line with the disk refusing: records arrive and are held.
+  ASSERT_TRUE(wait_until([&] { return count_of(read_text(err), "DISK REFUSES WRITES") >= 3; }, 30s,
+                         "three status lines while the disk refuses"))
+      << read_text(err);
+  {  // Meanwhile the file is a whole recording, cut after a complete record: no torn tail.
+    const auto info = info_json(dir, rec, 4);
+    EXPECT_EQ(info["details"]["ending"], "no_end");
+    EXPECT_EQ(info["details"]["discarded_bytes"], 0);
+    EXPECT_LE(info["details"]["file_bytes"].get<std::uint64_t>(), 32u * 512u);
+  }
+  rlimit unlimited{RLIM_INFINITY, RLIM_INFINITY};
+  ASSERT_EQ(::prlimit(p->pid(), RLIMIT_FSIZE, &unlimited, nullptr), 0) << std::strerror(errno);
+  ASSERT_TRUE(wait_until([&] { return read_text(err).find("written again after") != std::string::npos; }, 30s,
+                         "the recorder to write again"))
+      << read_text(err);
+  p->signal(SIGINT);
+  ASSERT_EQ(p->wait_exit(30s), 0) << read_text(dir / "rec.out") << read_text(err);
+  // Whole, stopped by the recorder, and nothing missing: every record from the first on.
+  const auto info = info_json(dir, rec);
+  EXPECT_EQ(info["complete"], true);
+  EXPECT_EQ(info["details"]["ending"], "stopped");
+  EXPECT_EQ(info["details"]["skipped_records"], 0);
+  EXPECT_EQ(info["details"]["first_seq"], 0);
+  EXPECT_GT(info["details"]["file_bytes"].get<std::uint64_t>(), 32u * 512u);
+  EXPECT_EQ(info["warnings"], json::array()) << info["warnings"];
+  std::printf("the recorder held what arrived while its disk refused writes and wrote it later: %s bytes, %s "
+              "records, whole\n",
+              info["details"]["file_bytes"].dump().c_str(), info["details"]["records"].dump().c_str());
+}
+
+TEST(Record, ADiskThatStaysFullStopsTheRecorderWithAWholeFileAndNoSummaryOfSuccess) {
+  KNOTSTREAM_REQUIRE_CORPUS();
+  knotstream::test::watchdog w(120s, "Record.ADiskThatStaysFull...");
+  temp_dir dir("record-disk-full");
+  auto d = looped_daemon(dir, "knotstreamd");
+  ASSERT_TRUE(d.ready()) << read_text(dir / "knotstreamd.log");
+  const std::string rec = dir / "rec.ksr";
+  auto p = record_with_file_limit(dir, "rec", 32, {"record", d.endpoint, "-o", rec, "-q", "--disk-wait", "1s"});
+  ASSERT_EQ(p->wait_exit(60s), 1) << read_text(dir / "rec.out") << read_text(dir / "rec.err");  // exit_code::failure
+  const auto out = read_text(dir / "rec.out"), err = read_text(dir / "rec.err");
+  EXPECT_EQ(out.find("records,"), std::string::npos) << "a summary of success on stdout:\n" << out;
+  EXPECT_EQ(out.find("session ended"), std::string::npos) << out;
+  const auto warned = err.find("holding what arrives in memory"), failed = err.find("knotstream: error: ");
+  ASSERT_NE(warned, std::string::npos) << err;
+  ASSERT_NE(failed, std::string::npos) << err;
+  EXPECT_LT(warned, failed) << err;
+  EXPECT_NE(err.find("--disk-wait 1s ran out"), std::string::npos) << err;
+  // The file is what the error says: whole up to that byte, a recording cut after a complete record.
+  const auto info = info_json(dir, rec, 4);
+  const auto size = info["details"]["file_bytes"].get<std::uint64_t>();
+  EXPECT_NE(err.find("is whole up to byte " + std::to_string(size)), std::string::npos) << err;
+  EXPECT_EQ(info["details"]["ending"], "no_end");
+  EXPECT_EQ(info["details"]["discarded_bytes"], 0);
+  EXPECT_GT(info["details"]["frames_complete"].get<std::uint64_t>(), 0u);
 }
 
 }  // namespace

@@ -3,7 +3,10 @@
 // recording is identical to an uninterrupted one. A live status line on stderr, a summary at the end
 // of what the file holds (read back from it). Stopped before the session's END (--duration, SIGINT,
 // SIGTERM) it closes the file with its stop (client/recorder_stop.hpp), so the file is whole and
-// `record --append` continues it; only a crash leaves a file cut short.
+// `record --append` continues it; only a crash leaves a file cut short. A disk that refuses writes
+// (full) is reported at once; what arrives meanwhile is held in memory and written when the disk
+// has room again, for --disk-wait at most: then the recorder stops, the file whole up to its last
+// complete record, and exits 1 without a summary of success.
 #include <fmt/format.h>
 #include <unistd.h>
 
@@ -13,11 +16,13 @@
 #include <filesystem>
 #include <optional>
 #include <string>
+#include <thread>
 
 #include "client_session.hpp"
 #include "command.hpp"
 #include "knotstream/client/recorder_stop.hpp"
 #include "knotstream/client/recording_file.hpp"
+#include "knotstream/core/units.hpp"
 #include "knotstream/session/compression_ratio.hpp"
 #include "knotstream/session/sample_decoder.hpp"
 #include "recording_io.hpp"
@@ -35,7 +40,25 @@ struct record_args {
   bool force = false;
   bool quiet = false;
   double duration_s = 0;
+  std::string disk_wait = "5min";
 };
+
+// The most held in memory while the disk refuses writes (docs/operations.md): past it the
+// recorder stops as when --disk-wait runs out.
+constexpr std::uint64_t k_max_held_bytes = std::uint64_t{256} << 20;
+// How often the writes are tried again, and the status line drawn.
+constexpr auto k_tick = std::chrono::milliseconds(500);
+
+// A signal while the recorder waits for the disk after the session (no client_session runs then).
+volatile std::sig_atomic_t g_signal_while_draining = 0;
+extern "C" void on_signal_while_draining(int sig) { g_signal_while_draining = sig; }
+
+// "1.2 MB"-style sizes for the messages about held bytes.
+std::string bytes_text(std::uint64_t n) {
+  if (n < 10'000) return fmt::format("{} bytes", n);
+  if (n < 10'000'000) return fmt::format("{:.1f} kB", double(n) / 1e3);
+  return fmt::format("{:.1f} MB", double(n) / 1e6);
+}
 
 // What the recording holds so far. Every session record written goes through account(); with
 // --append the records already in the file do too, so the figures describe the whole file. The
@@ -115,6 +138,10 @@ client::stop_reason stop_reason_of(const tools::session_outcome& o) {
 }
 
 void run_record(const record_args& a) {
+  const auto disk_wait = parse_duration(a.disk_wait);
+  if (!disk_wait) throw tools::command_error("--disk-wait: " + disk_wait.err().message, exit_code::usage);
+  // A file size limit (ulimit -f) is a write error like a full disk, not a signal that kills us.
+  std::signal(SIGXFSZ, SIG_IGN);
   auto o = tools::make_client_options(a.server, a.name, protocol::role::recorder, protocol::delivery::record);
   client::recording_file_writer file;
   bool file_open = false;
@@ -177,12 +204,45 @@ void run_record(const record_args& a) {
     if (!a.quiet) std::fprintf(stderr, "%s%s: %s\n", rewind, client::to_string(s), why.c_str());
   };
 
+  // Every flush's result, where it happens: a refused write is said at once, whatever -q; the
+  // bytes are held and written again each tick, until the disk takes them or the wait runs out.
+  std::optional<clock_type::time_point> refused_since;
+  std::string refused_why;
+  const auto write_out = [&](clock_type::time_point now) {
+    if (!file_open || failure) return;
+    const auto f = file.flush();
+    if (f) {
+      if (refused_since) {
+        std::fprintf(stderr, "%sknotstream: %s: written again after %.1f s; nothing that was held is lost\n", rewind,
+                     a.output.c_str(), std::chrono::duration<double>(now - *refused_since).count());
+        refused_since.reset();
+      }
+      return;
+    }
+    refused_why = f.err().describe();
+    if (!refused_since) {
+      refused_since = now;
+      std::fprintf(stderr,
+                   "%sknotstream: warning: %s; the file is whole up to byte %llu: holding what arrives in memory and "
+                   "writing again every %.1f s, for --disk-wait %s at most\n",
+                   rewind, refused_why.c_str(), static_cast<unsigned long long>(file.written_size()),
+                   std::chrono::duration<double>(k_tick).count(), a.disk_wait.c_str());
+    }
+    const bool too_long = now - *refused_since >= *disk_wait;
+    if (too_long || file.held_bytes() > k_max_held_bytes) {
+      failure = fmt::format("{} for {:.1f} s: stopped ({}), {} held in memory not written; {} is whole up to byte {}",
+                            refused_why, std::chrono::duration<double>(now - *refused_since).count(),
+                            too_long ? "--disk-wait " + a.disk_wait + " ran out"
+                                     : "more than " + bytes_text(k_max_held_bytes) + " held",
+                            bytes_text(file.held_bytes()), a.output, file.written_size());
+    }
+  };
+
   const auto t0 = clock_type::now();
   tools::rate_meter frame_rate(t0), knot_rate(t0);
   const auto tick = [&](clock_type::duration elapsed) {
-    if (file_open) {
-      if (auto f = file.flush(); !f && !failure) failure = "writing " + a.output + ": " + f.err().describe();
-    }
+    write_out(clock_type::now());
+    if (failure) return false;
     session.request_stats();
     const auto now = clock_type::now();
     const double fps = frame_rate.per_second(p.frames(), now);
@@ -191,15 +251,35 @@ void run_record(const record_args& a) {
       // Lag: how long the next record for this recorder has waited in the daemon (its STATS).
       const std::string lag = server.empty() ? std::string("-") : fmt::format("{:.0f}", server.get("client.lag_ms"));
       const std::string line = fmt::format(
-          "{}  {:7.1f} s  {:8} frames  {:6.0f} frames/s  {:7.0f} knots/s  ratio {:5.1f}  lag {:>5} ms{}", state,
+          "{}  {:7.1f} s  {:8} frames  {:6.0f} frames/s  {:7.0f} knots/s  ratio {:5.1f}  lag {:>5} ms{}{}", state,
           p.duration_s(), p.frames(), fps, kps, p.ratio(file.size()).stored(), lag,
-          p.skipped > 0 ? fmt::format("  skipped {}", p.skipped) : "");
+          p.skipped > 0 ? fmt::format("  skipped {}", p.skipped) : "",
+          refused_since ? fmt::format("  DISK REFUSES WRITES {:.0f} s: {} held",
+                                      std::chrono::duration<double>(now - *refused_since).count(),
+                                      bytes_text(file.held_bytes()))
+                        : "");
       std::fprintf(stderr, "%s%s%s", rewind, line.c_str(), tty ? "" : "\n");
     }
     return !(a.duration_s > 0 && std::chrono::duration<double>(elapsed).count() >= a.duration_s);
   };
-  const auto outcome = session.run(std::move(h), std::chrono::milliseconds(500), tick);
+  const auto outcome = session.run(std::move(h), k_tick, tick);
   if (!a.quiet && tty) std::fprintf(stderr, "%s", rewind);
+  // The session is over (or stopped) while the disk still refuses: wait for it, as bounded.
+  if (refused_since && !failure) {
+    std::signal(SIGINT, on_signal_while_draining);
+    std::signal(SIGTERM, on_signal_while_draining);
+    while (refused_since && !failure) {
+      if (g_signal_while_draining != 0) {
+        failure = fmt::format("{} while the disk refused writes: {} held in memory not written; {} is whole up to "
+                              "byte {}",
+                              g_signal_while_draining == SIGTERM ? "SIGTERM" : "SIGINT", bytes_text(file.held_bytes()),
+                              a.output, file.written_size());
+        break;
+      }
+      std::this_thread::sleep_for(k_tick);
+      write_out(clock_type::now());
+    }
+  }
 
   if (!outcome.connected) {
     // No knotstream server answered: nothing was received, no file was created, and a file
@@ -232,6 +312,13 @@ void run_record(const record_args& a) {
   auto back = client::read_recording_file(a.output, [&](const protocol::record& r) { whole.account(r); });
   if (!back) {
     if (!failure) failure = "reading back " + a.output + ": " + back.err().describe();
+  } else if (failure) {
+    // No summary of success after a failure: what the file keeps, as the cut prefix it is.
+    std::fprintf(stderr, "knotstream: %s keeps %s up to frame %llu%s: %s\n", a.output.c_str(),
+                 back->corruption || back->discarded_bytes > 0 ? "a damaged recording" : "a whole recording",
+                 static_cast<unsigned long long>(whole.frames_end),
+                 whole.end ? "" : " (cut: no END; knotstream record --append continues it)",
+                 summary_line(a.output, whole, back->file_size).c_str());
   } else {
     std::printf("%s\n", summary_line(a.output, whole, back->file_size).c_str());
     if (back->corruption && !failure) {
@@ -266,11 +353,17 @@ void setup_record(CLI::App& app) {
   auto* append = cmd->add_flag("--append", args->append, "continue an existing recording (resumes after its last record)");
   cmd->add_flag("--force", args->force, "replace an existing file")->excludes(append);
   cmd->add_option("--duration", args->duration_s, "stop after this many seconds (0 = until the session ends)");
+  cmd->add_option("--disk-wait", args->disk_wait,
+                  "while the disk refuses writes (full), hold what arrives in memory and write it when there is room, "
+                  "for this long at most (a duration with its unit), then stop with the file whole")
+      ->capture_default_str();
   cmd->add_flag("-q,--quiet", args->quiet, "no status line");
   cmd->footer(
       "Stopped before the session's END (--duration, Ctrl-C, SIGTERM), the file closes with the recorder's stop: "
       "whole, and --append continues it. A server that cannot be reached at first, or is not a knotstream server, "
-      "is an error after a few attempts; a session that was running is reconnected without bound.");
+      "is an error after a few attempts; a session that was running is reconnected without bound. A write the disk "
+      "refuses is reported at once and tried again every 0.5 s for --disk-wait (at most 256 MB held): then "
+      "exit 1, the file whole up to its last complete record, no summary of success.");
   cmd->callback([args] { run_record(*args); });
 }
 
