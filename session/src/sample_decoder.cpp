@@ -63,6 +63,19 @@ struct sample_decoder::impl {
   void flush(std::vector<decoded_frame>& out) {
     if (decoder) emit_through(decoded_through(), out);
   }
+
+  // A session that stops without END (its daemon died: the next DESCRIPTOR is another session's;
+  // or the records end) never made its last decoded frames final (docs/protocol.md §6.3): they
+  // would be reconstructed from fewer knots than the session had. Counted, never emitted.
+  std::optional<proto::session_id> session;
+  bool ended = false;
+  void drop_not_final() {
+    if (!decoder || !next || ended) return;
+    const std::int64_t through = decoded_through();
+    if (through < *next) return;
+    stats.frames_not_final += static_cast<std::uint64_t>(through - *next + 1);
+    next = through + 1;
+  }
 };
 
 sample_decoder::sample_decoder() : impl_(std::make_unique<impl>()) {}
@@ -73,11 +86,17 @@ sample_decoder& sample_decoder::operator=(sample_decoder&&) noexcept = default;
 const std::vector<std::string>& sample_decoder::labels() const { return impl_->labels; }
 const sample_decoder_stats& sample_decoder::stats() const { return impl_->stats; }
 
-void sample_decoder::finish(std::vector<decoded_frame>& out) { impl_->flush(out); }
+void sample_decoder::finish(std::vector<decoded_frame>& out) {
+  impl_->drop_not_final();
+  impl_->flush(out);
+}
 
 result<void> sample_decoder::on_record(const proto::record& r, std::vector<decoded_frame>& out) {
   auto& s = *impl_;
   if (const auto* d = std::get_if<proto::descriptor>(&r.body)) {
+    if (s.session != d->session) s.drop_not_final();
+    s.session = d->session;
+    s.ended = false;
     s.flush(out);
     auto created = codec::knot_decoder::create(d->codec_descriptor);
     if (!created) {
@@ -135,7 +154,10 @@ result<void> sample_decoder::on_record(const proto::record& r, std::vector<decod
     s.emit_through(s.decoded_through() - s.latency, out);
     return {};
   }
-  if (std::holds_alternative<proto::end>(r.body)) s.flush(out);
+  if (std::holds_alternative<proto::end>(r.body)) {
+    s.flush(out);
+    s.ended = true;
+  }
   return {};
 }
 

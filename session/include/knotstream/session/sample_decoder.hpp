@@ -31,11 +31,16 @@ struct sample_decoder_stats {
   std::uint64_t batches_unusable = 0;  ///< KNOTS received while no decoder state was valid
   std::uint64_t frames = 0;            ///< frames emitted
   std::uint64_t syncs_applied = 0;
+  /// Frames decoded past the last final frame of a session that stopped without END (at the
+  /// next session's DESCRIPTOR, or at finish()): not emitted, as no session made them final.
+  std::uint64_t frames_not_final = 0;
 };
 
 /// Feed it every record in order; it emits each frame once that frame's reconstruction is
 /// final (the codec's latency bound has passed, or the session ended). After a SKIP it waits
-/// for the next SYNC. Not synchronised; never throws except std::bad_alloc.
+/// for the next SYNC. Frames no session made final (a session that stops without END: another
+/// session's DESCRIPTOR follows, or the records end) are never emitted, only counted
+/// (sample_decoder_stats::frames_not_final). Not synchronised; never throws except std::bad_alloc.
 class sample_decoder {
  public:
   sample_decoder();
@@ -46,7 +51,8 @@ class sample_decoder {
   /// Account for one record; frames that became final are appended to `out`. Errors: a codec
   /// descriptor, sync state or payload the codec rejects (the decoder then waits for a SYNC).
   result<void> on_record(const protocol::record& r, std::vector<decoded_frame>& out);
-  /// Emit every decoded frame not yet emitted (at the end of a stream or file).
+  /// At the end of a stream or file: emit every decoded frame not yet emitted when the session
+  /// ended (END); without END the frames past the last final one are counted, not emitted.
   void finish(std::vector<decoded_frame>& out);
 
   /// Labels of the current descriptor.
