@@ -164,6 +164,12 @@ result<trajectory> decode_knotstream_recording(std::span<const std::uint8_t> fil
       ended = false;
       if (!desc) {
         desc = *d;
+      } else if (d->session != desc->session) {
+        // Its daemon was restarted under the recorder: two sessions, each numbering its frames on
+        // its own, are not one trajectory (and the first has no END).
+        return make_error("knotstream recording spans more than one session (another starts at the DESCRIPTOR at "
+                          "seq " + std::to_string(d->seq) + ", its daemon restarted under the recorder): replay "
+                          "plays one session; knotstream decode --session K writes each");
       } else if (d->labels != desc->labels || d->rate_hz != desc->rate_hz) {
         return make_error("knotstream recording holds a second session with other markers or rate (DESCRIPTOR seq " +
                           std::to_string(d->seq) + "): replay plays one session");

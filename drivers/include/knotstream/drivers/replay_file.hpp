@@ -54,8 +54,9 @@ struct recording_cut {
 /// kept (nullopt for a whole file); without it, a file cut short is an error saying the same.
 /// Errors (message, and the byte offset where known): a bad header or version, a corrupt record
 /// (a bad CRC or invalid body, or a record whose length runs past the end of the file although
-/// complete records follow it: bad bytes, not a cut), no DESCRIPTOR, a second session with other
-/// labels or rate, a codec payload the decoder rejects, no frame complete before a cut. Pure;
+/// complete records follow it: bad bytes, not a cut), no DESCRIPTOR, a second session (a daemon
+/// restarted under its recorder), a new epoch with other labels or rate, a codec payload the
+/// decoder rejects, no frame complete before a cut. Pure;
 /// never throws except std::bad_alloc.
 [[nodiscard]] result<trajectory> decode_knotstream_recording(std::span<const std::uint8_t> file,
                                                              std::optional<recording_cut>* cut = nullptr);
