@@ -4,6 +4,7 @@
 #include <array>
 #include <fstream>
 #include <limits>
+#include <span>
 #include <variant>
 
 #include "command.hpp"
@@ -15,8 +16,8 @@
 namespace knotstream::tools {
 namespace {
 
-// Fill the trajectory of the first epoch from the decoded frames.
-void build_trajectory(const protocol::descriptor& desc, const std::vector<session::decoded_frame>& frames,
+// Fill the trajectory of a session from its decoded frames.
+void build_trajectory(const protocol::descriptor& desc, std::span<const session::decoded_frame> frames,
                       knotstream::trajectory& t) {
   t.labels = desc.labels;
   t.rate_hz = desc.rate_hz;
@@ -41,18 +42,35 @@ recording_scan scan_recording(const std::filesystem::path& path) {
   recording_scan out;
   session::sample_decoder decoder;
   std::vector<session::decoded_frame> frames;
+  std::vector<std::size_t> starts;  // where each session's frames begin in `frames`
   auto summary = client::read_recording_file(path, [&](const protocol::record& r) {
     const auto& m = r.body;
     ++out.records_by_type[protocol::type_of(m)];
+    bool fresh = false;  // the DESCRIPTOR of a session other than the current one
+    if (const auto* d = std::get_if<protocol::descriptor>(&m)) {
+      fresh = out.sessions.empty() || out.sessions.back().descriptor.session != d->session;
+      if (fresh) {
+        out.sessions.emplace_back();
+        out.sessions.back().descriptor = *d;
+      }
+      ++out.sessions.back().epochs;
+    }
+    recording_session* in = out.sessions.empty() ? nullptr : &out.sessions.back();
     if (const auto seq = protocol::session_seq(m)) {
       if (!out.first_seq) out.first_seq = seq;
       out.last_seq = seq;
+      if (in != nullptr) {
+        ++in->records;
+        if (!in->first_seq) in->first_seq = seq;
+        in->last_seq = seq;
+      }
     }
     if (const auto* d = std::get_if<protocol::descriptor>(&m)) {
       out.descriptors.push_back(*d);
     } else if (const auto* k = std::get_if<protocol::knots>(&m)) {
       out.knot_payload_bytes += k->payload.size();
       out.frames_end = std::max(out.frames_end, k->frame_end);
+      if (in != nullptr) in->frames_end = std::max(in->frames_end, k->frame_end);
     } else if (const auto* g = std::get_if<protocol::gap>(&m)) {
       out.gaps.push_back(*g);
     } else if (const auto* d = std::get_if<protocol::drop>(&m)) {
@@ -66,13 +84,22 @@ recording_scan scan_recording(const std::filesystem::path& path) {
       out.last_time = *t;
     } else if (const auto* e = std::get_if<protocol::end>(&m)) {
       out.end = *e;
+      if (in != nullptr) in->end = *e;
     } else if (std::holds_alternative<protocol::index>(m)) {
       out.has_index = true;
     }
+    const auto not_final = decoder.stats().frames_not_final;
     if (auto res = decoder.on_record(r, frames); !res && !out.codec_error) out.codec_error = res.err();
+    if (fresh) {
+      // The previous session ended without END: its frames past the last final one were counted.
+      if (out.sessions.size() > 1) out.sessions[out.sessions.size() - 2].frames_not_final += decoder.stats().frames_not_final - not_final;
+      starts.push_back(frames.size());
+    }
   });
   if (!summary) throw command_error(summary.err().describe());
+  const auto not_final = decoder.stats().frames_not_final;
   decoder.finish(frames);
+  if (!out.sessions.empty()) out.sessions.back().frames_not_final += decoder.stats().frames_not_final - not_final;
   out.file_size = summary->file_size;
   out.bytes_by_type = summary->bytes_by_type;
   out.version = summary->version;
@@ -84,7 +111,44 @@ recording_scan scan_recording(const std::filesystem::path& path) {
   out.stopped = summary->stopped;
   out.knots = decoder.stats().knots;
   out.undecoded_batches = decoder.stats().batches_unusable;
-  if (!out.descriptors.empty()) build_trajectory(out.descriptors.front(), frames, out.trajectory);
+  starts.push_back(frames.size());
+  for (std::size_t i = 0; i < out.sessions.size(); ++i) {
+    const std::span<const session::decoded_frame> mine(frames.data() + starts[i], starts[i + 1] - starts[i]);
+    build_trajectory(out.sessions[i].descriptor, mine, out.sessions[i].trajectory);
+  }
+  return out;
+}
+
+std::string session_text(const protocol::session_id& id) {
+  static constexpr char k_hex[] = "0123456789abcdef";
+  std::string s;
+  for (const auto b : id) {
+    s += k_hex[b >> 4];
+    s += k_hex[b & 15];
+  }
+  return s;
+}
+
+std::string how_it_ended(const recording_scan& scan, std::size_t i) {
+  const auto& s = scan.sessions.at(i);
+  if (s.end) return std::string("END (") + to_text(s.end->reason) + ")";
+  if (i + 1 < scan.sessions.size()) return "cut: the daemon's session ended without END";
+  if (scan.corruption) return "cut: the file is corrupt after byte " + std::to_string(scan.complete_size);
+  if (scan.discarded_bytes > 0) return "cut: the file ends inside a record";
+  if (scan.stopped) return client::describe(*scan.stopped);
+  return "cut: no END (the file ends)";
+}
+
+std::string describe_sessions(const recording_scan& scan) {
+  std::string out;
+  for (std::size_t i = 0; i < scan.sessions.size(); ++i) {
+    const auto& s = scan.sessions[i];
+    if (!out.empty()) out += "; ";
+    out += "session " + std::to_string(i + 1) + " (id " + session_text(s.descriptor.session) + ", " +
+           std::to_string(s.trajectory.frames) + " frames, " + how_it_ended(scan, i);
+    if (s.frames_not_final > 0) out += ", " + std::to_string(s.frames_not_final) + " frames never final";
+    out += ")";
+  }
   return out;
 }
 
@@ -142,8 +206,10 @@ const char* to_text(codec::spline_kind k) noexcept {
   return "unknown";
 }
 
-decoded_recording read_recording_as_trajectory(const std::filesystem::path& path) {
-  auto scan = scan_recording(path);
+namespace {
+
+// The sessions of a scanned file, their trajectories moved out of `scan`; a corrupt file throws.
+std::vector<decoded_recording> decode_sessions(recording_scan& scan, const std::filesystem::path& path) {
   if (scan.corruption) {
     throw command_error(path.string() + ": corrupt after byte " + std::to_string(scan.complete_size) + ": " +
                             scan.corruption->describe(),
@@ -155,14 +221,42 @@ decoded_recording read_recording_as_trajectory(const std::filesystem::path& path
   if (scan.descriptors.empty()) {
     throw command_error(path.string() + ": no DESCRIPTOR record: not a session recording", exit_code::damaged_input);
   }
-  decoded_recording out;
-  out.trajectory = std::move(scan.trajectory);
-  out.records = scan.records;
-  out.discarded_bytes = scan.discarded_bytes;
-  for (const auto& s : scan.skips) out.skipped_records += s.seq_end - s.seq_begin;
-  for (const auto& d : scan.drops) out.dropped_frames += d.frame_end - d.frame_begin;
-  out.error_bound_mm = scan.descriptors.front().error_bound_mm;
-  return out;
+  std::vector<decoded_recording> all;
+  for (std::size_t i = 0; i < scan.sessions.size(); ++i) {
+    auto& s = scan.sessions[i];
+    decoded_recording out;
+    out.session = i + 1;
+    out.sessions = scan.sessions.size();
+    out.ended = how_it_ended(scan, i);
+    out.frames_not_final = s.frames_not_final;
+    out.records = scan.sessions.size() > 1 ? s.records : scan.records;  // of several: its own
+    out.discarded_bytes = scan.discarded_bytes;
+    for (const auto& x : scan.skips) out.skipped_records += x.seq_end - x.seq_begin;
+    for (const auto& d : scan.drops) out.dropped_frames += d.frame_end - d.frame_begin;
+    out.error_bound_mm = s.descriptor.error_bound_mm;
+    out.trajectory = std::move(s.trajectory);
+    all.push_back(std::move(out));
+  }
+  return all;
+}
+
+}  // namespace
+
+std::vector<decoded_recording> read_recording_sessions(const std::filesystem::path& path) {
+  auto scan = scan_recording(path);
+  return decode_sessions(scan, path);
+}
+
+decoded_recording read_recording_as_trajectory(const std::filesystem::path& path) {
+  auto scan = scan_recording(path);
+  const std::string several = scan.sessions.size() > 1 ? describe_sessions(scan) : "";
+  auto all = decode_sessions(scan, path);
+  if (all.size() > 1) {
+    throw command_error(path.string() + " spans " + std::to_string(all.size()) +
+                            " sessions (its daemon was restarted under the recorder): " + several,
+                        exit_code::usage);
+  }
+  return std::move(all.front());
 }
 
 }  // namespace knotstream::tools

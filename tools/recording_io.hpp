@@ -3,10 +3,12 @@
 /// Reading a knotstream recording file (docs/protocol.md §7) for the tools: one pass that
 /// decodes every frame and accounts for every record, for `info`, `decode` and `compress`.
 
+#include <algorithm>
 #include <cstdint>
 #include <filesystem>
 #include <map>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "knotstream/client/recorder_stop.hpp"
@@ -16,6 +18,25 @@
 #include "knotstream/protocol/records.hpp"
 
 namespace knotstream::tools {
+
+/// One session of a recording file. A file spans several when the daemon was restarted under its
+/// recorder: each session but the last then ends without END (its daemon died), and each numbers
+/// its frames on its own (a replay from 0 each time).
+struct recording_session {
+  protocol::descriptor descriptor;  ///< its first DESCRIPTOR
+  std::size_t epochs = 0;           ///< its DESCRIPTORs
+  std::uint64_t records = 0;        ///< its session records
+  std::optional<std::uint64_t> first_seq, last_seq;
+  std::uint64_t frames_end = 0;        ///< frame_end of its last KNOTS (device frame number)
+  std::uint64_t frames_not_final = 0;  ///< decoded past its last final frame (no END): not decoded
+  std::optional<protocol::end> end;
+  /// Its frames that were final, from its first DESCRIPTOR's first frame.
+  knotstream::trajectory trajectory;
+  /// Frames the KNOTS records declare final (the rows of `trajectory`).
+  [[nodiscard]] std::uint64_t frames_complete() const {
+    return frames_end - std::min(frames_end, descriptor.first_frame);
+  }
+};
 
 /// Everything one reading of a recording file found. A file cut short or corrupt is described,
 /// not refused: the records before the damage are accounted for and decoded.
@@ -47,9 +68,17 @@ struct recording_scan {
   std::uint64_t undecoded_batches = 0;  ///< KNOTS the decoder had no state for (after a SKIP)
   std::uint64_t frames_end = 0;     ///< frame_end of the last KNOTS (device frame number)
 
-  /// The decoded frames of the first epoch, from its DESCRIPTOR's first frame.
-  knotstream::trajectory trajectory;
+  /// Every session in the file, in order (none without a DESCRIPTOR).
+  std::vector<recording_session> sessions;
 };
+
+/// How session `i` of `scan` ended, for a human: "END (source ended)", "cut: the daemon's session
+/// ended without END" (another session follows it), the recorder's stop, or the file's cut.
+std::string how_it_ended(const recording_scan& scan, std::size_t i);
+/// A session id as 32 hex digits.
+std::string session_text(const protocol::session_id& id);
+/// "session 1 (id ..., 1548 frames, cut: ...)" for each session, joined by "; ".
+std::string describe_sessions(const recording_scan& scan);
 
 /// Read and decode a recording file. Throws command_error only when the file cannot be opened or
 /// read; damage is reported in the result.
@@ -65,9 +94,13 @@ const char* to_text(protocol::skip_reason r) noexcept;
 const char* to_text(protocol::device_event_kind k) noexcept;
 const char* to_text(codec::spline_kind k) noexcept;
 
-/// A decoded recording and what reading it found.
+/// A decoded session of a recording and what reading it found.
 struct decoded_recording {
   knotstream::trajectory trajectory;
+  std::size_t session = 1;             ///< which session of the file (from 1)
+  std::size_t sessions = 1;            ///< sessions in the file
+  std::string ended;                   ///< how_it_ended
+  std::uint64_t frames_not_final = 0;  ///< its frames no END made final: not decoded
   std::uint64_t records = 0;
   std::uint64_t discarded_bytes = 0;  ///< a cut-short tail
   std::uint64_t skipped_records = 0;  ///< SKIPs in the file
@@ -75,9 +108,13 @@ struct decoded_recording {
   double error_bound_mm = 0;          ///< the bound the DESCRIPTOR states
 };
 
-/// Decode every frame of a recording. Throws command_error on an unreadable file, and with
-/// exit_code::damaged_input on a corrupt one (a file merely cut short is decoded up to its last
-/// complete record).
+/// Decode every session of a recording, one entry each (the counts of SKIPs and DROPs are the
+/// file's; of records, the file's, or the session's own records when it holds several). Throws command_error on an unreadable file, and with exit_code::damaged_input on a
+/// corrupt one (a file merely cut short is decoded up to its last final frame).
+std::vector<decoded_recording> read_recording_sessions(const std::filesystem::path& path);
+
+/// Decode a recording of one session, as read_recording_sessions. A file that spans several is
+/// refused (exit_code::usage), naming them: its sessions are not one trajectory.
 decoded_recording read_recording_as_trajectory(const std::filesystem::path& path);
 
 }  // namespace knotstream::tools

@@ -37,3 +37,12 @@ target_compile_definitions(tools_cli_tests PRIVATE
   KNOTSTREAMD_PATH="$<TARGET_FILE:knotstreamd>"
   KNOTSTREAM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(tools_cli_tests knotstream knotstreamd)
+
+# A recording of two sessions (a daemon restarted under its recorder), made in the test by the
+# session pipeline: the library's decode and replay of it, and `info` and `decode` as processes.
+knotstream_add_test(tools_session_tests
+  SOURCES multi_session_test.cpp
+  LIBS knotstream::session knotstream::drivers knotstream::formats knotstream::protocol nlohmann_json::nlohmann_json
+  PROPERTIES TIMEOUT 120 LABELS tools)
+target_compile_definitions(tools_session_tests PRIVATE KNOTSTREAM_TOOL_PATH="$<TARGET_FILE:knotstream>")
+add_dependencies(tools_session_tests knotstream)

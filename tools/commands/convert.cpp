@@ -37,15 +37,22 @@ void convert_recording(const std::string& in, const std::string& out, int versio
   if (auto ok = writer.close(); !ok) throw command_error(out + ": " + ok.err().describe());
   const auto a = knotstream::tools::scan_recording(in);
   const auto b = knotstream::tools::scan_recording(out);
-  const auto& ta = a.trajectory;
-  const auto& tb = b.trajectory;
-  // The same valid samples, bit for bit (a missing sample's coordinates mean nothing).
-  bool same = ta.frames == tb.frames && ta.labels == tb.labels && ta.valid == tb.valid &&
-              ta.positions_mm.size() == tb.positions_mm.size();
-  for (std::size_t i = 0; same && i < ta.positions_mm.size(); ++i) {
-    const auto& x = ta.positions_mm[i];
-    const auto& y = tb.positions_mm[i];
-    same = !ta.valid[i] || (x.x == y.x && x.y == y.y && x.z == y.z);
+  // Every session's valid samples, bit for bit (a missing sample's coordinates mean nothing).
+  const auto same_samples = [](const knotstream::trajectory& ta, const knotstream::trajectory& tb) {
+    bool same = ta.frames == tb.frames && ta.labels == tb.labels && ta.valid == tb.valid &&
+                ta.positions_mm.size() == tb.positions_mm.size();
+    for (std::size_t i = 0; same && i < ta.positions_mm.size(); ++i) {
+      const auto& x = ta.positions_mm[i];
+      const auto& y = tb.positions_mm[i];
+      same = !ta.valid[i] || (x.x == y.x && x.y == y.y && x.z == y.z);
+    }
+    return same;
+  };
+  bool same = a.sessions.size() == b.sessions.size();
+  std::size_t frames = 0;
+  for (std::size_t i = 0; same && i < a.sessions.size(); ++i) {
+    same = same_samples(a.sessions[i].trajectory, b.sessions[i].trajectory);
+    frames += a.sessions[i].trajectory.frames;
   }
   if (!same) {
     throw command_error(out + ": the converted recording does not decode to the same samples",
@@ -53,7 +60,7 @@ void convert_recording(const std::string& in, const std::string& out, int versio
   }
   if (!quiet) {
     fmt::print("{} (version {}, {} bytes) -> {} (version {}, {} bytes): {} records, {} frames, same samples\n", in,
-               a.version, a.file_size, out, version, b.file_size, records, ta.frames);
+               a.version, a.file_size, out, version, b.file_size, records, frames);
     if (read->corruption) {
       fmt::print(stderr, "knotstream: warning: {}: corrupt after byte {} ({}): converted what came before\n", in,
                  read->complete_size, read->corruption->describe());

@@ -211,9 +211,12 @@ knotstream::result<report> describe_recording(const fs::path& path) {
   auto& d = out.details;
   const proto::descriptor* desc = scan.descriptors.empty() ? nullptr : &scan.descriptors.front();
   if (desc != nullptr) {
-    add_trajectory(out, scan.trajectory);
+    // A file of several sessions (a daemon restarted under its recorder): the trajectory facts
+    // are its first session's, and the session list and a warning say so.
+    add_trajectory(out, scan.sessions.front().trajectory);
     out.units = "mm";
     d["session"] = hex(desc->session);
+    d["sessions"] = scan.sessions.size();
     d["source_model"] = desc->device_model;
     d["source_serial"] = desc->device_serial;
     d["epochs"] = scan.descriptors.size();
@@ -232,11 +235,16 @@ knotstream::result<report> describe_recording(const fs::path& path) {
   } else {
     out.warnings.push_back("no DESCRIPTOR record: nothing to decode");
   }
-  // Frames the KNOTS records declare final; `frames` above also counts the decoder's last,
-  // provisional ones (what decode writes), which differ only in a file without END.
-  const std::uint64_t frames_complete =
-      desc != nullptr ? scan.frames_end - std::min(scan.frames_end, desc->first_frame) : 0;
+  // Frames the KNOTS records declare final, in every session (each numbers its frames on its
+  // own): the frames decode writes.
+  std::uint64_t frames_complete = 0, frames_not_final = 0;
+  for (const auto& s : scan.sessions) {
+    frames_complete += s.frames_complete();
+    frames_not_final += s.frames_not_final;
+  }
   if (desc != nullptr) d["frames_complete"] = frames_complete;
+  // Decoded past the last final frame of a session without END: not presented as samples.
+  if (frames_not_final > 0) d["frames_not_final"] = frames_not_final;
   d["knots"] = scan.knots;
   d["knot_payload_bytes"] = scan.knot_payload_bytes;
   d["file_bytes"] = scan.file_size;
@@ -337,12 +345,48 @@ knotstream::result<report> describe_recording(const fs::path& path) {
     skips.lines.push_back(fmt::format("records {} to {} ({}): {}", x.seq_begin, x.seq_end - 1,
                                       x.seq_end - x.seq_begin, to_text(x.reason)));
   }
+  section sessions{"session_list", json::array(), {}};
+  for (std::size_t i = 0; i < scan.sessions.size(); ++i) {
+    const auto& s = scan.sessions[i];
+    const auto ended = knotstream::tools::how_it_ended(scan, i);
+    sessions.items.push_back({{"session", i + 1},
+                              {"id", hex(s.descriptor.session)},
+                              {"first_frame", s.descriptor.first_frame},
+                              {"frames", s.trajectory.frames},
+                              {"frames_not_final", s.frames_not_final},
+                              {"records", s.records},
+                              {"first_seq", s.first_seq.value_or(0)},
+                              {"last_seq", s.last_seq.value_or(0)},
+                              {"epochs", s.epochs},
+                              {"ended", ended}});
+    if (scan.sessions.size() < 2) continue;  // one session: the details say it all
+    sessions.lines.push_back(fmt::format(
+        "{}: id {}, frames {} to {} ({} frames), records {} to {}: {}{}", i + 1, hex(s.descriptor.session),
+        s.descriptor.first_frame, s.descriptor.first_frame + s.trajectory.frames - 1, s.trajectory.frames,
+        s.first_seq.value_or(0), s.last_seq.value_or(0), ended,
+        s.frames_not_final > 0 ? fmt::format("; {} frames never final, not decoded", s.frames_not_final) : ""));
+  }
+  if (scan.sessions.size() > 1) {
+    std::string cut;
+    for (std::size_t i = 0; i < scan.sessions.size(); ++i) {
+      const auto& s = scan.sessions[i];
+      if (s.end || i + 1 == scan.sessions.size()) continue;
+      cut += fmt::format("; session {} has no END (its daemon died){}", i + 1,
+                         s.frames_not_final > 0
+                             ? fmt::format(": {} of its frames were never final, not decoded", s.frames_not_final)
+                             : "");
+    }
+    out.warnings.push_back(fmt::format(
+        "the file spans {} sessions (the daemon was restarted under the recorder){}; frames, markers and missing "
+        "above are session 1's; decode --session K writes one, --session all each",
+        scan.sessions.size(), cut));
+  }
   section syncs{"sync_point_list", json::array(), {}};
   for (const auto& x : scan.sync_points) {
     syncs.items.push_back({{"seq", x.seq}, {"frame", x.frame}, {"offset", x.offset}});
     syncs.lines.push_back(fmt::format("frame {} (record {}, byte {})", x.frame, x.seq, x.offset));
   }
-  for (auto* sec : {&gaps, &drops, &events, &skips, &syncs}) out.sections.push_back(std::move(*sec));
+  for (auto* sec : {&sessions, &gaps, &drops, &events, &skips, &syncs}) out.sections.push_back(std::move(*sec));
   return out;
 }
 
