@@ -201,6 +201,26 @@ TEST(DaemonKill, SigkillAndRestartOnTheSameSpoolLosesOnlyWhatIsReported) {
               replayed, dead.size(), compared);
   EXPECT_GE(replayed, dead.size() - 1);
   EXPECT_GT(compared, 1000u);
+
+  // 5. The tools say the recorder's file spans two sessions (issue #18 item 15): `info` lists them
+  // and how each ended, with a warning; `decode` refuses without --session and writes each with
+  // --session all, the dead session's frames that never became final left out and said.
+  const auto info = test::run_to_exit(KNOTSTREAM_TOOL_PATH, dir, {"info", rec_path});
+  EXPECT_EQ(info.exit_code, 0) << info.out << info.err;
+  EXPECT_NE(info.out.find("sessions                     2"), std::string::npos) << info.out;
+  EXPECT_NE(info.out.find(": cut: the daemon's session ended without END"), std::string::npos) << info.out;
+  EXPECT_NE(info.out.find("the file spans 2 sessions"), std::string::npos) << info.out;
+  const std::string csv = dir / "rec.csv";
+  const auto refused = test::run_to_exit(KNOTSTREAM_TOOL_PATH, dir, {"decode", rec_path, "-o", csv});
+  EXPECT_EQ(refused.exit_code, 2) << refused.out << refused.err;
+  EXPECT_NE(refused.err.find("spans 2 sessions"), std::string::npos) << refused.err;
+  const auto each = test::run_to_exit(KNOTSTREAM_TOOL_PATH, dir, {"decode", rec_path, "-o", csv, "--session", "all"});
+  EXPECT_EQ(each.exit_code, 0) << each.out << each.err;
+  EXPECT_TRUE(std::filesystem::exists(dir / "rec-1.csv") && std::filesystem::exists(dir / "rec-2.csv")) << each.out;
+  EXPECT_NE(each.out.find("frames of session 1 were never final (cut: the daemon's session ended without END)"),
+            std::string::npos)
+      << each.out;
+  std::printf("tools on the recorder's file:\n%s", each.out.c_str());
 }
 
 }  // namespace
