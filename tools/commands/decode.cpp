@@ -82,10 +82,21 @@ void run_decode(const decode_args& a) {
                         exit_code::usage);
   if (!pick && sessions.size() > 1) {
     if (!a.reference.empty()) throw command_error("--reference compares one session: give --session K", exit_code::usage);
-    for (const auto& s : sessions) write_session(a, s, output_of_session(a.output, s.session));
+    for (const auto& s : sessions) {
+      if (s.trajectory.frames == 0) {
+        // (A session its daemon lost before any frame was final.)
+        fmt::print(stderr, "knotstream: warning: {} session {}: no frame is final ({}): nothing written\n", a.input,
+                   s.session, s.ended);
+        continue;
+      }
+      write_session(a, s, output_of_session(a.output, s.session));
+    }
     return;
   }
   const auto& d = sessions[pick ? *pick - 1 : 0];
+  if (d.trajectory.frames == 0)
+    throw command_error(fmt::format("{}: no frame is final ({}): nothing to decode", a.input, d.ended),
+                        exit_code::damaged_input);
   write_session(a, d, a.output);
   if (a.reference.empty()) return;
   // Check the recording against the source it was made from, with the bound it carries.

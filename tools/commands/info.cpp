@@ -360,9 +360,12 @@ knotstream::result<report> describe_recording(const fs::path& path) {
                               {"epochs", s.epochs},
                               {"ended", ended}});
     if (scan.sessions.size() < 2) continue;  // one session: the details say it all
+    const std::string frames =
+        s.trajectory.frames == 0 ? std::string("no frames")
+                                 : fmt::format("frames {} to {} ({} frames)", s.descriptor.first_frame,
+                                               s.descriptor.first_frame + s.trajectory.frames - 1, s.trajectory.frames);
     sessions.lines.push_back(fmt::format(
-        "{}: id {}, frames {} to {} ({} frames), records {} to {}: {}{}", i + 1, hex(s.descriptor.session),
-        s.descriptor.first_frame, s.descriptor.first_frame + s.trajectory.frames - 1, s.trajectory.frames,
+        "{}: id {}, {}, records {} to {}: {}{}", i + 1, hex(s.descriptor.session), frames,
         s.first_seq.value_or(0), s.last_seq.value_or(0), ended,
         s.frames_not_final > 0 ? fmt::format("; {} frames never final, not decoded", s.frames_not_final) : ""));
   }
