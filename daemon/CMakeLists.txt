@@ -15,6 +15,7 @@ add_library(knotstream_daemon
   src/client_protocol.cpp
   src/config.cpp
   src/delivery.cpp
+  src/peer_address.cpp
   src/retention_log.cpp
 )
 add_library(knotstream::daemon ALIAS knotstream_daemon)

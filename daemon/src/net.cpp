@@ -22,6 +22,15 @@ std::string hex(std::span<const std::uint8_t> b) {
   return s;
 }
 
+std::vector<std::uint8_t> address_bytes(const asio::ip::address& a) {
+  if (a.is_v4()) {
+    const auto b = a.to_v4().to_bytes();
+    return {b.begin(), b.end()};
+  }
+  const auto b = a.to_v6().to_bytes();
+  return {b.begin(), b.end()};
+}
+
 void listen_on(tcp::acceptor& a, const std::string& address, std::uint16_t port, const char* what) {
   boost::system::error_code ec;
   const auto addr = asio::ip::make_address(address, ec);

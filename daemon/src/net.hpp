@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <span>
 #include <string>
+#include <vector>
 
 namespace knotstream::daemon::net {
 
@@ -22,6 +23,9 @@ std::int64_t mono_ns();
 std::int64_t utc_ns();
 /// Lower-case hex of `b`.
 std::string hex(std::span<const std::uint8_t> b);
+
+/// The address's bytes in network order: 4 (IPv4) or 16 (IPv6), for peer_address.hpp's policy.
+std::vector<std::uint8_t> address_bytes(const asio::ip::address& a);
 
 /// Open, bind and listen `a` on address:port. Throws std::runtime_error naming `what` (the config
 /// key) and the address when the address is not one or cannot be bound.

@@ -17,6 +17,7 @@
 
 #include "connection_manager.hpp"
 #include "knotstream/daemon/counters.hpp"
+#include "knotstream/daemon/peer_address.hpp"
 #include "metrics_http.hpp"
 #include "net.hpp"
 #include "session_state.hpp"
@@ -147,7 +148,8 @@ void server::impl::admit(tcp::socket sock) {
   sock.non_blocking(true, e);  // connection::write_now writes without blocking
   boost::system::error_code e2;
   const auto remote = sock.remote_endpoint(e2);
-  const bool loopback = !e2 && remote.address().is_loopback();
+  // An IPv6 listener (`::`) sees IPv4 loopback as ::ffff:127.0.0.1: loopback all the same.
+  const bool loopback = !e2 && is_loopback(net::address_bytes(remote.address()));
   auto c = std::make_shared<connection>(env, std::move(sock), clients.next_id());
   clients.add(c);
   c->start();

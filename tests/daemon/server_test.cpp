@@ -636,5 +636,34 @@ TEST(Server, ShutdownSendsEndToEveryClientAndClosesTheSpool) {
   EXPECT_EQ(files, 1u);
 }
 
+// An IPv6 listener on `::` takes IPv4 clients too (as ::ffff:a.b.c.d): without a token, IPv4
+// loopback is loopback in that form as well (issue #23: it was refused as non-loopback).
+TEST(Server, AListenerOnTheIpv6AnyAddressAcceptsIpv4Loopback) {
+  {
+    boost::asio::io_context io;
+    boost::asio::ip::tcp::acceptor probe(io);
+    boost::system::error_code ec;
+    probe.open(boost::asio::ip::tcp::v6(), ec);
+    if (!ec) probe.bind({boost::asio::ip::address_v6::any(), 0}, ec);
+    if (ec) GTEST_SKIP() << "no IPv6 on this machine: " << ec.message();
+  }
+  auto cfg = test_config();
+  cfg.listen.address = "::";
+  daemon_fixture d(cfg);
+  test::test_client c(d.port);  // connects to 127.0.0.1
+  const auto w = c.handshake(protocol::role::viewer);
+  EXPECT_GE(w.version, 1u);
+  c.send(protocol::stats_request{});
+  std::optional<protocol::stats> stats;
+  for (int i = 0; i < 10 && !stats; ++i) {
+    auto r = c.next();
+    ASSERT_TRUE(r.has_value()) << d.logs();
+    if (auto* e = std::get_if<protocol::error_record>(&r->body)) FAIL() << "ERROR " << e->code << ": " << e->message;
+    if (auto* s = std::get_if<protocol::stats>(&r->body)) stats = *s;
+  }
+  ASSERT_TRUE(stats.has_value());
+  EXPECT_EQ(d.logs().find("only loopback clients are accepted"), std::string::npos) << d.logs();
+}
+
 }  // namespace
 }  // namespace knotstream::daemon
