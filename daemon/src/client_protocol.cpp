@@ -121,6 +121,12 @@ void client_protocol::on_hello(const protocol::hello& h, const client_facts& fac
     }
     w.proof = server_proof(token_, challenge_.server_nonce, h.client_nonce, challenge_.session, h.client_role);
   }
+  // The limit counts clients past their handshake, checked once this one has proved itself:
+  // connections that never send a HELLO have their own budget (listen.max_handshaking).
+  if (facts.client_limit_reached) {
+    fail(error_code::too_many_clients, "the client limit (" + std::to_string(facts.max_clients) + ") is reached", out);
+    return;
+  }
   out.emplace_back(send_message{std::move(w)});
   phase_ = client_phase::welcomed;
   out.emplace_back(log_info{std::string("welcome, role ") + role_name(role_)});

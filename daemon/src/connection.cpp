@@ -7,6 +7,7 @@
 #include <array>
 
 #include "knotstream/daemon/auth.hpp"
+#include "knotstream/daemon/peer_address.hpp"
 #include "knotstream/protocol/compact.hpp"
 #include "knotstream/protocol/encoder.hpp"
 #include "net.hpp"
@@ -50,6 +51,11 @@ connection::connection(connection_env& env, tcp::socket s, std::uint64_t id)
   boost::system::error_code ec;
   auto ep = sock_.remote_endpoint(ec);
   peer_ = ec ? std::string("?") : ep.address().to_string() + ":" + std::to_string(ep.port());
+  if (!ec) {
+    const auto bytes = net::address_bytes(ep.address());
+    const auto u = unmapped(bytes);
+    address_.assign(u.begin(), u.end());
+  }
 }
 
 std::string connection::who() const {
@@ -353,6 +359,8 @@ client_facts connection::facts() const {
   f.labels = p != nullptr ? &p->identity().labels : nullptr;
   f.next_seq = env_.session.retention().next_seq();
   f.session_ended = env_.session.ended();
+  f.client_limit_reached = env_.client_limit_reached && env_.client_limit_reached();
+  f.max_clients = env_.cfg.delivery.max_clients;
   return f;
 }
 
@@ -377,7 +385,10 @@ void connection::carry_out(const std::vector<client_action>& actions) {
                      step_.reset();  // its first SYNC goes with the state
                      wake_.cancel();
                    },
-                   [&](const fail_client& f) { fail(f.code, f.message, f.warn); },
+                   [&](const fail_client& f) {
+                     if (f.code == protocol::error_code::too_many_clients) env_.session.counters.clients_rejected += 1;
+                     fail(f.code, f.message, f.warn);
+                   },
                    [&](const close_client& c) { close_now(c.why); },
                    [&](const log_info& l) { env_.log.info("{}: {}", who(), l.text); },
                },

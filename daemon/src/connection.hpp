@@ -42,6 +42,8 @@ struct connection_env {
   std::function<protocol::stats(const connection&)> stats;
   /// The connection closed: the registry forgets it.
   std::function<void(std::uint64_t id)> closed;
+  /// True when delivery.max_clients clients are past their handshake.
+  std::function<bool()> client_limit_reached;
 };
 
 class connection : public std::enable_shared_from_this<connection> {
@@ -72,6 +74,14 @@ class connection : public std::enable_shared_from_this<connection> {
   [[nodiscard]] bool closing() const noexcept { return link_ == link::closing; }
   [[nodiscard]] bool closed() const noexcept { return link_ == link::closed; }
   [[nodiscard]] bool subscribed() const noexcept { return open() && protocol_.phase() == client_phase::subscribed; }
+  /// No HELLO accepted yet: it has proved nothing (the listen.max_handshaking budget).
+  [[nodiscard]] bool before_hello() const noexcept { return open() && protocol_.phase() == client_phase::handshake; }
+  /// Past its HELLO (WELCOME sent), not closing: it counts against delivery.max_clients.
+  [[nodiscard]] bool past_hello() const noexcept {
+    return open() && (protocol_.phase() == client_phase::welcomed || protocol_.phase() == client_phase::subscribed);
+  }
+  /// Its IP address as peer_address.hpp counts it (unmapped bytes; empty when unknown).
+  [[nodiscard]] const std::vector<std::uint8_t>& address() const noexcept { return address_; }
   [[nodiscard]] bool in_handshake() const noexcept {
     return open() && (protocol_.phase() == client_phase::handshake || protocol_.phase() == client_phase::welcomed);
   }
@@ -114,6 +124,7 @@ class connection : public std::enable_shared_from_this<connection> {
   boost::asio::steady_timer wake_;
   std::uint64_t id_;
   std::string peer_;
+  std::vector<std::uint8_t> address_;
   link link_ = link::open;
   client_protocol protocol_;
   clock_type::time_point accepted_at_ = clock_type::now();

@@ -25,6 +25,25 @@ void connection_manager::add(std::shared_ptr<connection> c) {
 
 void connection_manager::remove(std::uint64_t id) { clients_.erase(id); }
 
+std::shared_ptr<connection> connection_manager::find(std::uint64_t id) const {
+  const auto it = clients_.find(id);
+  return it == clients_.end() ? nullptr : it->second;
+}
+
+std::vector<handshaking_peer> connection_manager::before_hello() const {
+  std::vector<handshaking_peer> out;
+  for (const auto& [id, c] : clients_) {
+    if (c->before_hello()) out.push_back({id, c->address()});
+  }
+  return out;
+}
+
+std::size_t connection_manager::past_hello() const {
+  std::size_t n = 0;
+  for (const auto& [id, c] : clients_) n += c->past_hello() ? 1 : 0;
+  return n;
+}
+
 void connection_manager::records_arrived() {
   for (auto& [id, c] : clients_) c->records_arrived();
 }

@@ -9,6 +9,7 @@
 #include <string>
 
 #include "connection.hpp"
+#include "knotstream/daemon/peer_address.hpp"
 
 namespace knotstream::daemon {
 
@@ -21,6 +22,12 @@ class connection_manager {
   void remove(std::uint64_t id);
   [[nodiscard]] std::size_t size() const noexcept { return clients_.size(); }
   [[nodiscard]] const std::map<std::uint64_t, std::shared_ptr<connection>>& all() const noexcept { return clients_; }
+  /// The connection `id`, or nullptr.
+  [[nodiscard]] std::shared_ptr<connection> find(std::uint64_t id) const;
+  /// The connections before their HELLO, oldest first (ids are given in order of arrival).
+  [[nodiscard]] std::vector<handshaking_peer> before_hello() const;
+  /// How many are past their HELLO (delivery.max_clients counts these).
+  [[nodiscard]] std::size_t past_hello() const;
 
   /// New records: every waiting subscriber writes them now or wakes its writer.
   void records_arrived();

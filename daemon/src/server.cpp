@@ -57,7 +57,8 @@ struct server::impl : std::enable_shared_from_this<server::impl> {
         session(std::make_shared<session_state>(cfg, log)),
         bridge(std::make_shared<source_bridge>(i, std::weak_ptr<source_listener>(session))),
         env{i, cfg, *log, token, *session, [this](const connection& c) { return stats_for(&c); },
-            [this](std::uint64_t id) { clients.remove(id); }} {
+            [this](std::uint64_t id) { clients.remove(id); },
+            [this] { return clients.past_hello() >= cfg.delivery.max_clients; }} {
     session->on_records = [this] { clients.records_arrived(); };
   }
 
@@ -83,7 +84,8 @@ struct server::impl : std::enable_shared_from_this<server::impl> {
                             clients.size(),
                             session->retention().next_seq(),
                             session->retention().bytes(),
-                            session->ended()};
+                            session->ended(),
+                            clients.before_hello().size()};
     return f(s);
   }
   [[nodiscard]] client_values values_of(const connection& c) const {
@@ -151,12 +153,22 @@ void server::impl::admit(tcp::socket sock) {
   // An IPv6 listener (`::`) sees IPv4 loopback as ::ffff:127.0.0.1: loopback all the same.
   const bool loopback = !e2 && is_loopback(net::address_bytes(remote.address()));
   auto c = std::make_shared<connection>(env, std::move(sock), clients.next_id());
+  // Connections that have proved nothing yet have their own budget, per address too: a new one
+  // beyond it closes the oldest, so idle connections never keep an authenticated client out
+  // (delivery.max_clients counts clients past their HELLO: client_protocol checks it there).
+  if (auto victim = handshake_to_evict(clients.before_hello(), c->address(), cfg.listen.max_handshaking,
+                                       cfg.listen.max_handshaking_per_address)) {
+    if (auto v = clients.find(*victim)) {
+      session->counters.handshakes_evicted += 1;
+      v->fail(protocol::error_code::too_many_clients,
+              "too many connections in their handshake (listen.max_handshaking " + std::to_string(cfg.listen.max_handshaking) +
+                  ", per address " + std::to_string(cfg.listen.max_handshaking_per_address) + "): the oldest makes room",
+              false);
+    }
+  }
   clients.add(c);
   c->start();
-  if (clients.size() > cfg.delivery.max_clients) {
-    session->counters.clients_rejected += 1;
-    c->fail(protocol::error_code::too_many_clients, "the client limit (" + std::to_string(cfg.delivery.max_clients) + ") is reached");
-  } else if (token.empty() && !loopback) {
+  if (token.empty() && !loopback) {
     session->counters.clients_rejected += 1;
     c->fail(protocol::error_code::forbidden, "no token is configured: only loopback clients are accepted");
   } else {

@@ -167,6 +167,27 @@ TEST(ClientProtocol, TokenNeedsTheRightProofAndTheServerProvesItselfBack) {
   EXPECT_EQ(p.phase(), client_phase::welcomed);
 }
 
+// The client limit counts clients past their HELLO, so it is checked at the HELLO, after the
+// proof: an unproven client learns nothing but that its proof is wrong.
+TEST(ClientProtocol, AHelloAtTheClientLimitIsRefused) {
+  auto full = facts_now();
+  full.client_limit_reached = true;
+  full.max_clients = 64;
+  {
+    client_protocol p(k_session, k_server_nonce, {});
+    expect_failure(p, p.on_record(rec(hello_as(proto::role::recorder)), full), proto::error_code::too_many_clients,
+                   "the client limit (64) is reached");
+  }
+  {
+    client_protocol p(k_session, k_server_nonce, k_token);
+    expect_failure(p, p.on_record(rec(hello_as(proto::role::recorder)), full), proto::error_code::auth_failed,
+                   "authentication required: no proof");
+  }
+  client_protocol p(k_session, k_server_nonce, {});
+  (void)p.on_record(rec(hello_as(proto::role::recorder)), facts_now());
+  EXPECT_EQ(p.phase(), client_phase::welcomed);
+}
+
 TEST(ClientProtocol, SubscribeChecksRoleAndPatterns) {
   {
     auto p = welcomed(proto::role::viewer);

@@ -51,5 +51,46 @@ TEST(PeerAddress, UnmappedGivesTheIpv4AddressOfAMappedOne) {
   EXPECT_EQ(unmapped(other).size(), 16u);
 }
 
+std::vector<handshaking_peer> peers(std::initializer_list<std::pair<std::uint64_t, bytes>> l) {
+  std::vector<handshaking_peer> v;
+  for (const auto& [id, a] : l) v.push_back({id, a});
+  return v;
+}
+
+const bytes k_a{10, 0, 0, 1};
+const bytes k_b{10, 0, 0, 2};
+const bytes k_c{10, 0, 0, 3};
+
+TEST(HandshakeBudget, RoomLeftClosesNothing) {
+  EXPECT_FALSE(handshake_to_evict({}, k_a, 16, 4).has_value());
+  const auto open = peers({{1, k_a}, {2, k_b}, {3, k_a}});
+  EXPECT_FALSE(handshake_to_evict(open, k_a, 16, 3).has_value());  // 2 from k_a: a third fits
+  EXPECT_FALSE(handshake_to_evict(open, k_c, 4, 4).has_value());   // 3 open: a fourth fits
+}
+
+TEST(HandshakeBudget, AnAddressAtItsLimitClosesItsOwnOldest) {
+  const auto open = peers({{1, k_b}, {2, k_a}, {3, k_a}, {4, k_b}, {5, k_a}});
+  EXPECT_EQ(handshake_to_evict(open, k_a, 16, 3), std::optional<std::uint64_t>(2));
+  EXPECT_EQ(handshake_to_evict(open, k_b, 16, 2), std::optional<std::uint64_t>(1));
+  EXPECT_FALSE(handshake_to_evict(open, k_c, 16, 1).has_value());  // nothing from k_c yet
+}
+
+TEST(HandshakeBudget, AFullBudgetClosesTheOldestOfTheAddressThatHoldsMost) {
+  const auto open = peers({{1, k_b}, {2, k_a}, {3, k_a}, {4, k_c}, {5, k_a}, {6, k_b}});
+  // A newcomer from k_c (1 there, under its limit): k_a holds most, its oldest is 2, not the
+  // oldest overall (1, from k_b).
+  EXPECT_EQ(handshake_to_evict(open, k_c, 6, 4), std::optional<std::uint64_t>(2));
+  // Equal holdings: the address whose oldest came first.
+  const auto tie = peers({{7, k_c}, {8, k_b}, {9, k_b}, {10, k_c}});
+  EXPECT_EQ(handshake_to_evict(tie, k_a, 4, 4), std::optional<std::uint64_t>(7));
+}
+
+TEST(HandshakeBudget, MappedAndPlainIpv4AreOneAddress) {
+  const auto mapped = v6({0xff, 0xff, 10, 0, 0, 1});
+  const auto u = unmapped(mapped);
+  const auto open = peers({{1, k_a}, {2, k_b}});
+  EXPECT_EQ(handshake_to_evict(open, u, 16, 1), std::optional<std::uint64_t>(1));
+}
+
 }  // namespace
 }  // namespace knotstream::daemon

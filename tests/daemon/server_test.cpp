@@ -665,5 +665,41 @@ TEST(Server, AListenerOnTheIpv6AnyAddressAcceptsIpv4Loopback) {
   EXPECT_EQ(d.logs().find("only loopback clients are accepted"), std::string::npos) << d.logs();
 }
 
+// Connections that never send a HELLO (more of them than delivery.max_clients) do not keep a
+// client out: they have their own budget, and a new connection beyond it closes the oldest
+// (issue #23: 70 of them kept the client table full and a `stats` was refused 3 times of 3).
+TEST(Server, IdleConnectionsInTheirHandshakeDoNotKeepAClientOut) {
+  auto cfg = test_config();
+  cfg.delivery.handshake_timeout = 60s;  // the idle connections must not time out during the test
+  daemon_fixture d(cfg);
+  ASSERT_TRUE(d.session_ended()) << d.logs();
+  const std::size_t idle_count = cfg.delivery.max_clients + 6;
+  boost::asio::io_context io;
+  std::vector<boost::asio::ip::tcp::socket> idle;
+  for (std::size_t i = 0; i < idle_count; ++i) {
+    idle.emplace_back(io);
+    idle.back().connect({boost::asio::ip::make_address("127.0.0.1"), d.port});
+  }
+  // The daemon accepts in order: the client below comes after every idle connection.
+  test::test_client c(d.port);
+  c.handshake(protocol::role::viewer);
+  c.send(protocol::stats_request{});
+  std::optional<protocol::stats> stats;
+  for (int i = 0; i < 10 && !stats; ++i) {
+    auto r = c.next();
+    ASSERT_TRUE(r.has_value()) << d.logs();
+    if (auto* s = std::get_if<protocol::stats>(&r->body)) stats = *s;
+  }
+  ASSERT_TRUE(stats.has_value());
+  std::map<std::string, double> m;
+  for (const auto& e : stats->entries) m[e.name] = e.value;
+  // All from one address: each beyond the per-address budget closed the oldest; the client itself
+  // is past its HELLO, so the rest of that budget is still held by idle connections.
+  const double per_address = cfg.listen.max_handshaking_per_address;
+  EXPECT_EQ(m["handshakes_evicted"], double(idle_count + 1) - per_address) << d.logs();
+  EXPECT_EQ(m["clients.handshaking"], per_address - 1);
+  EXPECT_EQ(m["clients_rejected"], 0.0);
+}
+
 }  // namespace
 }  // namespace knotstream::daemon

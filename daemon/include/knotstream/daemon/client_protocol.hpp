@@ -70,6 +70,9 @@ struct client_facts {
   const std::vector<std::string>* labels = nullptr;
   std::uint64_t next_seq = 0;     ///< the seq the session's next record gets
   bool session_ended = false;     ///< END is the session's last record
+  /// delivery.max_clients clients are past their handshake: a HELLO now is refused (too_many_clients).
+  bool client_limit_reached = false;
+  std::uint32_t max_clients = 0;  ///< that limit, for the ERROR's message
 };
 
 class client_protocol {

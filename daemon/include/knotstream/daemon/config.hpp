@@ -54,12 +54,16 @@ struct listen_config {
   std::uint16_t metrics_port = 0;     ///< Prometheus text endpoint; 0 = off
   std::string metrics_address = "127.0.0.1";
   bool metrics_enabled = false;       ///< serve metrics even with metrics_port 0 (any free port: tests)
+  /// Connections in their handshake (no HELLO accepted yet) at most, and from one address: a new
+  /// one beyond either closes the oldest (peer_address.hpp), so they never crowd out clients.
+  std::uint32_t max_handshaking = 16;
+  std::uint32_t max_handshaking_per_address = 4;
 };
 
 struct delivery_config {
   std::chrono::seconds retention{60};                ///< resume buffer kept in memory
   std::uint64_t retention_max_bytes = 64ull << 20;   ///< and at most this many bytes of it
-  std::uint32_t max_clients = 64;
+  std::uint32_t max_clients = 64;                    ///< clients past their handshake (HELLO accepted)
   std::uint64_t client_queue_bytes = 1ull << 20;     ///< per-client bound before live SKIPs
   std::chrono::seconds stall_timeout{10};            ///< a client that reads nothing is dropped
   std::chrono::seconds handshake_timeout{5};         ///< HELLO must arrive within this

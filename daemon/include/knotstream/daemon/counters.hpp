@@ -26,8 +26,9 @@ namespace knotstream::daemon {
 /// The server's own counts (the rest come from the pipeline, the source and the spool).
 struct daemon_counters {
   std::uint64_t host_overflow_frames = 0;  ///< frames dropped before encoding: the loop was behind
-  std::uint64_t clients_rejected = 0;      ///< refused at connect (client limit, no token and not loopback)
+  std::uint64_t clients_rejected = 0;      ///< refused: the client limit at HELLO, no token and not loopback at connect
   std::uint64_t clients_dropped_slow = 0;  ///< disconnected by the stall timeout
+  std::uint64_t handshakes_evicted = 0;    ///< closed in their handshake to make room for a new connection
   std::uint64_t bytes_out = 0;             ///< written to client sockets
 };
 
@@ -42,6 +43,7 @@ struct counter_sources {
   std::uint64_t session_records = 0;    ///< records the session has numbered (the next seq)
   std::uint64_t retention_bytes = 0;
   bool session_ended = false;
+  std::uint64_t handshaking = 0;        ///< connections in their handshake now (no HELLO accepted yet)
 };
 
 /// Prometheus metric types.
