@@ -38,6 +38,7 @@ add_library(knotstream_daemon_shell
   src/source_bridge.cpp
   src/sources.cpp
   src/spool.cpp
+  src/tcp_progress.cpp
 )
 add_library(knotstream::daemon_shell ALIAS knotstream_daemon_shell)
 target_link_libraries(knotstream_daemon_shell

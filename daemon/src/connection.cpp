@@ -11,6 +11,7 @@
 #include "knotstream/protocol/compact.hpp"
 #include "knotstream/protocol/encoder.hpp"
 #include "net.hpp"
+#include "tcp_progress.hpp"
 
 namespace knotstream::daemon {
 namespace {
@@ -170,6 +171,17 @@ void connection::records_arrived() {
 }
 
 void connection::heartbeat() { queue_control(protocol::heartbeat{++heartbeat_counter_, false}); }
+
+void connection::watch_delivery(clock_type::time_point now) {
+  if (link_ != link::open) return;
+  const bool holding = writing_ || !control_.empty() || !carry_.empty();
+  if (const auto t = net::tcp_progress(sock_.native_handle())) {
+    stall_.sample(now, t->outstanding + (holding ? 1 : 0), t->acknowledged);
+  } else {
+    // No counters from the kernel: a write that does not complete is the only sign left.
+    stall_.sample(now, writing_ ? 1 : 0, bytes_out_);
+  }
+}
 
 bool connection::drained() const {
   return !writing_ && control_.empty() && carry_.empty() &&

@@ -22,6 +22,7 @@
 #include "knotstream/daemon/client_protocol.hpp"
 #include "knotstream/daemon/config.hpp"
 #include "knotstream/daemon/delivery.hpp"
+#include "knotstream/daemon/stall_watch.hpp"
 #include "knotstream/protocol/record_decoder.hpp"
 #include "knotstream/protocol/step_state.hpp"
 #include "session_state.hpp"
@@ -66,6 +67,13 @@ class connection : public std::enable_shared_from_this<connection> {
   void records_arrived();
   /// A HEARTBEAT when the client has had nothing for a while (subscribed, not writing).
   void heartbeat();
+  /// Sample what the client has not acknowledged (stall_watch): the socket's send queue and the
+  /// bytes the client acknowledged, plus whether the daemon holds more for it.
+  void watch_delivery(clock_type::time_point now);
+  /// True when bytes have waited for the client's acknowledgement for `timeout` (stall_watch).
+  [[nodiscard]] bool stalled(clock_type::time_point now, clock_type::duration timeout) const noexcept {
+    return stall_.stalled(now, timeout);
+  }
 
   [[nodiscard]] std::uint64_t id() const noexcept { return id_; }
   /// "client 7 (10.0.0.5:51234, knotstream-record)".
@@ -152,6 +160,7 @@ class connection : public std::enable_shared_from_this<connection> {
   // bare. A SKIP, and a (re)subscription, end that until the next SYNC, which then goes with its
   // state.
   protocol::step_state step_;
+  stall_watch stall_;
 };
 
 }  // namespace knotstream::daemon

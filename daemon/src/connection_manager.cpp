@@ -61,9 +61,12 @@ void connection_manager::sweep(clock_type::time_point now, const delivery_config
               "the handshake did not complete within " + std::to_string(d.handshake_timeout.count()) + " s");
       continue;
     }
-    if (c->writing() && now - c->write_started() > d.stall_timeout) {
+    // Bytes the client has not acknowledged, not what the daemon could still hand to its kernel:
+    // megabytes of socket buffer must not hide a client that reads nothing (stall_watch).
+    c->watch_delivery(now);
+    if (c->stalled(now, d.stall_timeout)) {
       dropped_slow += 1;
-      log.warn("{}: read nothing for {} s (stall timeout): disconnected", c->who(), d.stall_timeout.count());
+      log.warn("{}: acknowledged nothing for {} s (stall timeout): disconnected", c->who(), d.stall_timeout.count());
       c->close_now("stall timeout");
       continue;
     }

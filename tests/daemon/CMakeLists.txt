@@ -1,6 +1,6 @@
 knotstream_add_test(daemon_tests
   SOURCES client_protocol_test.cpp config_test.cpp delivery_test.cpp glob_test.cpp latency_histogram_test.cpp
-          peer_address_test.cpp
+          peer_address_test.cpp stall_watch_test.cpp
   LIBS knotstream::daemon knotstream::protocol)
 target_compile_definitions(daemon_tests PRIVATE
   KNOTSTREAM_EXAMPLE_CONFIG="${PROJECT_SOURCE_DIR}/systemd/knotstreamd.toml")

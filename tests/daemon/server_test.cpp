@@ -701,5 +701,47 @@ TEST(Server, IdleConnectionsInTheirHandshakeDoNotKeepAClientOut) {
   EXPECT_EQ(m["clients_rejected"], 0.0);
 }
 
+// A client that subscribes and never reads is disconnected about the stall timeout after its own
+// receive buffer filled, however much the daemon's send buffer could still take: the timeout is
+// about bytes the client has not acknowledged (issue #23: ≈ 2 MiB of socket buffer hid a client
+// that read nothing for 30 s at 2.4 KB/s). Here the session makes a few KB/s and the daemon's
+// send buffer is the default (delivery.client_queue_bytes 1 MiB: 2 MiB in the kernel); the
+// client's receive buffer is small, so that what the test measures is the daemon's side (a
+// client's own buffer is acknowledged by its kernel, read or not: docs/operations.md).
+TEST(Server, AClientThatNeverReadsIsDroppedAtTheStallTimeoutNotWhenTheSendBufferIsFull) {
+  auto cfg = test_config();
+  cfg.source.replay_loop = true;
+  cfg.source.replay_paced = true;
+  cfg.source.replay_rate_hz = 1000;
+  cfg.delivery.stall_timeout = 1s;
+  daemon_fixture d(cfg, {}, false);
+  test::test_client stalled(d.port), reader(d.port);
+  stalled.handshake();
+  reader.handshake();
+  ::setsockopt(stalled.socket().native_handle(), SOL_SOCKET, SO_RCVBUF, std::array<int, 1>{4096}.data(), sizeof(int));
+  stalled.send(protocol::subscribe{protocol::delivery::record, {}});
+  reader.send(protocol::subscribe{protocol::delivery::record, {}});
+  ASSERT_TRUE(stalled.round_trip() && reader.round_trip());
+  d.start();
+  const auto t0 = std::chrono::steady_clock::now();
+  std::uint64_t dropped = 0;
+  // Generous: the condition ends the loop; the bound is only there for a daemon that never drops it.
+  while (dropped == 0 && std::chrono::steady_clock::now() - t0 < 40s) {
+    (void)reader.read_session(50);
+    dropped = d.on_loop([&] { return d.srv->totals().clients_dropped_slow; });
+  }
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_EQ(dropped, 1u) << d.logs();
+  EXPECT_NE(d.logs().find("stall timeout"), std::string::npos);
+  // The session's rate, as the reader got it: the daemon's send buffer alone would have hidden
+  // the stall for longer than the loop's bound.
+  const double rate = double(reader.bytes_received) / seconds;
+  std::printf("session %.0f B/s; the stalled client was dropped after %.1f s\n", rate, seconds);
+  EXPECT_LT(rate * 40.0, double(2u << 20)) << "the session is too fast for this test to tell";
+  // The reader, which reads, is still served.
+  EXPECT_FALSE(reader.read_session(20).empty());
+  EXPECT_EQ(d.on_loop([&] { return d.srv->totals().clients_dropped_slow; }), 1u);
+}
+
 }  // namespace
 }  // namespace knotstream::daemon
