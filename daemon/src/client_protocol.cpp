@@ -77,7 +77,11 @@ std::vector<client_action> client_protocol::on_record(const protocol::record& re
   }
   if (std::holds_alternative<unknown_record>(m)) return out;  // skipped by length (spec §3.4)
   if (std::holds_alternative<sync_request>(m)) {
-    out.emplace_back(request_sync{});
+    // Cheap to honour (no record is made for it), but bounded all the same: a flood is counted.
+    const bool limited =
+        last_sync_request_ns_ && facts.monotonic_ns - *last_sync_request_ns_ < k_sync_request_interval_ns;
+    if (!limited) last_sync_request_ns_ = facts.monotonic_ns;
+    out.emplace_back(request_sync{limited});
     return out;
   }
   if (phase_ == client_phase::welcomed) {

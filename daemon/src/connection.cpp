@@ -389,7 +389,17 @@ void connection::carry_out(const std::vector<client_action>& actions) {
                      }
                    },
                    [&](const send_stats&) { queue_control(env_.stats(*this)); },
-                   [&](const request_sync&) { env_.session.request_sync(); },
+                   [&](const request_sync& r) {
+                     if (r.rate_limited) {
+                       env_.session.counters.sync_requests_ignored += 1;
+                       return;
+                     }
+                     env_.session.counters.sync_requests += 1;
+                     // Its next SYNC goes to it with its state (version 1 sends every SYNC so):
+                     // the session makes no sync point for one client, so the log, the spool and
+                     // everyone else's stream stay as they are (docs/protocol.md §4.10).
+                     step_.reset();
+                   },
                    [&](const start_delivery& d) {
                      const auto& log = env_.session.retention();
                      cursor_ = d.resume_after ? delivery_cursor::resume(d.cls, *d.resume_after, log)

@@ -116,10 +116,6 @@ void session_state::end_session(protocol::end_reason reason) {
   if (spool_) spool_->flush();
 }
 
-void session_state::request_sync() {
-  if (pipeline_) pipeline_->request_sync();
-}
-
 void session_state::close_spool() {
   if (spool_) spool_->close();
 }

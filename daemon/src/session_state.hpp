@@ -40,8 +40,6 @@ class session_state final : public source_listener {
 
   /// END the session (once): its last records to the log and the spool.
   void end_session(protocol::end_reason reason);
-  /// A SYNC as soon as possible (a client's SYNC_REQUEST).
-  void request_sync();
   /// Periodic housekeeping: trim the retention log, flush the spool, log its health changes.
   void sweep(clock_type::time_point now);
   /// Stop (shutdown): frames that still arrive are ignored; close the spool.

@@ -296,6 +296,26 @@ TEST(ClientProtocol, ControlRecordsAreAnsweredAfterTheHello) {
   }
 }
 
+// SYNC_REQUESTs are honoured once per k_sync_request_interval_ns of the server's clock; the rest
+// are reported as rate-limited (the shell counts them), never as an error.
+TEST(ClientProtocol, SyncRequestsAreRateLimited) {
+  auto p = welcomed(proto::role::viewer);
+  (void)p.on_record(rec(proto::subscribe{proto::delivery::live, {}}), facts_now());
+  auto f = facts_now();
+  const auto request = [&](std::int64_t at_ns) {
+    f.monotonic_ns = at_ns;
+    return only<request_sync>(p.on_record(rec(proto::sync_request{}), f)).rate_limited;
+  };
+  const std::int64_t t0 = 5'000'000'000;
+  EXPECT_FALSE(request(t0));
+  EXPECT_TRUE(request(t0));
+  EXPECT_TRUE(request(t0 + k_sync_request_interval_ns - 1));
+  EXPECT_FALSE(request(t0 + k_sync_request_interval_ns));  // the interval from the last honoured one
+  EXPECT_TRUE(request(t0 + k_sync_request_interval_ns + 1));
+  EXPECT_FALSE(request(t0 + 5 * k_sync_request_interval_ns));
+  EXPECT_EQ(p.phase(), client_phase::subscribed);
+}
+
 TEST(ClientProtocol, SecondSubscribeOrServerRecordIsUnexpected) {
   auto p = welcomed(proto::role::recorder);
   (void)p.on_record(rec(proto::subscribe{proto::delivery::record, {}}), facts_now());

@@ -743,5 +743,122 @@ TEST(Server, AClientThatNeverReadsIsDroppedAtTheStallTimeoutNotWhenTheSendBuffer
   EXPECT_EQ(d.on_loop([&] { return d.srv->totals().clients_dropped_slow; }), 1u);
 }
 
+// SYNC_REQUESTs, however many, reach the requester only: the session (a recorder's stream, the
+// spool) has exactly the records it has without them, and the requester's next SYNCs come with
+// their state (issue #23: 24 410 requests in 10 s put 2 436 SYNCs into the session, 11× the spool).
+// A session's records as far as they do not depend on the session id or the clocks: type and seq
+// of each, and the codec's bytes (KNOTS payloads, SYNC states; hashed, to keep a failure short).
+std::string digest(std::span<const std::uint8_t> b) {
+  return std::to_string(std::hash<std::string_view>{}(std::string_view(reinterpret_cast<const char*>(b.data()), b.size())));
+}
+
+std::vector<std::string> session_shape(const std::vector<protocol::record>& recs) {
+  std::vector<std::string> out;
+  for (const auto& r : recs) {
+    const auto seq = protocol::session_seq(r.body);
+    if (!seq) continue;
+    std::string s = std::to_string(static_cast<int>(protocol::type_of(r.body))) + ":" + std::to_string(*seq);
+    if (const auto* k = std::get_if<protocol::knots>(&r.body)) s += ":" + digest(k->payload);
+    if (const auto* y = std::get_if<protocol::sync>(&r.body)) s += ":" + std::to_string(y->frame) + ":" + digest(y->state);
+    out.push_back(std::move(s));
+  }
+  return out;
+}
+
+struct sync_flood_run {
+  std::vector<std::string> recorder_session;  // session_shape() of what the recorder got
+  std::size_t spool_records = 0;
+  std::size_t viewer_syncs = 0, viewer_syncs_with_state = 0, requests_sent = 0;
+  std::map<std::string, double> viewer_stats;
+  std::string failure;
+};
+
+sync_flood_run run_sync_flood(const config& base, bool flood) {
+  sync_flood_run out;
+  const test::temp_dir dir(flood ? "sync-flood" : "sync-quiet");
+  auto cfg = base;
+  cfg.spool.directory = dir.path;
+  {
+    daemon_fixture d(cfg, {}, false);
+    test::test_client recorder(d.port), viewer(d.port);
+    recorder.handshake();
+    viewer.offer_version = 2;  // a SYNC goes bare to a version 2 client in step unless it asked
+    viewer.handshake(protocol::role::viewer);
+    recorder.send(protocol::subscribe{protocol::delivery::record, {}});
+    viewer.send(protocol::subscribe{protocol::delivery::live, {}});
+    if (!recorder.round_trip() || !viewer.round_trip()) {
+      out.failure = "no PONG";
+      return out;
+    }
+    d.start();
+    auto recorded = std::async(std::launch::async, [&] { return recorder.read_session(); });
+    protocol::session_validator v;
+    bool ended = false;
+    while (!ended) {
+      auto r = viewer.next();
+      if (!r) {
+        out.failure = "the viewer's stream stopped before END: " + viewer.failure + "\n" + d.logs();
+        break;
+      }
+      if (auto ok = v.check(r->body); !ok) {
+        out.failure = "the viewer's stream is invalid: " + ok.err().message;
+        break;
+      }
+      if (const auto* y = std::get_if<protocol::sync>(&r->body)) {
+        out.viewer_syncs += 1;
+        out.viewer_syncs_with_state += y->state.empty() ? 0 : 1;
+      }
+      ended = std::holds_alternative<protocol::end>(r->body);
+      if (flood && !ended) {
+        for (int i = 0; i < 10; ++i) viewer.send(protocol::sync_request{});
+        out.requests_sent += 10;
+      }
+    }
+    viewer.send(protocol::stats_request{});
+    while (auto r = viewer.next()) {
+      if (const auto* st = std::get_if<protocol::stats>(&r->body)) {
+        for (const auto& e : st->entries) out.viewer_stats[e.name] = e.value;
+        break;
+      }
+    }
+    out.recorder_session = session_shape(recorded.get());
+  }  // shutdown: the spool is closed
+  for (const auto& f : std::filesystem::directory_iterator(dir.path)) {
+    const auto rec = protocol::read_recording(test::read_bytes(f.path()));
+    for (const auto& r : rec.records) out.spool_records += protocol::session_seq(r.body) ? 1 : 0;
+  }
+  return out;
+}
+
+TEST(Server, SyncRequestsReachTheRequesterOnlyAndAreRateLimited) {
+  auto cfg = test_config();
+  cfg.source.replay_paced = true;  // the session lasts as long as the recording: requests arrive during it
+  auto quiet = run_sync_flood(cfg, false);
+  ASSERT_TRUE(quiet.failure.empty()) << quiet.failure;
+  auto flood = run_sync_flood(cfg, true);
+  ASSERT_TRUE(flood.failure.empty()) << flood.failure;
+  std::printf("%zu SYNC_REQUESTs: %g honoured, %g ignored; the requester got %zu of %zu SYNCs with their state "
+              "(%zu of %zu without requests); session %zu records in both\n",
+              flood.requests_sent, flood.viewer_stats["sync_requests"], flood.viewer_stats["sync_requests_ignored"],
+              flood.viewer_syncs_with_state, flood.viewer_syncs, quiet.viewer_syncs_with_state, quiet.viewer_syncs,
+              flood.spool_records);
+  // The session is the same, record for record, the codec's bytes included (the replay is
+  // deterministic; the session id and the clocks are not).
+  ASSERT_FALSE(quiet.recorder_session.empty());
+  EXPECT_EQ(flood.recorder_session, quiet.recorder_session);
+  EXPECT_EQ(flood.spool_records, quiet.spool_records);
+  EXPECT_GT(flood.spool_records, 0u);
+  EXPECT_EQ(flood.viewer_syncs, quiet.viewer_syncs);
+  // The requester got its SYNCs with their state; without requests, a version 2 client in step
+  // gets them bare but for its first (and seek points).
+  EXPECT_GT(flood.viewer_syncs_with_state, quiet.viewer_syncs_with_state);
+  EXPECT_GE(flood.viewer_syncs_with_state * 2, flood.viewer_syncs);
+  // Every request counted, the excess as ignored.
+  EXPECT_GT(flood.viewer_stats["sync_requests"], 0.0);
+  EXPECT_GT(flood.viewer_stats["sync_requests_ignored"], 0.0);
+  EXPECT_EQ(flood.viewer_stats["sync_requests"] + flood.viewer_stats["sync_requests_ignored"], double(flood.requests_sent));
+  EXPECT_EQ(quiet.viewer_stats["sync_requests"], 0.0);
+}
+
 }  // namespace
 }  // namespace knotstream::daemon

@@ -36,8 +36,14 @@ struct send_message {
 };
 /// Queue a STATS record for the client (the shell has the counters).
 struct send_stats {};
-/// Ask the session for a SYNC point soon.
-struct request_sync {};
+/// A SYNC_REQUEST: the client's next SYNC goes to it with its state (docs/protocol.md §4.10); the
+/// session makes no SYNC for it. `rate_limited`: one was honoured less than
+/// k_sync_request_interval_ns ago: count it and do nothing else.
+struct request_sync {
+  bool rate_limited = false;
+};
+/// A client's SYNC_REQUESTs are honoured at most once per this (the server's steady clock).
+inline constexpr std::int64_t k_sync_request_interval_ns = 100'000'000;
 /// Start delivering: join the session (resume_after empty) or resume after that seq.
 struct start_delivery {
   delivery_class cls = delivery_class::live;
@@ -111,6 +117,7 @@ class client_protocol {
   client_phase phase_ = client_phase::handshake;
   std::string name_;
   protocol::role role_ = protocol::role::viewer;
+  std::optional<std::int64_t> last_sync_request_ns_;  // the last SYNC_REQUEST honoured
 };
 
 /// "viewer", "recorder", "control".

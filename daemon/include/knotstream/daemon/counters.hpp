@@ -29,6 +29,8 @@ struct daemon_counters {
   std::uint64_t clients_rejected = 0;      ///< refused: the client limit at HELLO, no token and not loopback at connect
   std::uint64_t clients_dropped_slow = 0;  ///< disconnected by the stall timeout
   std::uint64_t handshakes_evicted = 0;    ///< closed in their handshake to make room for a new connection
+  std::uint64_t sync_requests = 0;         ///< SYNC_REQUESTs honoured (the client's next SYNC with its state)
+  std::uint64_t sync_requests_ignored = 0; ///< SYNC_REQUESTs over a client's rate (one per 100 ms)
   std::uint64_t bytes_out = 0;             ///< written to client sockets
 };
 
