@@ -6,8 +6,9 @@
 /// still holds for it) and the bytes it has acknowledged in all (TCP's cumulative ACK). A client is
 /// stalled once bytes have been outstanding for the timeout without any acknowledgement progress:
 /// what the daemon's socket buffer could still take does not count, only what reached the client.
-/// The one slack left is the client's own receive buffer (its kernel acknowledges what fits in it,
-/// read or not). Pure value type; single-threaded; never throws.
+/// The slack left is the client's own receive buffer: its kernel acknowledges what fits in it, read
+/// or not, and Linux grows it as data arrives (docs/operations.md, "Delivery, resume and the spool"). Pure value type;
+/// single-threaded; never throws.
 
 #include <chrono>
 #include <cstdint>
