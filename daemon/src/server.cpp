@@ -142,7 +142,8 @@ asio::awaitable<void> server::impl::accept_loop(std::shared_ptr<impl> self) {
 
 void server::impl::admit(tcp::socket sock) {
   // The kernel's send buffer is bounded by the client's queue: otherwise megabytes would sit in
-  // it, hiding a stalled client from the stall timeout and defeating a live client's latency.
+  // it, defeating a live client's latency. (The stall timeout counts what the client has not
+  // acknowledged, stall_watch, so the buffer's size does not hide a stalled client from it.)
   boost::system::error_code e;
   const auto sndbuf = static_cast<int>(std::clamp<std::uint64_t>(cfg.delivery.client_queue_bytes, 16u << 10, 4u << 20));
   sock.set_option(asio::socket_base::send_buffer_size(sndbuf), e);
@@ -152,11 +153,13 @@ void server::impl::admit(tcp::socket sock) {
   const auto remote = sock.remote_endpoint(e2);
   // An IPv6 listener (`::`) sees IPv4 loopback as ::ffff:127.0.0.1: loopback all the same.
   const bool loopback = !e2 && is_loopback(net::address_bytes(remote.address()));
+  const bool refused = token.empty() && !loopback;
   auto c = std::make_shared<connection>(env, std::move(sock), clients.next_id());
   // Connections that have proved nothing yet have their own budget, per address too: a new one
   // beyond it closes the oldest, so idle connections never keep an authenticated client out
-  // (delivery.max_clients counts clients past their HELLO: client_protocol checks it there).
-  if (auto victim = handshake_to_evict(clients.before_hello(), c->address(), cfg.listen.max_handshaking,
+  // (delivery.max_clients counts clients past their HELLO: client_protocol checks it there). One
+  // refused at once makes no room: it takes none.
+  if (auto victim = refused ? std::nullopt : handshake_to_evict(clients.before_hello(), c->address(), cfg.listen.max_handshaking,
                                        cfg.listen.max_handshaking_per_address)) {
     if (auto v = clients.find(*victim)) {
       session->counters.handshakes_evicted += 1;
@@ -168,7 +171,7 @@ void server::impl::admit(tcp::socket sock) {
   }
   clients.add(c);
   c->start();
-  if (token.empty() && !loopback) {
+  if (refused) {
     session->counters.clients_rejected += 1;
     c->fail(protocol::error_code::forbidden, "no token is configured: only loopback clients are accepted");
   } else {
