@@ -57,7 +57,7 @@ struct listen_config {
   /// Connections in their handshake (no HELLO accepted yet) at most, and from one address: a new
   /// one beyond either closes the oldest (peer_address.hpp), so they never crowd out clients.
   std::uint32_t max_handshaking = 16;
-  std::uint32_t max_handshaking_per_address = 4;
+  std::uint32_t max_handshaking_per_address = 8;
 };
 
 struct delivery_config {
