@@ -7,9 +7,11 @@
 #include <array>
 
 #include "knotstream/daemon/auth.hpp"
+#include "knotstream/daemon/peer_address.hpp"
 #include "knotstream/protocol/compact.hpp"
 #include "knotstream/protocol/encoder.hpp"
 #include "net.hpp"
+#include "tcp_progress.hpp"
 
 namespace knotstream::daemon {
 namespace {
@@ -50,6 +52,11 @@ connection::connection(connection_env& env, tcp::socket s, std::uint64_t id)
   boost::system::error_code ec;
   auto ep = sock_.remote_endpoint(ec);
   peer_ = ec ? std::string("?") : ep.address().to_string() + ":" + std::to_string(ep.port());
+  if (!ec) {
+    const auto bytes = net::address_bytes(ep.address());
+    const auto u = unmapped(bytes);
+    address_.assign(u.begin(), u.end());
+  }
 }
 
 std::string connection::who() const {
@@ -164,6 +171,17 @@ void connection::records_arrived() {
 }
 
 void connection::heartbeat() { queue_control(protocol::heartbeat{++heartbeat_counter_, false}); }
+
+void connection::watch_delivery(clock_type::time_point now) {
+  if (link_ != link::open) return;
+  const bool holding = writing_ || !control_.empty() || !carry_.empty();
+  if (const auto t = net::tcp_progress(sock_.native_handle())) {
+    stall_.sample(now, t->outstanding + (holding ? 1 : 0), t->acknowledged);
+  } else {
+    // No counters from the kernel: a write that does not complete is the only sign left.
+    stall_.sample(now, writing_ ? 1 : 0, bytes_out_);
+  }
+}
 
 bool connection::drained() const {
   return !writing_ && control_.empty() && carry_.empty() &&
@@ -353,6 +371,8 @@ client_facts connection::facts() const {
   f.labels = p != nullptr ? &p->identity().labels : nullptr;
   f.next_seq = env_.session.retention().next_seq();
   f.session_ended = env_.session.ended();
+  f.client_limit_reached = env_.client_limit_reached && env_.client_limit_reached();
+  f.max_clients = env_.cfg.delivery.max_clients;
   return f;
 }
 
@@ -369,7 +389,17 @@ void connection::carry_out(const std::vector<client_action>& actions) {
                      }
                    },
                    [&](const send_stats&) { queue_control(env_.stats(*this)); },
-                   [&](const request_sync&) { env_.session.request_sync(); },
+                   [&](const request_sync& r) {
+                     if (r.rate_limited) {
+                       env_.session.counters.sync_requests_ignored += 1;
+                       return;
+                     }
+                     env_.session.counters.sync_requests += 1;
+                     // Its next SYNC goes to it with its state (version 1 sends every SYNC so):
+                     // the session makes no sync point for one client, so the log, the spool and
+                     // everyone else's stream stay as they are (docs/protocol.md §4.10).
+                     step_.reset();
+                   },
                    [&](const start_delivery& d) {
                      const auto& log = env_.session.retention();
                      cursor_ = d.resume_after ? delivery_cursor::resume(d.cls, *d.resume_after, log)
@@ -377,7 +407,10 @@ void connection::carry_out(const std::vector<client_action>& actions) {
                      step_.reset();  // its first SYNC goes with the state
                      wake_.cancel();
                    },
-                   [&](const fail_client& f) { fail(f.code, f.message, f.warn); },
+                   [&](const fail_client& f) {
+                     if (f.code == protocol::error_code::too_many_clients) env_.session.counters.clients_rejected += 1;
+                     fail(f.code, f.message, f.warn);
+                   },
                    [&](const close_client& c) { close_now(c.why); },
                    [&](const log_info& l) { env_.log.info("{}: {}", who(), l.text); },
                },

@@ -25,6 +25,25 @@ void connection_manager::add(std::shared_ptr<connection> c) {
 
 void connection_manager::remove(std::uint64_t id) { clients_.erase(id); }
 
+std::shared_ptr<connection> connection_manager::find(std::uint64_t id) const {
+  const auto it = clients_.find(id);
+  return it == clients_.end() ? nullptr : it->second;
+}
+
+std::vector<handshaking_peer> connection_manager::before_hello() const {
+  std::vector<handshaking_peer> out;
+  for (const auto& [id, c] : clients_) {
+    if (c->before_hello()) out.push_back({id, c->address()});
+  }
+  return out;
+}
+
+std::size_t connection_manager::past_hello() const {
+  std::size_t n = 0;
+  for (const auto& [id, c] : clients_) n += c->past_hello() ? 1 : 0;
+  return n;
+}
+
 void connection_manager::records_arrived() {
   for (auto& [id, c] : clients_) c->records_arrived();
 }
@@ -42,9 +61,12 @@ void connection_manager::sweep(clock_type::time_point now, const delivery_config
               "the handshake did not complete within " + std::to_string(d.handshake_timeout.count()) + " s");
       continue;
     }
-    if (c->writing() && now - c->write_started() > d.stall_timeout) {
+    // Bytes the client has not acknowledged, not what the daemon could still hand to its kernel:
+    // megabytes of socket buffer must not hide a client that reads nothing (stall_watch).
+    c->watch_delivery(now);
+    if (c->stalled(now, d.stall_timeout)) {
       dropped_slow += 1;
-      log.warn("{}: read nothing for {} s (stall timeout): disconnected", c->who(), d.stall_timeout.count());
+      log.warn("{}: acknowledged nothing for {} s (stall timeout): disconnected", c->who(), d.stall_timeout.count());
       c->close_now("stall timeout");
       continue;
     }

@@ -17,6 +17,7 @@
 
 #include "connection_manager.hpp"
 #include "knotstream/daemon/counters.hpp"
+#include "knotstream/daemon/peer_address.hpp"
 #include "metrics_http.hpp"
 #include "net.hpp"
 #include "session_state.hpp"
@@ -56,7 +57,8 @@ struct server::impl : std::enable_shared_from_this<server::impl> {
         session(std::make_shared<session_state>(cfg, log)),
         bridge(std::make_shared<source_bridge>(i, std::weak_ptr<source_listener>(session))),
         env{i, cfg, *log, token, *session, [this](const connection& c) { return stats_for(&c); },
-            [this](std::uint64_t id) { clients.remove(id); }} {
+            [this](std::uint64_t id) { clients.remove(id); },
+            [this] { return clients.past_hello() >= cfg.delivery.max_clients; }} {
     session->on_records = [this] { clients.records_arrived(); };
   }
 
@@ -82,7 +84,8 @@ struct server::impl : std::enable_shared_from_this<server::impl> {
                             clients.size(),
                             session->retention().next_seq(),
                             session->retention().bytes(),
-                            session->ended()};
+                            session->ended(),
+                            clients.before_hello().size()};
     return f(s);
   }
   [[nodiscard]] client_values values_of(const connection& c) const {
@@ -139,7 +142,8 @@ asio::awaitable<void> server::impl::accept_loop(std::shared_ptr<impl> self) {
 
 void server::impl::admit(tcp::socket sock) {
   // The kernel's send buffer is bounded by the client's queue: otherwise megabytes would sit in
-  // it, hiding a stalled client from the stall timeout and defeating a live client's latency.
+  // it, defeating a live client's latency. (The stall timeout counts what the client has not
+  // acknowledged, stall_watch, so the buffer's size does not hide a stalled client from it.)
   boost::system::error_code e;
   const auto sndbuf = static_cast<int>(std::clamp<std::uint64_t>(cfg.delivery.client_queue_bytes, 16u << 10, 4u << 20));
   sock.set_option(asio::socket_base::send_buffer_size(sndbuf), e);
@@ -147,14 +151,27 @@ void server::impl::admit(tcp::socket sock) {
   sock.non_blocking(true, e);  // connection::write_now writes without blocking
   boost::system::error_code e2;
   const auto remote = sock.remote_endpoint(e2);
-  const bool loopback = !e2 && remote.address().is_loopback();
+  // An IPv6 listener (`::`) sees IPv4 loopback as ::ffff:127.0.0.1: loopback all the same.
+  const bool loopback = !e2 && is_loopback(net::address_bytes(remote.address()));
+  const bool refused = token.empty() && !loopback;
   auto c = std::make_shared<connection>(env, std::move(sock), clients.next_id());
+  // Connections that have proved nothing yet have their own budget, per address too: a new one
+  // beyond it closes the oldest, so idle connections never keep an authenticated client out
+  // (delivery.max_clients counts clients past their HELLO: client_protocol checks it there). One
+  // refused at once makes no room: it takes none.
+  if (auto victim = refused ? std::nullopt : handshake_to_evict(clients.before_hello(), c->address(), cfg.listen.max_handshaking,
+                                       cfg.listen.max_handshaking_per_address)) {
+    if (auto v = clients.find(*victim)) {
+      session->counters.handshakes_evicted += 1;
+      v->fail(protocol::error_code::too_many_clients,
+              "too many connections in their handshake (listen.max_handshaking " + std::to_string(cfg.listen.max_handshaking) +
+                  ", per address " + std::to_string(cfg.listen.max_handshaking_per_address) + "): the oldest makes room",
+              false);
+    }
+  }
   clients.add(c);
   c->start();
-  if (clients.size() > cfg.delivery.max_clients) {
-    session->counters.clients_rejected += 1;
-    c->fail(protocol::error_code::too_many_clients, "the client limit (" + std::to_string(cfg.delivery.max_clients) + ") is reached");
-  } else if (token.empty() && !loopback) {
+  if (refused) {
     session->counters.clients_rejected += 1;
     c->fail(protocol::error_code::forbidden, "no token is configured: only loopback clients are accepted");
   } else {

@@ -636,5 +636,229 @@ TEST(Server, ShutdownSendsEndToEveryClientAndClosesTheSpool) {
   EXPECT_EQ(files, 1u);
 }
 
+// An IPv6 listener on `::` takes IPv4 clients too (as ::ffff:a.b.c.d): without a token, IPv4
+// loopback is loopback in that form as well (issue #23: it was refused as non-loopback).
+TEST(Server, AListenerOnTheIpv6AnyAddressAcceptsIpv4Loopback) {
+  {
+    boost::asio::io_context io;
+    boost::asio::ip::tcp::acceptor probe(io);
+    boost::system::error_code ec;
+    probe.open(boost::asio::ip::tcp::v6(), ec);
+    if (!ec) probe.bind({boost::asio::ip::address_v6::any(), 0}, ec);
+    if (ec) GTEST_SKIP() << "no IPv6 on this machine: " << ec.message();
+  }
+  auto cfg = test_config();
+  cfg.listen.address = "::";
+  daemon_fixture d(cfg);
+  test::test_client c(d.port);  // connects to 127.0.0.1
+  const auto w = c.handshake(protocol::role::viewer);
+  EXPECT_GE(w.version, 1u);
+  c.send(protocol::stats_request{});
+  std::optional<protocol::stats> stats;
+  for (int i = 0; i < 10 && !stats; ++i) {
+    auto r = c.next();
+    ASSERT_TRUE(r.has_value()) << d.logs();
+    if (auto* e = std::get_if<protocol::error_record>(&r->body)) FAIL() << "ERROR " << e->code << ": " << e->message;
+    if (auto* s = std::get_if<protocol::stats>(&r->body)) stats = *s;
+  }
+  ASSERT_TRUE(stats.has_value());
+  EXPECT_EQ(d.logs().find("only loopback clients are accepted"), std::string::npos) << d.logs();
+}
+
+// Connections that never send a HELLO (more of them than delivery.max_clients) do not keep a
+// client out: they have their own budget, and a new connection beyond it closes the oldest
+// (issue #23: 70 of them kept the client table full and a `stats` was refused 3 times of 3).
+TEST(Server, IdleConnectionsInTheirHandshakeDoNotKeepAClientOut) {
+  auto cfg = test_config();
+  cfg.delivery.handshake_timeout = 60s;  // the idle connections must not time out during the test
+  daemon_fixture d(cfg);
+  ASSERT_TRUE(d.session_ended()) << d.logs();
+  const std::size_t idle_count = cfg.delivery.max_clients + 6;
+  boost::asio::io_context io;
+  std::vector<boost::asio::ip::tcp::socket> idle;
+  for (std::size_t i = 0; i < idle_count; ++i) {
+    idle.emplace_back(io);
+    idle.back().connect({boost::asio::ip::make_address("127.0.0.1"), d.port});
+  }
+  // The daemon accepts in order: the client below comes after every idle connection.
+  test::test_client c(d.port);
+  c.handshake(protocol::role::viewer);
+  c.send(protocol::stats_request{});
+  std::optional<protocol::stats> stats;
+  for (int i = 0; i < 10 && !stats; ++i) {
+    auto r = c.next();
+    ASSERT_TRUE(r.has_value()) << d.logs();
+    if (auto* s = std::get_if<protocol::stats>(&r->body)) stats = *s;
+  }
+  ASSERT_TRUE(stats.has_value());
+  std::map<std::string, double> m;
+  for (const auto& e : stats->entries) m[e.name] = e.value;
+  // All from one address: each beyond the per-address budget closed the oldest; the client itself
+  // is past its HELLO, so the rest of that budget is still held by idle connections.
+  const double per_address = cfg.listen.max_handshaking_per_address;
+  EXPECT_EQ(m["handshakes_evicted"], double(idle_count + 1) - per_address) << d.logs();
+  EXPECT_EQ(m["clients.handshaking"], per_address - 1);
+  EXPECT_EQ(m["clients_rejected"], 0.0);
+}
+
+// A client that subscribes and never reads is disconnected about the stall timeout after its own
+// receive buffer filled, however much the daemon's send buffer could still take: the timeout is
+// about bytes the client has not acknowledged (issue #23: ≈ 2 MiB of socket buffer hid a client
+// that read nothing for 30 s at 2.4 KB/s). Here the session makes a few KB/s and the daemon's
+// send buffer is the default (delivery.client_queue_bytes 1 MiB: 2 MiB in the kernel); the
+// client's receive buffer is small, so that what the test measures is the daemon's side (a
+// client's own buffer is acknowledged by its kernel, read or not: docs/operations.md).
+TEST(Server, AClientThatNeverReadsIsDroppedAtTheStallTimeoutNotWhenTheSendBufferIsFull) {
+  auto cfg = test_config();
+  cfg.source.replay_loop = true;
+  cfg.source.replay_paced = true;
+  cfg.source.replay_rate_hz = 1000;
+  cfg.delivery.stall_timeout = 1s;
+  daemon_fixture d(cfg, {}, false);
+  test::test_client stalled(d.port), reader(d.port);
+  stalled.handshake();
+  reader.handshake();
+  ::setsockopt(stalled.socket().native_handle(), SOL_SOCKET, SO_RCVBUF, std::array<int, 1>{4096}.data(), sizeof(int));
+  stalled.send(protocol::subscribe{protocol::delivery::record, {}});
+  reader.send(protocol::subscribe{protocol::delivery::record, {}});
+  ASSERT_TRUE(stalled.round_trip() && reader.round_trip());
+  d.start();
+  const auto t0 = std::chrono::steady_clock::now();
+  std::uint64_t dropped = 0;
+  // Generous: the condition ends the loop; the bound is only there for a daemon that never drops it.
+  while (dropped == 0 && std::chrono::steady_clock::now() - t0 < 40s) {
+    (void)reader.read_session(50);
+    dropped = d.on_loop([&] { return d.srv->totals().clients_dropped_slow; });
+  }
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_EQ(dropped, 1u) << d.logs();
+  EXPECT_NE(d.logs().find("stall timeout"), std::string::npos);
+  // The session's rate, as the reader got it: the daemon's send buffer alone would have hidden
+  // the stall for longer than the loop's bound.
+  const double rate = double(reader.bytes_received) / seconds;
+  std::printf("session %.0f B/s; the stalled client was dropped after %.1f s\n", rate, seconds);
+  EXPECT_LT(rate * 40.0, double(2u << 20)) << "the session is too fast for this test to tell";
+  // The reader, which reads, is still served.
+  EXPECT_FALSE(reader.read_session(20).empty());
+  EXPECT_EQ(d.on_loop([&] { return d.srv->totals().clients_dropped_slow; }), 1u);
+}
+
+// SYNC_REQUESTs, however many, reach the requester only: the session (a recorder's stream, the
+// spool) has exactly the records it has without them, and the requester's next SYNCs come with
+// their state (issue #23: 24 410 requests in 10 s put 2 436 SYNCs into the session, 11× the spool).
+// A session's records as far as they do not depend on the session id or the clocks: type and seq
+// of each, and the codec's bytes (KNOTS payloads, SYNC states; hashed, to keep a failure short).
+std::string digest(std::span<const std::uint8_t> b) {
+  return std::to_string(std::hash<std::string_view>{}(std::string_view(reinterpret_cast<const char*>(b.data()), b.size())));
+}
+
+std::vector<std::string> session_shape(const std::vector<protocol::record>& recs) {
+  std::vector<std::string> out;
+  for (const auto& r : recs) {
+    const auto seq = protocol::session_seq(r.body);
+    if (!seq) continue;
+    std::string s = std::to_string(static_cast<int>(protocol::type_of(r.body))) + ":" + std::to_string(*seq);
+    if (const auto* k = std::get_if<protocol::knots>(&r.body)) s += ":" + digest(k->payload);
+    if (const auto* y = std::get_if<protocol::sync>(&r.body)) s += ":" + std::to_string(y->frame) + ":" + digest(y->state);
+    out.push_back(std::move(s));
+  }
+  return out;
+}
+
+struct sync_flood_run {
+  std::vector<std::string> recorder_session;  // session_shape() of what the recorder got
+  std::size_t spool_records = 0;
+  std::size_t viewer_syncs = 0, viewer_syncs_with_state = 0, requests_sent = 0;
+  std::map<std::string, double> viewer_stats;
+  std::string failure;
+};
+
+sync_flood_run run_sync_flood(const config& base, bool flood) {
+  sync_flood_run out;
+  const test::temp_dir dir(flood ? "sync-flood" : "sync-quiet");
+  auto cfg = base;
+  cfg.spool.directory = dir.path;
+  {
+    daemon_fixture d(cfg, {}, false);
+    test::test_client recorder(d.port), viewer(d.port);
+    recorder.handshake();
+    viewer.offer_version = 2;  // a SYNC goes bare to a version 2 client in step unless it asked
+    viewer.handshake(protocol::role::viewer);
+    recorder.send(protocol::subscribe{protocol::delivery::record, {}});
+    viewer.send(protocol::subscribe{protocol::delivery::live, {}});
+    if (!recorder.round_trip() || !viewer.round_trip()) {
+      out.failure = "no PONG";
+      return out;
+    }
+    d.start();
+    auto recorded = std::async(std::launch::async, [&] { return recorder.read_session(); });
+    protocol::session_validator v;
+    bool ended = false;
+    while (!ended) {
+      auto r = viewer.next();
+      if (!r) {
+        out.failure = "the viewer's stream stopped before END: " + viewer.failure + "\n" + d.logs();
+        break;
+      }
+      if (auto ok = v.check(r->body); !ok) {
+        out.failure = "the viewer's stream is invalid: " + ok.err().message;
+        break;
+      }
+      if (const auto* y = std::get_if<protocol::sync>(&r->body)) {
+        out.viewer_syncs += 1;
+        out.viewer_syncs_with_state += y->state.empty() ? 0 : 1;
+      }
+      ended = std::holds_alternative<protocol::end>(r->body);
+      if (flood && !ended) {
+        for (int i = 0; i < 10; ++i) viewer.send(protocol::sync_request{});
+        out.requests_sent += 10;
+      }
+    }
+    viewer.send(protocol::stats_request{});
+    while (auto r = viewer.next()) {
+      if (const auto* st = std::get_if<protocol::stats>(&r->body)) {
+        for (const auto& e : st->entries) out.viewer_stats[e.name] = e.value;
+        break;
+      }
+    }
+    out.recorder_session = session_shape(recorded.get());
+  }  // shutdown: the spool is closed
+  for (const auto& f : std::filesystem::directory_iterator(dir.path)) {
+    const auto rec = protocol::read_recording(test::read_bytes(f.path()));
+    for (const auto& r : rec.records) out.spool_records += protocol::session_seq(r.body) ? 1 : 0;
+  }
+  return out;
+}
+
+TEST(Server, SyncRequestsReachTheRequesterOnlyAndAreRateLimited) {
+  auto cfg = test_config();
+  cfg.source.replay_paced = true;  // the session lasts as long as the recording: requests arrive during it
+  auto quiet = run_sync_flood(cfg, false);
+  ASSERT_TRUE(quiet.failure.empty()) << quiet.failure;
+  auto flood = run_sync_flood(cfg, true);
+  ASSERT_TRUE(flood.failure.empty()) << flood.failure;
+  std::printf("%zu SYNC_REQUESTs: %g honoured, %g ignored; the requester got %zu of %zu SYNCs with their state "
+              "(%zu of %zu without requests); session %zu records in both\n",
+              flood.requests_sent, flood.viewer_stats["sync_requests"], flood.viewer_stats["sync_requests_ignored"],
+              flood.viewer_syncs_with_state, flood.viewer_syncs, quiet.viewer_syncs_with_state, quiet.viewer_syncs,
+              flood.spool_records);
+  // The session is the same, record for record, the codec's bytes included (the replay is
+  // deterministic; the session id and the clocks are not).
+  ASSERT_FALSE(quiet.recorder_session.empty());
+  EXPECT_EQ(flood.recorder_session, quiet.recorder_session);
+  EXPECT_EQ(flood.spool_records, quiet.spool_records);
+  EXPECT_GT(flood.spool_records, 0u);
+  EXPECT_EQ(flood.viewer_syncs, quiet.viewer_syncs);
+  // The requester got its SYNCs with their state; without requests, a version 2 client in step
+  // gets them bare but for its first (and seek points).
+  EXPECT_GT(flood.viewer_syncs_with_state, quiet.viewer_syncs_with_state);
+  EXPECT_GE(flood.viewer_syncs_with_state * 2, flood.viewer_syncs);
+  // Every request counted, the excess as ignored.
+  EXPECT_GT(flood.viewer_stats["sync_requests"], 0.0);
+  EXPECT_GT(flood.viewer_stats["sync_requests_ignored"], 0.0);
+  EXPECT_EQ(flood.viewer_stats["sync_requests"] + flood.viewer_stats["sync_requests_ignored"], double(flood.requests_sent));
+  EXPECT_EQ(quiet.viewer_stats["sync_requests"], 0.0);
+}
+
 }  // namespace
 }  // namespace knotstream::daemon
