@@ -77,7 +77,11 @@ std::vector<client_action> client_protocol::on_record(const protocol::record& re
   }
   if (std::holds_alternative<unknown_record>(m)) return out;  // skipped by length (spec §3.4)
   if (std::holds_alternative<sync_request>(m)) {
-    out.emplace_back(request_sync{});
+    // Cheap to honour (no record is made for it), but bounded all the same: a flood is counted.
+    const bool limited =
+        last_sync_request_ns_ && facts.monotonic_ns - *last_sync_request_ns_ < k_sync_request_interval_ns;
+    if (!limited) last_sync_request_ns_ = facts.monotonic_ns;
+    out.emplace_back(request_sync{limited});
     return out;
   }
   if (phase_ == client_phase::welcomed) {
@@ -120,6 +124,12 @@ void client_protocol::on_hello(const protocol::hello& h, const client_facts& fac
       return;
     }
     w.proof = server_proof(token_, challenge_.server_nonce, h.client_nonce, challenge_.session, h.client_role);
+  }
+  // The limit counts clients past their handshake, checked once this one has proved itself:
+  // connections that never send a HELLO have their own budget (listen.max_handshaking).
+  if (facts.client_limit_reached) {
+    fail(error_code::too_many_clients, "the client limit (" + std::to_string(facts.max_clients) + ") is reached", out);
+    return;
   }
   out.emplace_back(send_message{std::move(w)});
   phase_ = client_phase::welcomed;

@@ -22,6 +22,7 @@
 #include "knotstream/daemon/client_protocol.hpp"
 #include "knotstream/daemon/config.hpp"
 #include "knotstream/daemon/delivery.hpp"
+#include "knotstream/daemon/stall_watch.hpp"
 #include "knotstream/protocol/record_decoder.hpp"
 #include "knotstream/protocol/step_state.hpp"
 #include "session_state.hpp"
@@ -42,6 +43,8 @@ struct connection_env {
   std::function<protocol::stats(const connection&)> stats;
   /// The connection closed: the registry forgets it.
   std::function<void(std::uint64_t id)> closed;
+  /// True when delivery.max_clients clients are past their handshake.
+  std::function<bool()> client_limit_reached;
 };
 
 class connection : public std::enable_shared_from_this<connection> {
@@ -64,6 +67,13 @@ class connection : public std::enable_shared_from_this<connection> {
   void records_arrived();
   /// A HEARTBEAT when the client has had nothing for a while (subscribed, not writing).
   void heartbeat();
+  /// Sample what the client has not acknowledged (stall_watch): the socket's send queue and the
+  /// bytes the client acknowledged, plus whether the daemon holds more for it.
+  void watch_delivery(clock_type::time_point now);
+  /// True when bytes have waited for the client's acknowledgement for `timeout` (stall_watch).
+  [[nodiscard]] bool stalled(clock_type::time_point now, clock_type::duration timeout) const noexcept {
+    return stall_.stalled(now, timeout);
+  }
 
   [[nodiscard]] std::uint64_t id() const noexcept { return id_; }
   /// "client 7 (10.0.0.5:51234, knotstream-record)".
@@ -72,6 +82,14 @@ class connection : public std::enable_shared_from_this<connection> {
   [[nodiscard]] bool closing() const noexcept { return link_ == link::closing; }
   [[nodiscard]] bool closed() const noexcept { return link_ == link::closed; }
   [[nodiscard]] bool subscribed() const noexcept { return open() && protocol_.phase() == client_phase::subscribed; }
+  /// No HELLO accepted yet: it has proved nothing (the listen.max_handshaking budget).
+  [[nodiscard]] bool before_hello() const noexcept { return open() && protocol_.phase() == client_phase::handshake; }
+  /// Past its HELLO (WELCOME sent), not closing: it counts against delivery.max_clients.
+  [[nodiscard]] bool past_hello() const noexcept {
+    return open() && (protocol_.phase() == client_phase::welcomed || protocol_.phase() == client_phase::subscribed);
+  }
+  /// Its IP address as peer_address.hpp counts it (unmapped bytes; empty when unknown).
+  [[nodiscard]] const std::vector<std::uint8_t>& address() const noexcept { return address_; }
   [[nodiscard]] bool in_handshake() const noexcept {
     return open() && (protocol_.phase() == client_phase::handshake || protocol_.phase() == client_phase::welcomed);
   }
@@ -114,6 +132,7 @@ class connection : public std::enable_shared_from_this<connection> {
   boost::asio::steady_timer wake_;
   std::uint64_t id_;
   std::string peer_;
+  std::vector<std::uint8_t> address_;
   link link_ = link::open;
   client_protocol protocol_;
   clock_type::time_point accepted_at_ = clock_type::now();
@@ -141,6 +160,7 @@ class connection : public std::enable_shared_from_this<connection> {
   // bare. A SKIP, and a (re)subscription, end that until the next SYNC, which then goes with its
   // state.
   protocol::step_state step_;
+  stall_watch stall_;
 };
 
 }  // namespace knotstream::daemon

@@ -167,6 +167,27 @@ TEST(ClientProtocol, TokenNeedsTheRightProofAndTheServerProvesItselfBack) {
   EXPECT_EQ(p.phase(), client_phase::welcomed);
 }
 
+// The client limit counts clients past their HELLO, so it is checked at the HELLO, after the
+// proof: an unproven client learns nothing but that its proof is wrong.
+TEST(ClientProtocol, AHelloAtTheClientLimitIsRefused) {
+  auto full = facts_now();
+  full.client_limit_reached = true;
+  full.max_clients = 64;
+  {
+    client_protocol p(k_session, k_server_nonce, {});
+    expect_failure(p, p.on_record(rec(hello_as(proto::role::recorder)), full), proto::error_code::too_many_clients,
+                   "the client limit (64) is reached");
+  }
+  {
+    client_protocol p(k_session, k_server_nonce, k_token);
+    expect_failure(p, p.on_record(rec(hello_as(proto::role::recorder)), full), proto::error_code::auth_failed,
+                   "authentication required: no proof");
+  }
+  client_protocol p(k_session, k_server_nonce, {});
+  (void)p.on_record(rec(hello_as(proto::role::recorder)), facts_now());
+  EXPECT_EQ(p.phase(), client_phase::welcomed);
+}
+
 TEST(ClientProtocol, SubscribeChecksRoleAndPatterns) {
   {
     auto p = welcomed(proto::role::viewer);
@@ -273,6 +294,26 @@ TEST(ClientProtocol, ControlRecordsAreAnsweredAfterTheHello) {
     EXPECT_TRUE(p.on_record(rec(proto::unknown_record{0x7777, {1, 2}}), f).empty());  // skipped (spec §3.4)
     EXPECT_EQ(p.phase(), subscribed ? client_phase::subscribed : client_phase::welcomed);
   }
+}
+
+// SYNC_REQUESTs are honoured once per k_sync_request_interval_ns of the server's clock; the rest
+// are reported as rate-limited (the shell counts them), never as an error.
+TEST(ClientProtocol, SyncRequestsAreRateLimited) {
+  auto p = welcomed(proto::role::viewer);
+  (void)p.on_record(rec(proto::subscribe{proto::delivery::live, {}}), facts_now());
+  auto f = facts_now();
+  const auto request = [&](std::int64_t at_ns) {
+    f.monotonic_ns = at_ns;
+    return only<request_sync>(p.on_record(rec(proto::sync_request{}), f)).rate_limited;
+  };
+  const std::int64_t t0 = 5'000'000'000;
+  EXPECT_FALSE(request(t0));
+  EXPECT_TRUE(request(t0));
+  EXPECT_TRUE(request(t0 + k_sync_request_interval_ns - 1));
+  EXPECT_FALSE(request(t0 + k_sync_request_interval_ns));  // the interval from the last honoured one
+  EXPECT_TRUE(request(t0 + k_sync_request_interval_ns + 1));
+  EXPECT_FALSE(request(t0 + 5 * k_sync_request_interval_ns));
+  EXPECT_EQ(p.phase(), client_phase::subscribed);
 }
 
 TEST(ClientProtocol, SecondSubscribeOrServerRecordIsUnexpected) {
