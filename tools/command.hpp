@@ -44,7 +44,9 @@ trajectory load_input(const std::filesystem::path& path);
 void print_reader_warnings(const std::filesystem::path& path, const std::vector<std::string>& warnings);
 
 /// Writes a trajectory as C3D, TRC or CSV (by extension). A C3D numbers frames from 1: a
-/// trajectory numbered from 0 (a live session's device frames) is written from frame 1.
+/// trajectory numbered from 0 (a live session's device frames) is written from frame 1. A C3D
+/// keeps everything (model outputs, analog data, parameters); TRC writes the markers alone and
+/// TRC and CSV no analog data, each saying on stderr what it leaves out.
 /// Throws command_error.
 void save_output(trajectory t, const std::filesystem::path& path);
 

@@ -59,6 +59,17 @@ void save_output(trajectory t, const std::filesystem::path& path) {
                         exit_code::usage);
   }
   if (ext == ".c3d" && t.first_frame < 1) t.first_frame = 1;
+  // TRC holds marker positions, TRC and CSV no analog data: what they cannot hold is left out
+  // and said so (C3D keeps everything).
+  if (ext == ".trc" && t.model_output_count() > 0) {
+    fmt::print(stderr, "knotstream: note: {}: TRC holds marker positions only: {} model outputs (joint angles, "
+               "moments, ...) are not written; .c3d and .csv keep them\n", path.string(), t.model_output_count());
+    t = t.markers_only();
+  }
+  if (ext != ".c3d" && t.analog.channel_count() > 0) {
+    fmt::print(stderr, "knotstream: note: {}: {} holds no analog data: {} analog channels are not written; .c3d keeps "
+               "them\n", path.string(), ext == ".trc" ? "TRC" : "CSV", t.analog.channel_count());
+  }
   if (auto r = formats::save_recording(t, path); !r) throw command_error(r.err().describe());
 }
 

@@ -16,6 +16,33 @@ const std::string& trajectory::unit(std::size_t c) const {
   return units.empty() ? mm : units[c];
 }
 
+std::size_t trajectory::model_output_count() const {
+  std::size_t n = 0;
+  for (const channel_kind k : kinds) n += is_model_output(k) ? 1 : 0;
+  return n;
+}
+
+trajectory trajectory::markers_only() const {
+  std::vector<std::size_t> keep;
+  for (std::size_t c = 0; c < labels.size(); ++c)
+    if (!is_model_output(kind(c))) keep.push_back(c);
+  trajectory m;
+  m.rate_hz = rate_hz;
+  m.first_frame = first_frame;
+  m.original_units = original_units;
+  m.warnings = warnings;
+  m.analog = analog;
+  m.parameters = parameters;
+  for (const auto c : keep) m.labels.push_back(labels[c]);
+  m.resize(frames);
+  for (std::size_t f = 0; f < frames; ++f)
+    for (std::size_t i = 0; i < keep.size(); ++i) {
+      m.positions_mm[m.index(f, i)] = at(f, keep[i]);
+      m.valid[m.index(f, i)] = valid[index(f, keep[i])];
+    }
+  return m;
+}
+
 std::size_t trajectory::valid_count(std::size_t marker) const {
   std::size_t n = 0;
   for (std::size_t f = 0; f < frames; ++f) n += is_valid(f, marker) ? 1 : 0;

@@ -239,7 +239,7 @@ const std::vector<key_row>& key_table() {
        model_bound_key(channel_kind::moment)},
       {{"codec.error_bound_power", "--error-bound-power", fv::text, "bound of joint powers, e.g. 0.01W (W/kg channels: per kg)", ""},
        model_bound_key(channel_kind::power)},
-      {{"codec.error_bound_scalar", "--error-bound-scalar", fv::text, "bound of other model outputs, in their own unit, e.g. 0.001", ""},
+      {{"codec.error_bound_scalar", "--error-bound-scalar", fv::text, "bound of other model outputs, in their own unit, e.g. 0.01", ""},
        model_bound_key(channel_kind::scalar)},
       {{"codec.max_latency", "--max-latency", fv::text, "e.g. 100ms", ""},
        duration_key<std::chrono::milliseconds>([](config& c) -> auto& { return c.codec.max_latency; }, 1ms, 60s)},

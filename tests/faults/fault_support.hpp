@@ -197,15 +197,17 @@ session_accounting account(const std::vector<protocol::record>& records, const t
     bool any_valid_source = false, any_sample = false;
     std::uint64_t mismatch = 0;
     for (std::size_t m = 0; m < source.marker_count(); ++m) {
-      const auto s = d.decoder->sample(m, codec_frame);
+      const auto s = d.sample(m, codec_frame);
       const bool valid = source.is_valid(sf, m);
       any_valid_source |= valid;
       any_sample |= s.has_value();
       if (valid && s) {
         const vec3 want = quantise(source.at(sf, m));
         const double e = distance(*s, want);
-        a.worst_mm = std::max(a.worst_mm, e);
-        if (e > bound * (1 + 1e-9)) ++a.beyond_bound;
+        // A model output in its own unit against its own bound (the channel table).
+        const bool output = m < d.channels.size() && is_model_output(d.channels[m].kind);
+        if (!output) a.worst_mm = std::max(a.worst_mm, e);
+        if (e > (output ? d.channels[m].error_bound : bound) * (1 + 1e-9)) ++a.beyond_bound;
         ++a.samples;
       } else if (valid != s.has_value()) {
         ++mismatch;

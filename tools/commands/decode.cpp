@@ -115,7 +115,7 @@ void run_decode(const decode_args& a) {
                a.reference, g.channels, g.kind == channel_kind::marker ? "markers" : to_string(g.kind), g.unit, g.max,
                g.unit, g.bound, g.unit, g.rms, g.unit, g.samples, g.violations);
   }
-  if (e.validity_mismatches != 0) fmt::print("  {} validity mismatches\n", e.validity_mismatches);
+  fmt::print("  against {}: {} violations, {} validity mismatches\n", a.reference, e.violations(), e.validity_mismatches);
   if (e.violations() != 0 || e.validity_mismatches != 0) throw command_error("the recording is not within its bound", exit_code::out_of_bound);
 }
 

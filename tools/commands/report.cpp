@@ -101,25 +101,12 @@ session::compression_ratio ratio_of(std::uint64_t raw, std::uint64_t bytes, std:
 
 // The codecs are compared on marker trajectories (the paper's data): model outputs stored as
 // points are left out, and said so; the analog data stays, in the file column's bytes and base.
-trajectory markers_only(trajectory t, const std::string& file) {
-  if (t.kinds.empty()) return t;
-  std::vector<std::size_t> keep;
-  for (std::size_t c = 0; c < t.marker_count(); ++c)
-    if (!is_model_output(t.kind(c))) keep.push_back(c);
+trajectory markers_only(const trajectory& t, const std::string& file) {
+  const std::size_t outputs = t.model_output_count();
+  if (outputs == 0) return t;
   std::fprintf(stderr, "knotstream report: %s: %zu model outputs (joint angles, moments, ...) left out: the codecs are compared on its %zu markers\n",
-               file.c_str(), t.marker_count() - keep.size(), keep.size());
-  trajectory m = t;
-  m.kinds.clear();
-  m.units.clear();
-  m.labels.clear();
-  for (const auto c : keep) m.labels.push_back(t.labels[c]);
-  m.resize(t.frames);
-  for (std::size_t f = 0; f < t.frames; ++f)
-    for (std::size_t i = 0; i < keep.size(); ++i) {
-      m.positions_mm[m.index(f, i)] = t.at(f, keep[i]);
-      m.valid[m.index(f, i)] = t.valid[t.index(f, keep[i])];
-    }
-  return m;
+               file.c_str(), outputs, t.marker_count() - outputs);
+  return t.markers_only();
 }
 
 double paper_cr_async(double markers, double frames, double units) { return units > 0 ? (markers + 1) * frames / units : 0; }

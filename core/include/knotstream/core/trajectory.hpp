@@ -99,6 +99,11 @@ struct trajectory {
   /// Row `index` as a frame: positions and status (invalid samples occluded). Counter and
   /// times are left 0 for the caller (a replay source, an encoder tool) to set.
   [[nodiscard]] frame frame_at(std::size_t index) const;
+  /// Number of channels that are model outputs (not markers).
+  [[nodiscard]] std::size_t model_output_count() const;
+  /// A copy with the marker channels only (model outputs left out; analog data and parameters
+  /// kept), for a format or a comparison that holds marker positions alone.
+  [[nodiscard]] trajectory markers_only() const;
   /// Duration in seconds (frames / rate), 0 when the rate is unknown.
   [[nodiscard]] double duration_s() const { return rate_hz > 0 ? double(frames) / rate_hz : 0.0; }
 };

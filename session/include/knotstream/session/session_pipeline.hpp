@@ -56,7 +56,7 @@ struct model_output_bounds {
   quantity force{0.01, "N"};
   quantity moment{1, "Nmm"};
   quantity power{0.01, "W"};
-  quantity scalar{0.001, ""};  ///< a bare number: in each scalar channel's own unit
+  quantity scalar{0.01, ""};   ///< a bare number: in each scalar channel's own unit (their magnitudes are unknown)
 
   /// The bound of `kind`; nullptr for markers (their bound is pipeline_config::error_bound_mm).
   [[nodiscard]] const quantity* of(channel_kind kind) const noexcept;

@@ -5,6 +5,7 @@
 /// a test that includes it links knotstream::codec and knotstream::protocol.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <optional>
 #include <vector>
 
@@ -25,6 +26,24 @@ struct decoded_session {
   bool ended = false;
   std::optional<protocol::end> end;
   std::string error;
+  /// The DESCRIPTOR's channel table (empty: every channel a marker in mm).
+  std::vector<protocol::channel_info> channels;
+  double error_bound_mm = 0;
+
+  /// Channel m at codec frame f in the channel's own unit (the codec's value × 2^-scale_exponent,
+  /// as session::sample_decoder gives it).
+  [[nodiscard]] std::optional<vec3> sample(std::size_t m, std::int64_t f) const {
+    auto s = decoder->sample(m, f);
+    if (s && m < channels.size() && channels[m].scale_exponent != 0) {
+      const double k = std::ldexp(1.0, -channels[m].scale_exponent);
+      s = vec3{s->x * k, s->y * k, s->z * k};
+    }
+    return s;
+  }
+  /// Channel m's bound in its own unit.
+  [[nodiscard]] double bound(std::size_t m) const {
+    return m < channels.size() ? channels[m].error_bound : error_bound_mm;
+  }
 };
 
 /// `a` is `b`, or a version 2 file's bare SYNC of `b` (docs/protocol.md §9.3: the same seq,
@@ -58,6 +77,8 @@ inline decoded_session decode_session(const std::vector<protocol::record>& recor
         }
         d.decoder.emplace(std::move(*dec));
         d.first_frame = desc->first_frame;
+        d.channels = desc->channels;
+        d.error_bound_mm = desc->error_bound_mm;
         // A fresh decoder matches a fresh encoder: in step from the session's start.
         synced = true;
       }
@@ -106,7 +127,7 @@ inline std::size_t expect_matches(const decoded_session& d, const trajectory& t,
   double worst = 0;
   for (std::size_t f = from_frame; f < t.frames; ++f) {
     for (std::size_t m = 0; m < t.marker_count(); ++m) {
-      const auto s = d.decoder->sample(m, static_cast<std::int64_t>(f));
+      const auto s = d.sample(m, static_cast<std::int64_t>(f));
       if (t.is_valid(f, m)) {
         if (!s) {
           ++validity;
@@ -114,7 +135,9 @@ inline std::size_t expect_matches(const decoded_session& d, const trajectory& t,
         }
         const double e = distance(*s, t.at(f, m));
         worst = std::max(worst, e);
-        if (e > bound_mm * (1 + 1e-9)) ++bad;
+        // A model output against its own bound (the channel table), a marker against bound_mm.
+        const double b = m < d.channels.size() && is_model_output(d.channels[m].kind) ? d.channels[m].error_bound : bound_mm;
+        if (e > b * (1 + 1e-9)) ++bad;
         ++compared;
       } else if (s) {
         ++validity;
