@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # What the files a user gets cost (docs/protocol.md §9.9): every corpus recording through
-# `knotstream compress`, then `knotstream info --json`; prints the sum of raw float32 bytes over the
-# sum of file sizes (the ratio) and of knot payloads (the payload ratio), from info's "ratio", and
-# the bytes of each record type, summed.
+# `knotstream compress`, then `knotstream info --json`; prints the sum of raw float32 bytes (xyz
+# and analog) over the sum of file sizes (the ratio) and the xyz over the knot payloads (the
+# payload ratio), from info's "ratio"; the points' own ratio (xyz over the file without its
+# analog and parameter records), and the bytes of each record type, summed.
 #   bench/protocol/corpus_file_bytes.sh [-k KNOTSTREAM] [-c CORPUS_DIR] ERRLIM [compress options...]
 #   e.g. bench/protocol/corpus_file_bytes.sh 2cm
 #        bench/protocol/corpus_file_bytes.sh 2cm --file-version 1 --sync-interval 1s
@@ -31,7 +32,7 @@ for f in "$corpus"/*.c3d; do
 done
 python3 - "$work" <<'PY'
 import collections, glob, json, sys
-by_type, raw, payload, files = collections.Counter(), 0, 0, 0
+by_type, raw, analog, payload, files = collections.Counter(), 0, 0, 0, 0
 for path in sorted(glob.glob(sys.argv[1] + "/*.json")):
     d = json.load(open(path))
     x = d["details"]
@@ -40,9 +41,13 @@ for path in sorted(glob.glob(sys.argv[1] + "/*.json")):
     files += r["stored_bytes"]
     payload += r["payload_bytes"]
     raw += r["raw_bytes"]
+    analog += r.get("analog_raw_bytes", 0)
     by_type.update(x["bytes_by_type"])
-print(f"ratio {raw / files:.2f}x  payload {raw / payload:.2f}x  file/payload {files / payload:.3f}"
-      f"  ({files} file bytes, {payload} payload bytes, {raw} raw)")
+trial = sum(by_type.get(t, 0) for t in ("PARAMETERS", "ANALOG_SETUP", "ANALOG"))
+print(f"ratio {(raw + analog) / files:.2f}x  payload {raw / payload:.2f}x  file/payload {files / payload:.3f}"
+      f"  ({files} file bytes, {payload} payload bytes, {raw} raw xyz, {analog} raw analog)")
+print(f"  points alone: {raw / (files - trial):.2f}x ({files - trial} bytes without the analog and parameter"
+      f" records); analog {analog / max(1, by_type.get('ANALOG', 0)):.2f}x lossless")
 for name, n in by_type.most_common():
     print(f"  {name:12s} {n:9d}  {100 * n / files:5.1f}%")
 PY

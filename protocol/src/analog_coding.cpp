@@ -2,6 +2,7 @@
 
 #include <bit>
 #include <cmath>
+#include <type_traits>
 
 #include "knotstream/protocol/records.hpp"
 #include "zstd_frame.hpp"
@@ -36,6 +37,53 @@ Word from_planes(const std::vector<std::uint8_t>& planes, std::size_t i) {
   return w;
 }
 
+// Channel-major order: a channel's samples side by side, where they resemble each other (on the
+// corpus's analog data, 15 % fewer bytes than sample-major).
+template <class Word>
+std::vector<Word> channel_major(const std::vector<Word>& sample_major, std::size_t channels) {
+  const std::size_t samples = sample_major.size() / channels;
+  std::vector<Word> out(sample_major.size());
+  for (std::size_t s = 0; s < samples; ++s)
+    for (std::size_t c = 0; c < channels; ++c) out[c * samples + s] = sample_major[s * channels + c];
+  return out;
+}
+
+// Each channel's first word from 0, each next one as its difference from the previous, mod 2^n,
+// zigzagged (small steps either way become small words). In place, channel-major.
+template <class Word>
+void delta_code(std::vector<Word>& words, std::size_t channels) {
+  using Signed = std::make_signed_t<Word>;
+  constexpr int bits = 8 * sizeof(Word);
+  const std::size_t samples = words.size() / channels;
+  for (std::size_t c = 0; c < channels; ++c) {
+    Word prev = 0;
+    for (std::size_t s = 0; s < samples; ++s) {
+      Word& w = words[c * samples + s];
+      const auto d = static_cast<Signed>(static_cast<Word>(w - prev));
+      prev = w;
+      w = static_cast<Word>(static_cast<Word>(d) << 1) ^ static_cast<Word>(d >> (bits - 1));
+    }
+  }
+}
+
+// The inverse of delta_code, back to sample-major order: value s * channels + c.
+template <class Word>
+std::vector<Word> delta_decode(const std::vector<std::uint8_t>& planes, std::size_t value_count,
+                               std::size_t channels) {
+  const std::size_t samples = value_count / channels;
+  std::vector<Word> out(value_count);
+  for (std::size_t c = 0; c < channels; ++c) {
+    Word prev = 0;
+    for (std::size_t s = 0; s < samples; ++s) {
+      const Word z = from_planes<Word>(planes, c * samples + s);
+      const Word d = static_cast<Word>((z >> 1) ^ static_cast<Word>(-static_cast<Word>(z & 1)));
+      prev = static_cast<Word>(prev + d);
+      out[s * channels + c] = prev;
+    }
+  }
+  return out;
+}
+
 // The 16-bit pattern of each value when every value is an integer of the range [lo, hi] that the
 // float holds exactly (so -0, NaN, fractions and out-of-range numbers rule the coding out).
 bool as_words(std::span<const float> stored, long lo, long hi, std::vector<std::uint16_t>& words) {
@@ -50,30 +98,26 @@ bool as_words(std::span<const float> stored, long lo, long hi, std::vector<std::
   return true;
 }
 
-// Per channel deltas mod 2^16, the first of each channel from 0 (decode_analog sums them back).
-void delta_code(std::vector<std::uint16_t>& words, std::size_t channels) {
-  std::vector<std::uint16_t> prev(channels, 0);
-  for (std::size_t i = 0; i < words.size(); ++i) {
-    std::uint16_t& p = prev[i % channels];
-    const std::uint16_t w = words[i];
-    words[i] = static_cast<std::uint16_t>(w - p);
-    p = w;
-  }
-}
-
 }  // namespace
 
 coded_analog code_analog(std::span<const float> stored, std::size_t channels) {
-  coded_analog best;
+  // Every applicable coding is tried and the smallest kept: which wins depends on the signal
+  // (a smooth force plate takes deltas, a noisy EMG may not).
   std::vector<std::uint32_t> bits(stored.size());
   for (std::size_t i = 0; i < stored.size(); ++i) bits[i] = std::bit_cast<std::uint32_t>(stored[i]);
-  best.frame = zstd_compress(to_planes(bits), k_analog_zstd_level);
+  bits = channel_major(bits, channels);
+  coded_analog best{analog_coding::float32, zstd_compress(to_planes(bits), k_analog_zstd_level)};
+  const auto keep = [&](analog_coding coding, std::vector<std::uint8_t> frame) {
+    if (frame.size() < best.frame.size()) best = {coding, std::move(frame)};
+  };
+  delta_code(bits, channels);
+  keep(analog_coding::float32_delta, zstd_compress(to_planes(bits), k_analog_zstd_level));
   const auto try_words = [&](analog_coding coding, long lo, long hi) {
     std::vector<std::uint16_t> words;
     if (!as_words(stored, lo, hi, words)) return;
+    words = channel_major(words, channels);
     delta_code(words, channels);
-    auto frame = zstd_compress(to_planes(words), k_analog_zstd_level);
-    if (frame.size() < best.frame.size()) best = {coding, std::move(frame)};
+    keep(coding, zstd_compress(to_planes(words), k_analog_zstd_level));
   };
   try_words(analog_coding::int16, -32768, 32767);
   try_words(analog_coding::uint16, 0, 65535);
@@ -84,13 +128,24 @@ result<std::vector<float>> decode_analog(std::uint8_t coding, std::span<const st
                                          std::uint64_t value_count, std::size_t channels) {
   if (value_count == 0 || value_count > k_max_analog_values) return make_error("analog value count outside [1, 16 Mi]");
   if (channels == 0 || channels > 65535) return make_error("analog channel count outside [1, 65535]");
-  std::vector<float> out;
+  if (value_count % channels != 0) return make_error("analog value count not a multiple of the channel count");
+  const auto n = static_cast<std::size_t>(value_count);
+  const std::size_t samples = n / channels;
+  std::vector<float> out(n);
   switch (static_cast<analog_coding>(coding)) {
     case analog_coding::float32: {
       const auto plain = zstd_decompress_exact(frame, value_count * 4, "ANALOG values");
       if (!plain) return plain.err();
-      out.resize(static_cast<std::size_t>(value_count));
-      for (std::size_t i = 0; i < out.size(); ++i) out[i] = std::bit_cast<float>(from_planes<std::uint32_t>(*plain, i));
+      for (std::size_t c = 0; c < channels; ++c)
+        for (std::size_t s = 0; s < samples; ++s)
+          out[s * channels + c] = std::bit_cast<float>(from_planes<std::uint32_t>(*plain, c * samples + s));
+      return out;
+    }
+    case analog_coding::float32_delta: {
+      const auto plain = zstd_decompress_exact(frame, value_count * 4, "ANALOG values");
+      if (!plain) return plain.err();
+      const auto words = delta_decode<std::uint32_t>(*plain, n, channels);
+      for (std::size_t i = 0; i < n; ++i) out[i] = std::bit_cast<float>(words[i]);
       return out;
     }
     case analog_coding::int16:
@@ -98,13 +153,8 @@ result<std::vector<float>> decode_analog(std::uint8_t coding, std::span<const st
       const auto plain = zstd_decompress_exact(frame, value_count * 2, "ANALOG values");
       if (!plain) return plain.err();
       const bool is_signed = static_cast<analog_coding>(coding) == analog_coding::int16;
-      out.resize(static_cast<std::size_t>(value_count));
-      std::vector<std::uint16_t> prev(channels, 0);
-      for (std::size_t i = 0; i < out.size(); ++i) {
-        std::uint16_t& p = prev[i % channels];
-        p = static_cast<std::uint16_t>(p + from_planes<std::uint16_t>(*plain, i));
-        out[i] = is_signed ? float(static_cast<std::int16_t>(p)) : float(p);
-      }
+      const auto words = delta_decode<std::uint16_t>(*plain, n, channels);
+      for (std::size_t i = 0; i < n; ++i) out[i] = is_signed ? float(static_cast<std::int16_t>(words[i])) : float(words[i]);
       return out;
     }
   }

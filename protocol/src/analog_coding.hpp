@@ -11,11 +11,13 @@
 
 namespace knotstream::protocol::detail {
 
-/// ANALOG codings (serialised): every one is a zstd frame of byte planes.
+/// ANALOG codings (serialised): every one is a zstd frame of byte planes of the values in
+/// channel-major order (all of channel 0's samples, then channel 1's, ...).
 enum class analog_coding : std::uint8_t {
-  float32 = 1,  ///< the float32 bits, 4 planes
-  int16 = 2,    ///< integers in int16 range, per channel deltas mod 2^16, 2 planes
-  uint16 = 3,   ///< integers in [0, 65535], likewise
+  float32 = 1,        ///< the float32 bits, 4 planes
+  int16 = 2,          ///< integers in int16 range: per channel zigzag deltas mod 2^16, 2 planes
+  uint16 = 3,         ///< integers in [0, 65535], likewise
+  float32_delta = 4,  ///< the float32 bits: per channel zigzag deltas mod 2^32, 4 planes
 };
 
 struct coded_analog {

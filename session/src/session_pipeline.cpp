@@ -77,7 +77,9 @@ std::vector<protocol::analog> analog_records(const trajectory& t, std::uint64_t 
   const auto& a = t.analog;
   const std::size_t per_frame = std::size_t(a.samples_per_frame) * a.channel_count();
   if (per_frame == 0 || a.stored.size() != t.frames * per_frame) return out;
-  frames_per_record = std::max<std::size_t>(1, frames_per_record);
+  // At most 2 Mi numbers a record (8 MiB as float32, well inside a record's 16 MiB body).
+  constexpr std::size_t k_max_values = std::size_t{1} << 21;
+  frames_per_record = std::clamp<std::size_t>(frames_per_record, 1, std::max<std::size_t>(1, k_max_values / per_frame));
   for (std::size_t from = 0; from < t.frames; from += frames_per_record) {
     const std::size_t to = std::min(t.frames, from + frames_per_record);
     protocol::analog r;

@@ -142,15 +142,31 @@ TEST(AnalogRecords, WriterPicksTheSmallestApplicableCoding) {
   };
   EXPECT_EQ(coding_of(adc_values(100, 4, 1), 4), 2);         // int16 counts
   EXPECT_EQ(coding_of(adc_values(100, 4, 1, 40000), 4), 3);  // unsigned counts above 32767
+  // Otherwise one of the two float codings (the bits, or their per-channel deltas).
+  const auto is_float = [](std::uint8_t c) { return c == 1 || c == 4; };
   auto v = adc_values(100, 4, 1);
   v[3] = 0.5f;
-  EXPECT_EQ(coding_of(v, 4), 1);  // a fraction
+  EXPECT_PRED1(is_float, coding_of(v, 4));  // a fraction
   v = adc_values(100, 4, 1);
   v[3] = -0.0f;
-  EXPECT_EQ(coding_of(v, 4), 1);  // -0 is no integer word: it must come back as -0
+  EXPECT_PRED1(is_float, coding_of(v, 4));  // -0 is no integer word: it must come back as -0
   v = adc_values(100, 4, 1, 35000);
   v[0] = -1;
-  EXPECT_EQ(coding_of(v, 4), 1);  // neither int16 nor uint16 holds both
+  EXPECT_PRED1(is_float, coding_of(v, 4));  // neither int16 nor uint16 holds both
+  // A smooth float signal takes the deltas; white bits do not.
+  std::vector<float> smooth(400), noise(400);
+  for (std::size_t i = 0; i < smooth.size(); ++i) {
+    smooth[i] = float(std::sin(double(i) / 50.0) * 3.7);
+  }
+  std::uint32_t x = 2463534242u;  // xorshift32: mantissas without structure
+  for (auto& n : noise) {
+    x ^= x << 13;
+    x ^= x >> 17;
+    x ^= x << 5;
+    n = std::bit_cast<float>(0x3F800000u | (x & 0x007FFFFFu));
+  }
+  EXPECT_EQ(coding_of(smooth, 1), 4);
+  EXPECT_EQ(coding_of(noise, 1), 1);
   // Counts in [0, 32767] fit both: the smaller wins, and decodes back exactly.
   const auto both = adc_values(200, 2, 5, 10000);
   const auto body = v1_body(make_analog(1, 0, 1, both, 2));
@@ -408,17 +424,18 @@ TEST(AnalogRecords, MalformedAnalogBodiesAreRefused) {
   expect_refused(k_analog, with(8, UINT64_MAX - 2, 8), "overflows");
   expect_refused(k_analog, with(16, 0, 4), "frame count 0");
   expect_refused(k_analog, with(20, 0, 2), "channel count outside");
-  expect_refused(k_analog, with(22, 4, 1), "unknown ANALOG coding");
+  expect_refused(k_analog, with(22, 5, 1), "unknown ANALOG coding");
   expect_refused(k_analog, with(22, 0, 1), "unknown ANALOG coding");
   expect_refused(k_analog, with(22, 1, 1), "not one zstd frame of its stated size");  // 2-byte words as floats
   expect_refused(k_analog, with(23, 0, 4), "value count outside");
   expect_refused(k_analog, with(23, k_max_analog_values + 1, 4), "value count outside");
-  expect_refused(k_analog, with(23, 41, 4), "not one zstd frame of its stated size");
+  expect_refused(k_analog, with(23, 41, 4), "not a multiple of the channel count");
+  expect_refused(k_analog, with(23, 44, 4), "not one zstd frame of its stated size");
   expect_refused(k_analog, with(23, 0xFFFFFFFF, 4), "value count outside");
   // 80 values of 2 channels are 40 samples: not a whole number a frame for 3 frames, nor whole
   // samples of 3 channels.
   expect_refused(k_analog, with(16, 3, 4), "not frames x samples x channels");
-  expect_refused(k_analog, with(20, 3, 2), "not frames x samples x channels");
+  expect_refused(k_analog, with(20, 3, 2), "not a multiple of the channel count");  // 40 values, 3 channels
   auto damaged = good;
   damaged[damaged.size() - 3] ^= 0x55;
   EXPECT_FALSE(parse_body(k_analog, damaged).ok());

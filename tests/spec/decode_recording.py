@@ -223,11 +223,12 @@ def descriptor_channels(d, b, version):
 
 def analog_values(r):
     """§4.23: the coded values' bounds and their zstd frame's stated size (its content needs zstd)."""
-    if not 1 <= r["frame_count"] or not 1 <= r["channel_count"] or r["coding"] not in (1, 2, 3):
+    if not 1 <= r["frame_count"] or not 1 <= r["channel_count"] or r["coding"] not in (1, 2, 3, 4):
         raise ValueError("ANALOG field out of range")
     if not 1 <= r["value_count"] <= 1 << 24 or r["value_count"] % (r["frame_count"] * r["channel_count"]):
         raise ValueError("ANALOG value count out of range")
-    check_frame(r["values"], r["value_count"] * (4 if r["coding"] == 1 else 2), "ANALOG")
+    # Codings 1 and 4 hold 4-byte words, 2 and 3 2-byte words.
+    check_frame(r["values"], r["value_count"] * (4 if r["coding"] in (1, 4) else 2), "ANALOG")
     return r
 
 

@@ -143,7 +143,7 @@ written write_offline(const compress_args& a, const trajectory& t, double bound_
     auto setup = id.analog;
     setup.seq = seq++;
     append(setup);
-    for (auto& r : session::analog_records(t, base, static_cast<std::size_t>(std::max(1.0, std::round(t.rate_hz))))) {
+    for (auto& r : session::analog_records(t, base, static_cast<std::size_t>(std::max(1.0, std::round(10 * t.rate_hz))))) {
       r.seq = seq++;
       append(r);
     }

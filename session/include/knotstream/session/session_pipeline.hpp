@@ -131,8 +131,9 @@ struct session_counters {
 [[nodiscard]] result<std::vector<protocol::channel_info>> channel_table(const pipeline_config& config,
                                                                         const source_identity& id);
 
-/// A trajectory's analog numbers cut into ANALOG records of `frames_per_record` point frames
-/// (seq left 0), frame numbers from `first_frame`: what a file of the trial stores.
+/// A trajectory's analog numbers cut into ANALOG records of `frames_per_record` point frames (at
+/// most 2 Mi numbers a record; seq left 0), frame numbers from `first_frame`: what a file of the
+/// trial stores.
 [[nodiscard]] std::vector<protocol::analog> analog_records(const trajectory& t, std::uint64_t first_frame,
                                                            std::size_t frames_per_record);
 
