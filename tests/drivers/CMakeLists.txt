@@ -12,6 +12,15 @@ knotstream_add_test(drivers_tests
        knotstream::codec knotstream::codec_reference knotstream::protocol
   PROPERTIES TIMEOUT 120)
 
+# The whole trial on real data (#18 items 1, 2 and 20): every corpus and c3d.org C3D with analog
+# channels or model outputs through compress_to_recording, decode_knotstream_recording, write_c3d
+# and read_c3d (the way `compress` and `decode` to .c3d take it).
+knotstream_add_test(trial_roundtrip_tests
+  SOURCES trial_roundtrip_test.cpp ${PROJECT_SOURCE_DIR}/tests/formats/test_files.cpp
+  LIBS knotstream::drivers knotstream::formats knotstream::session knotstream::protocol
+  PROPERTIES TIMEOUT 300)
+target_include_directories(trial_roundtrip_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/formats)
+
 # The real libusb code against an emulated device (umockdev): its own binary, run under
 # umockdev-wrapper (LD_PRELOAD), so it is registered with a plain add_test.
 pkg_check_modules(UMOCKDEV IMPORTED_TARGET umockdev-1.0)
