@@ -6,6 +6,7 @@
 #include <bit>
 #include <cctype>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <string>
 #include <string_view>
@@ -565,9 +566,13 @@ result<void> append_samples(std::vector<std::uint8_t>& out, const trajectory& t,
       const bool valid = t.valid[i] != 0 && p.finite();
       const double x = valid ? p.x / k : 0, y = valid ? p.y / k : 0, z = valid ? p.z / k : 0;
       if (f.is_float) {
+        // A valid sample at exactly the origin would read back as missing (x = y = z = 0 is a gap
+        // in C3D): its z is written as the smallest normal float instead (1.2e-38, also a VAX F
+        // number), a change no unit can see.
+        const bool origin = valid && float(x) == 0 && float(y) == 0 && float(z) == 0;
         append_f32(out, float(x));
         append_f32(out, float(y));
-        append_f32(out, float(z));
+        append_f32(out, origin ? std::numeric_limits<float>::min() : float(z));
         append_f32(out, valid ? 0.0F : -1.0F);
       } else {
         for (double v : {x, y, z}) {
