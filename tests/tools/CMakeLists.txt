@@ -7,7 +7,7 @@ add_test(NAME tools.compress_decode_every_corpus_recording_within_bound
 # (and damaged copies), and against knotstreamd on loopback replaying a corpus recording.
 knotstream_add_test(tools_tests
   SOURCES tool_test.cpp
-  LIBS nlohmann_json::nlohmann_json
+  LIBS knotstream::formats nlohmann_json::nlohmann_json
   PROPERTIES TIMEOUT 300 LABELS tools)
 target_compile_definitions(tools_tests PRIVATE
   KNOTSTREAM_TOOL_PATH="$<TARGET_FILE:knotstream>"

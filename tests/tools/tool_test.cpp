@@ -9,6 +9,7 @@
 #include <cctype>
 #include <chrono>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -18,7 +19,9 @@
 #include <thread>
 #include <vector>
 
+#include "knotstream/formats/c3d.hpp"
 #include "knotstream/test/corpus.hpp"
+#include "knotstream/test/files.hpp"
 #include "knotstream/test/daemon_process.hpp"
 #include "knotstream/test/process.hpp"
 #include "knotstream/test/wait.hpp"
@@ -139,6 +142,32 @@ TEST(Convert, Version1RecordingBecomesVersion2WithTheSameSamples) {
   ASSERT_EQ(run_tool(dir, {"decode", v1, "-o", csv1}).exit_code, 0);
   ASSERT_EQ(run_tool(dir, {"decode", v2, "-o", csv2}).exit_code, 0);
   EXPECT_EQ(read_text(csv1), read_text(csv2));
+  // The analog data and the parameter section came through: the same records, the same bytes,
+  // and a decode of the converted file to C3D holds the original's analog numbers bit for bit
+  // and its FORCE_PLATFORM group.
+  EXPECT_EQ(i1["details"]["records_by_type"]["ANALOG"], i2["details"]["records_by_type"]["ANALOG"]);
+  EXPECT_EQ(i1["details"]["records_by_type"]["PARAMETERS"], 1);
+  EXPECT_EQ(i2["details"]["records_by_type"]["PARAMETERS"], 1);
+  EXPECT_EQ(i1["details"]["records_by_type"]["ANALOG_SETUP"], i2["details"]["records_by_type"]["ANALOG_SETUP"]);
+  EXPECT_GT(trial_bytes(i2), 0.0);
+  const std::string c3d = dir / "v2.c3d";
+  ASSERT_EQ(run_tool(dir, {"decode", v2, "-o", c3d}).exit_code, 0);
+  {
+    const auto before = knotstream::formats::read_c3d(knotstream::test::read_bytes(source));
+    const auto after = knotstream::formats::read_c3d(knotstream::test::read_bytes(c3d));
+    ASSERT_TRUE(before.ok() && after.ok());
+    const auto& x = before->points.analog;
+    const auto& y = after->points.analog;
+    ASSERT_EQ(x.labels.size(), 16u);
+    EXPECT_EQ(y.labels, x.labels);
+    EXPECT_EQ(y.scale, x.scale);
+    EXPECT_EQ(y.offset, x.offset);
+    EXPECT_EQ(y.rate_hz, x.rate_hz);
+    ASSERT_EQ(y.stored.size(), x.stored.size());
+    EXPECT_EQ(std::memcmp(y.stored.data(), x.stored.data(), x.stored.size() * sizeof(float)), 0);
+    ASSERT_NE(before->info.group("FORCE_PLATFORM"), nullptr);
+    EXPECT_NE(after->info.group("FORCE_PLATFORM"), nullptr);
+  }
   // Back to version 1: refused, since the version 2 file wrote most SYNCs bare and a version 1
   // reader needs every state; the message says so.
   const auto b = run_tool(dir, {"convert", v2, back, "--file-version", "1"});

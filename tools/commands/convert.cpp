@@ -2,6 +2,7 @@
 #include <fmt/core.h>
 
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <memory>
 #include <optional>
@@ -17,7 +18,8 @@ namespace {
 using knotstream::tools::command_error;
 
 // A knotstream recording into another of the given format version: the same records (the INDEX
-// made anew), re-framed. Then both are decoded and must give the same samples, bit for bit.
+// made anew), re-framed. Then both are decoded and must give the same samples, bit for bit, and the
+// same analog data and parameter section.
 void convert_recording(const std::string& in, const std::string& out, int version, bool quiet) {
   namespace client = knotstream::client;
   namespace protocol = knotstream::protocol;
@@ -46,6 +48,17 @@ void convert_recording(const std::string& in, const std::string& out, int versio
       const auto& y = tb.positions_mm[i];
       same = !ta.valid[i] || (x.x == y.x && x.y == y.y && x.z == y.z);
     }
+    // The trial beyond the samples: analog numbers bit for bit with how to read them, and the
+    // source's parameter section byte for byte.
+    const auto& aa = ta.analog;
+    const auto& ab = tb.analog;
+    same = same && aa.labels == ab.labels && aa.descriptions == ab.descriptions && aa.units == ab.units &&
+           aa.scale == ab.scale && aa.offset == ab.offset && aa.general_scale == ab.general_scale &&
+           aa.rate_hz == ab.rate_hz && aa.samples_per_frame == ab.samples_per_frame &&
+           aa.stored.size() == ab.stored.size() &&
+           std::memcmp(aa.stored.data(), ab.stored.data(), aa.stored.size() * sizeof(float)) == 0 &&
+           ta.parameters.format == tb.parameters.format && ta.parameters.processor == tb.parameters.processor &&
+           ta.parameters.bytes == tb.parameters.bytes;
     return same;
   };
   bool same = a.sessions.size() == b.sessions.size();
