@@ -37,7 +37,7 @@ result<void> validate(const codec_descriptor& d) {
     return make_error("position step must be positive and at most twice the error bound");
   if (d.tangent_divisor < 1 || d.tangent_divisor > 65536) return make_error("tangent divisor out of range");
   if (!(std::isfinite(d.rate_hz) && d.rate_hz >= 0 && d.rate_hz <= 1e6)) return make_error("rate out of range");
-  if (d.channel_count < 1 || d.channel_count > k_max_channels) return make_error("channel count out of range");
+  if (d.channel_count > k_max_channels) return make_error("channel count out of range");
   if (d.batch_frames < 1 || d.batch_frames > 65535) return make_error("batch length out of range");
   if (d.max_latency_frames > 65535) return make_error("latency out of range");
   return {};

@@ -203,7 +203,7 @@ result<trajectory> decode_knotstream_recording(std::span<const std::uint8_t> fil
   const std::uint64_t rows = end - desc->first_frame;
   std::optional<recording_cut> c;
   if (!whole) c = recording_cut{complete, contents.discarded_bytes, rows};
-  if (rows == 0 || t.labels.empty()) {
+  if (rows == 0) {
     if (c) return make_error("knotstream recording " + cut_where(*c) + "; no frame is complete before it", complete);
     return make_error("knotstream recording holds no frames");
   }
@@ -211,11 +211,13 @@ result<trajectory> decode_knotstream_recording(std::span<const std::uint8_t> fil
     return make_error("knotstream recording " + cut_where(*c) + "; the " + std::to_string(rows) +
                           " frames before it are complete, but this reader takes only whole files",
                       complete);
-  if (rows > k_max_samples / t.labels.size())
+  if (!t.labels.empty() && rows > k_max_samples / t.labels.size())
     return make_error("knotstream recording spans " + std::to_string(rows) + " frames of " +
                       std::to_string(t.labels.size()) + " markers: too long to replay from memory");
   t.resize(static_cast<std::size_t>(rows));
   if (auto ok = trial.apply(*desc, t); !ok) return make_error("knotstream recording: " + ok.err().message);
+  // A session of zero channels carries analog data alone (an EMG file); without it, nothing.
+  if (t.labels.empty() && t.analog.channel_count() == 0) return make_error("knotstream recording holds no channels");
   for (const auto& f : frames) {
     if (f.frame < desc->first_frame) continue;
     const auto row = static_cast<std::size_t>(f.frame - desc->first_frame);

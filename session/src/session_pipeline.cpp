@@ -333,7 +333,9 @@ session_pipeline& session_pipeline::operator=(session_pipeline&&) noexcept = def
 session_pipeline::~session_pipeline() = default;
 
 result<session_pipeline> session_pipeline::create(const pipeline_config& config, const source_identity& id) {
-  if (id.labels.empty()) return make_error("the source has no markers");
+  // A source of analog channels alone (an EMG file) is a session of zero channels: its KNOTS
+  // are empty and only make its frames final (docs/protocol.md §4.12).
+  if (id.labels.empty() && id.analog.channels.empty()) return make_error("the source has no markers and no analog channels");
   if (id.labels.size() > 65535) return make_error("the source has more than 65535 markers");
   if (!(id.rate_hz > 0) || !std::isfinite(id.rate_hz)) return make_error("the source has no frame rate");
   codec::encoder_config ec;
@@ -347,7 +349,7 @@ result<session_pipeline> session_pipeline::create(const pipeline_config& config,
     ec.batch_frames = static_cast<std::uint32_t>(std::clamp(frames, 1.0, 65535.0));
   } else if (config.batch_max_samples > 0) {
     // The encoder clamps to its latency in frames: this only ever shortens the batch.
-    ec.batch_frames = static_cast<std::uint32_t>(std::max<std::size_t>(1, config.batch_max_samples / id.labels.size()));
+    ec.batch_frames = static_cast<std::uint32_t>(std::max<std::size_t>(1, config.batch_max_samples / std::max<std::size_t>(1, id.labels.size())));
   }
   auto table = channel_table(config, id);
   if (!table) return table.err();

@@ -61,7 +61,9 @@ TEST(Descriptor, RejectsMalformed) {
   bad[60] = 1;
   EXPECT_FALSE(parse_descriptor(bad).ok());
   auto d = sample();
-  d.channel_count = 0;
+  d.channel_count = 0;  // a stream of no channels (a session of analog data alone) parses
+  EXPECT_TRUE(parse_descriptor(serialize(d)).ok());
+  d.channel_count = k_max_channels + 1;
   EXPECT_FALSE(parse_descriptor(serialize(d)).ok());
   d = sample();
   d.error_bound_mm = std::numeric_limits<double>::quiet_NaN();

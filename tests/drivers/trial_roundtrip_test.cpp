@@ -6,6 +6,7 @@
 // offset and rate; every parameter group the writer does not state itself (FORCE_PLATFORM, EVENT,
 // SUBJECTS, ...) comes back with the same types, dimensions, numbers and strings; model outputs
 // keep their kinds and units, each channel within its DESCRIPTOR channel-table bound in its unit.
+// Files of analog channels alone (no points) are sessions of zero channels and come back the same.
 #include <gtest/gtest.h>
 
 #include <cctype>
@@ -85,7 +86,7 @@ std::vector<fs::path> every_c3d() {
 TEST(TrialThroughRecording, AnalogParametersAndModelOutputsOfEveryFileComeBack) {
   KNOTSTREAM_REQUIRE_CORPUS();
   KNOTSTREAM_REQUIRE_C3D_ORG();
-  std::size_t files = 0, with_analog = 0, with_model_outputs = 0, with_force_plates = 0, parameters = 0;
+  std::size_t files = 0, analog_only = 0, with_analog = 0, with_model_outputs = 0, with_force_plates = 0, parameters = 0;
   for (const auto& path : every_c3d()) {
     const std::string what = path.filename().string();
     auto r = knotstream::formats::read_c3d(knotstream::test::read_bytes(path));
@@ -96,9 +97,9 @@ TEST(TrialThroughRecording, AnalogParametersAndModelOutputsOfEveryFileComeBack) 
     for (std::size_t c = 0; c < a.marker_count(); ++c) model_outputs |= knotstream::is_model_output(a.kind(c));
     const bool analog = a.analog.channel_count() > 0;
     if (!analog && !model_outputs) continue;
-    // Analog-only files (no point frames) are not yet compressed (#18 item 20).
-    if (a.frames == 0 || a.marker_count() == 0) continue;
     ++files;
+    // Analog alone (the EMG files of c3d.org): a session of zero channels (#18 item 20).
+    analog_only += a.marker_count() == 0 ? 1 : 0;
 
     const auto rec = compress_and_decode(a, what);
     auto written = knotstream::formats::write_c3d(rec.decoded);
@@ -147,6 +148,8 @@ TEST(TrialThroughRecording, AnalogParametersAndModelOutputsOfEveryFileComeBack) 
     ASSERT_EQ(b.labels, a.labels) << what;
     EXPECT_EQ(b.kinds, a.kinds) << what;
     EXPECT_EQ(b.units, a.units) << what;
+    EXPECT_EQ(b.frames, a.frames) << what;
+    EXPECT_EQ(b.first_frame, a.first_frame) << what;
     ASSERT_EQ(rec.channels.size(), a.marker_count()) << what;
     const auto report = knotstream::session::check_bounds(a, b, rec.channels);
     EXPECT_EQ(report.violations(), 0u) << what;
@@ -160,13 +163,14 @@ TEST(TrialThroughRecording, AnalogParametersAndModelOutputsOfEveryFileComeBack) 
     }
   }
   // What the corpus and the suite hold (a folder emptied by mistake must not pass).
-  EXPECT_GE(files, 95u);
+  EXPECT_GE(files, 98u);
+  EXPECT_EQ(analog_only, 3u);
   EXPECT_GE(with_analog, 95u);
   EXPECT_GE(with_model_outputs, 12u);
   EXPECT_GE(with_force_plates, 90u);
   EXPECT_GT(parameters, 2000u);
-  std::printf("%zu files: %zu with analog, %zu with model outputs, %zu with FORCE_PLATFORM; %zu parameters compared\n",
-              files, with_analog, with_model_outputs, with_force_plates, parameters);
+  std::printf("%zu files (%zu of analog alone): %zu with analog, %zu with model outputs, %zu with FORCE_PLATFORM; %zu parameters compared\n",
+              files, analog_only, with_analog, with_model_outputs, with_force_plates, parameters);
 }
 
 }  // namespace

@@ -29,9 +29,10 @@ add_dependencies(record_tail_tests knotstream knotstreamd)
 # The command-line contract of every program: units on every length, one table of exit statuses
 # (docs/operations.md), frame numbers of a decoded C3D, warnings and messages, --version.
 knotstream_add_test(tools_cli_tests
-  SOURCES cli_contract_test.cpp
+  SOURCES cli_contract_test.cpp ${PROJECT_SOURCE_DIR}/tests/formats/test_files.cpp
   LIBS knotstream::formats nlohmann_json::nlohmann_json
   PROPERTIES TIMEOUT 300 LABELS tools)
+target_include_directories(tools_cli_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/formats)
 target_compile_definitions(tools_cli_tests PRIVATE
   KNOTSTREAM_TOOL_PATH="$<TARGET_FILE:knotstream>"
   KNOTSTREAMD_PATH="$<TARGET_FILE:knotstreamd>"

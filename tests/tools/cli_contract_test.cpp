@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <cctype>
 #include <chrono>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <optional>
@@ -21,6 +22,7 @@
 #include "knotstream/core/exit_code.hpp"
 #include "knotstream/formats/c3d.hpp"
 #include "knotstream/test/process.hpp"
+#include "test_files.hpp"
 
 namespace {
 
@@ -377,6 +379,53 @@ TEST(Version, TheDaemonPrintsTheToolsVersion) {
   ASSERT_EQ(t.out.rfind("knotstream ", 0), 0u) << t.out;
   ASSERT_EQ(d.out.rfind("knotstreamd ", 0), 0u) << d.out;
   EXPECT_EQ(d.out.substr(std::string("knotstreamd ").size()), t.out.substr(std::string("knotstream ").size()));
+}
+
+
+// ---------------------------------------------------------------------------------------------
+// Item 20: files of analog channels alone (the EMG files of c3d.org) compress, as sessions of zero
+// channels, and decode back to a C3D with every analog number as it was.
+
+TEST(AnalogOnly, EmgFilesCompressAndDecodeBackToTheSameAnalogData) {
+  KNOTSTREAM_REQUIRE_C3D_ORG();
+  temp_dir dir("cli-analog-only");
+  for (const char* name : {"sample_00__Cometa_Systems__EMG_Data_Cometa.c3d", "sample_30__emgwl.c3d",
+                           "sample_35__Mega_Electronics_Isokinetic_EMG_Angle_Torque_Sample_File.c3d"}) {
+    SCOPED_TRACE(name);
+    const fs::path source = knotstream::test::c3d_org_dir() / name;
+    auto before = knotstream::formats::read_c3d(bytes_of(source));
+    ASSERT_TRUE(before.ok()) << before.err().describe();
+    ASSERT_EQ(before->points.marker_count(), 0u);
+    ASSERT_GT(before->points.analog.channel_count(), 0u);
+    const std::string ksr = dir / "emg.ksr", c3d = dir / "emg.c3d";
+    const auto c = tool(dir, {"compress", source.string(), "-o", ksr, "--err", "1mm"});
+    ASSERT_EQ(c.exit_code, 0) << c.out << c.err;
+    EXPECT_NE(c.out.find("lossless (checked)"), std::string::npos) << c.out;
+    const auto i = tool(dir, {"info", ksr});
+    EXPECT_EQ(i.exit_code, 0) << i.out << i.err;
+    EXPECT_NE(i.out.find("source ended"), std::string::npos) << i.out;
+    const auto d = tool(dir, {"decode", ksr, "-o", c3d, "-q"});
+    ASSERT_EQ(d.exit_code, 0) << d.out << d.err;
+    auto after = knotstream::formats::read_c3d(bytes_of(c3d));
+    ASSERT_TRUE(after.ok()) << after.err().describe();
+    const auto& x = before->points.analog;
+    const auto& y = after->points.analog;
+    EXPECT_EQ(after->points.frames, before->points.frames);
+    EXPECT_EQ(after->points.rate_hz, before->points.rate_hz);
+    EXPECT_EQ(y.labels, x.labels);
+    EXPECT_EQ(y.units, x.units);
+    EXPECT_EQ(y.scale, x.scale);
+    EXPECT_EQ(y.offset, x.offset);
+    EXPECT_EQ(y.general_scale, x.general_scale);
+    EXPECT_EQ(y.rate_hz, x.rate_hz);
+    ASSERT_EQ(y.stored.size(), x.stored.size());
+    EXPECT_EQ(std::memcmp(y.stored.data(), x.stored.data(), x.stored.size() * sizeof(float)), 0);
+  }
+  // A file of neither markers nor analog channels is still refused, saying so.
+  const auto e = tool(dir, {"compress", (knotstream::test::c3d_org_dir() / "examples__simple.c3d").string(), "-o",
+                            std::string(dir / "simple.ksr"), "--err", "1mm"});
+  EXPECT_NE(e.exit_code, 0);
+  EXPECT_NE(e.err.find("no markers and no analog channels"), std::string::npos) << e.err;
 }
 
 }  // namespace

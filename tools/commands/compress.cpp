@@ -218,8 +218,8 @@ void run_compress(const compress_args& a) {
   // A file cut short is compressed up to where it ends, never silently: the reader's warnings
   // are printed as `convert` and `info` print them (even with -q: they are not success chatter).
   print_reader_warnings(a.input, t->warnings);
-  if (t->frames == 0 || t->marker_count() == 0) {
-    throw command_error(a.input + ": no frames or no markers", exit_code::damaged_input);
+  if (t->frames == 0 || (t->marker_count() == 0 && t->analog.channel_count() == 0)) {
+    throw command_error(a.input + ": no frames, or no markers and no analog channels", exit_code::damaged_input);
   }
   if (!(t->rate_hz > 0)) throw command_error(a.input + ": no frame rate", exit_code::damaged_input);
 

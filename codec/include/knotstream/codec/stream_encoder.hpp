@@ -26,7 +26,7 @@ namespace knotstream::codec {
 struct encoder_config {
   double error_bound_mm = 5.0;                     ///< ErrLim in mm (the paper's 0.5 cm)
   double rate_hz = 100.0;                          ///< input frame rate, > 0
-  std::uint32_t channel_count = 0;                 ///< markers per frame, 1..k_max_channels
+  std::uint32_t channel_count = 0;                 ///< markers per frame, 0..k_max_channels (0: frames alone)
   std::chrono::microseconds max_latency{100'000};  ///< bound on sample-to-emitted-knot delay
   std::int64_t first_frame_number = 0;             ///< source frame number of frame index 0 (metadata)
   /// Batch cadence in frames; 0 picks the latency in frames (fewest batches within the bound).
