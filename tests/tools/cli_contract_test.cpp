@@ -421,6 +421,14 @@ TEST(AnalogOnly, EmgFilesCompressAndDecodeBackToTheSameAnalogData) {
     ASSERT_EQ(y.stored.size(), x.stored.size());
     EXPECT_EQ(std::memcmp(y.stored.data(), x.stored.data(), x.stored.size() * sizeof(float)), 0);
   }
+  // The offline and sync payloads carry whole channels: analog alone is refused there, saying so,
+  // before any file is written.
+  const std::string offline = dir / "offline.ksr";
+  const auto o = tool(dir, {"compress", (knotstream::test::c3d_org_dir() / "sample_30__emgwl.c3d").string(), "-o",
+                            offline, "--err", "1mm", "--mode", "offline"});
+  EXPECT_NE(o.exit_code, 0);
+  EXPECT_NE(o.err.find("stream mode only"), std::string::npos) << o.err;
+  EXPECT_FALSE(fs::exists(offline));
   // A file of neither markers nor analog channels is still refused, saying so.
   const auto e = tool(dir, {"compress", (knotstream::test::c3d_org_dir() / "examples__simple.c3d").string(), "-o",
                             std::string(dir / "simple.ksr"), "--err", "1mm"});

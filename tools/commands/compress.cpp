@@ -222,6 +222,13 @@ void run_compress(const compress_args& a) {
     throw command_error(a.input + ": no frames, or no markers and no analog channels", exit_code::damaged_input);
   }
   if (!(t->rate_hz > 0)) throw command_error(a.input + ": no frame rate", exit_code::damaged_input);
+  // Analog channels alone are a session of zero channels, whose KNOTS make the frames final; the
+  // offline and sync payloads carry whole channels (at least one), so they have none to give.
+  if (t->marker_count() == 0 && a.mode != "stream") {
+    throw command_error(a.input + ": analog channels alone (no markers) compress in stream mode only, not --mode " +
+                            a.mode,
+                        exit_code::usage);
+  }
 
   const written w = a.mode == "stream"    ? write_stream(a, *t, *bound)
                     : a.mode == "offline" ? write_offline(a, *t, *bound, codec::compress_mode::offline)
