@@ -1,5 +1,6 @@
 #include "knotstream/core/trajectory.hpp"
 
+#include <cstring>
 #include <limits>
 
 namespace knotstream {
@@ -9,6 +10,13 @@ void trajectory::resize(std::size_t frame_count) {
   const double nan = std::numeric_limits<double>::quiet_NaN();
   positions_mm.assign(frames * labels.size(), vec3{nan, nan, nan});
   valid.assign(frames * labels.size(), 0);
+}
+
+bool analog_set::identical(const analog_set& o) const {
+  return rate_hz == o.rate_hz && samples_per_frame == o.samples_per_frame && labels == o.labels &&
+         descriptions == o.descriptions && units == o.units && scale == o.scale && offset == o.offset &&
+         general_scale == o.general_scale && stored.size() == o.stored.size() &&
+         (stored.empty() || std::memcmp(stored.data(), o.stored.data(), stored.size() * sizeof(float)) == 0);
 }
 
 const std::string& trajectory::unit(std::size_t c) const {

@@ -23,6 +23,7 @@
 #include "knotstream/session/bound_check.hpp"
 #include "knotstream/session/compress_to_recording.hpp"
 #include "knotstream/test/corpus.hpp"
+#include "knotstream/test/trial_check.hpp"
 #include "test_files.hpp"
 
 namespace {
@@ -110,17 +111,7 @@ TEST(TrialThroughRecording, AnalogParametersAndModelOutputsOfEveryFileComeBack) 
     const trajectory& b = after.points;
 
     // Analog: the stored numbers bit for bit, with what says how to read them.
-    const auto& x = a.analog;
-    const auto& y = b.analog;
-    ASSERT_EQ(y.labels, x.labels) << what;
-    EXPECT_EQ(y.units, x.units) << what;
-    EXPECT_EQ(y.scale, x.scale) << what;
-    EXPECT_EQ(y.offset, x.offset) << what;
-    EXPECT_EQ(y.general_scale, x.general_scale) << what;
-    EXPECT_EQ(y.rate_hz, x.rate_hz) << what;
-    EXPECT_EQ(y.samples_per_frame, x.samples_per_frame) << what;
-    ASSERT_EQ(y.stored.size(), x.stored.size()) << what;
-    EXPECT_EQ(std::memcmp(y.stored.data(), x.stored.data(), x.stored.size() * sizeof(float)), 0) << what;
+    knotstream::test::expect_same_analog(a.analog, b.analog, what);
     with_analog += analog ? 1 : 0;
 
     // Parameters: every one the writer does not state, as the original's reader saw it.

@@ -13,6 +13,7 @@
 
 #include "knotstream/formats/c3d.hpp"
 #include "knotstream/test/corpus.hpp"
+#include "knotstream/test/trial_check.hpp"
 #include "test_files.hpp"
 
 namespace {
@@ -95,19 +96,7 @@ std::size_t expect_kept_parameters(const c3d_file& before, const c3d_file& after
 }
 
 void expect_same_analog(const trajectory& a, const trajectory& b, const std::string& what) {
-  const auto& x = a.analog;
-  const auto& y = b.analog;
-  ASSERT_EQ(y.labels, x.labels) << what;
-  EXPECT_EQ(y.descriptions, x.descriptions) << what;
-  EXPECT_EQ(y.units, x.units) << what;
-  EXPECT_EQ(y.scale, x.scale) << what;
-  EXPECT_EQ(y.offset, x.offset) << what;
-  EXPECT_EQ(y.general_scale, x.general_scale) << what;
-  EXPECT_EQ(y.rate_hz, x.rate_hz) << what;
-  EXPECT_EQ(y.samples_per_frame, x.samples_per_frame) << what;
-  ASSERT_EQ(y.stored.size(), x.stored.size()) << what;
-  EXPECT_EQ(std::memcmp(y.stored.data(), x.stored.data(), x.stored.size() * sizeof(float)), 0)
-      << what;
+  knotstream::test::expect_same_analog(a.analog, b.analog, what);
 }
 
 c3d_file reread(const trajectory& t, const c3d_write_options& options, const std::string& what) {

@@ -13,6 +13,7 @@
 #include "knotstream/session/compress_to_recording.hpp"
 #include "knotstream/session/sample_decoder.hpp"
 #include "knotstream/session/trial_records.hpp"
+#include "knotstream/test/trial_check.hpp"
 
 namespace knotstream::session {
 namespace {
@@ -172,16 +173,7 @@ TEST(Trial, AnalogDataAndParametersComeBackExactly) {
     auto rec = compress_to_recording(t, pipeline_config{}, source_identity::of(t), file);
     ASSERT_TRUE(rec.ok()) << rec.err().message;
     const auto back = read_file(rec->bytes);
-    const auto& b = back.t.analog;
-    EXPECT_EQ(b.labels, a.labels);
-    EXPECT_EQ(b.descriptions, a.descriptions);
-    EXPECT_EQ(b.units, a.units);
-    EXPECT_EQ(b.scale, a.scale);
-    EXPECT_EQ(b.offset, a.offset);
-    EXPECT_EQ(b.rate_hz, a.rate_hz);
-    EXPECT_EQ(b.samples_per_frame, a.samples_per_frame);
-    ASSERT_EQ(b.stored.size(), a.stored.size());
-    EXPECT_EQ(std::memcmp(b.stored.data(), a.stored.data(), a.stored.size() * sizeof(float)), 0);
+    test::expect_same_analog(a, back.t.analog, "file version " + std::to_string(version));
     EXPECT_EQ(back.t.parameters.bytes, t.parameters.bytes);
     EXPECT_EQ(back.t.parameters.processor, 84);
   }

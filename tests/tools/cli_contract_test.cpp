@@ -22,6 +22,7 @@
 #include "knotstream/core/exit_code.hpp"
 #include "knotstream/formats/c3d.hpp"
 #include "knotstream/test/process.hpp"
+#include "knotstream/test/trial_check.hpp"
 #include "test_files.hpp"
 
 namespace {
@@ -408,18 +409,9 @@ TEST(AnalogOnly, EmgFilesCompressAndDecodeBackToTheSameAnalogData) {
     ASSERT_EQ(d.exit_code, 0) << d.out << d.err;
     auto after = knotstream::formats::read_c3d(bytes_of(c3d));
     ASSERT_TRUE(after.ok()) << after.err().describe();
-    const auto& x = before->points.analog;
-    const auto& y = after->points.analog;
     EXPECT_EQ(after->points.frames, before->points.frames);
     EXPECT_EQ(after->points.rate_hz, before->points.rate_hz);
-    EXPECT_EQ(y.labels, x.labels);
-    EXPECT_EQ(y.units, x.units);
-    EXPECT_EQ(y.scale, x.scale);
-    EXPECT_EQ(y.offset, x.offset);
-    EXPECT_EQ(y.general_scale, x.general_scale);
-    EXPECT_EQ(y.rate_hz, x.rate_hz);
-    ASSERT_EQ(y.stored.size(), x.stored.size());
-    EXPECT_EQ(std::memcmp(y.stored.data(), x.stored.data(), x.stored.size() * sizeof(float)), 0);
+    knotstream::test::expect_same_analog(before->points.analog, after->points.analog);
   }
   // The offline and sync payloads carry whole channels: analog alone is refused there, saying so,
   // before any file is written.

@@ -25,6 +25,7 @@
 #include "knotstream/test/daemon_process.hpp"
 #include "knotstream/test/process.hpp"
 #include "knotstream/test/wait.hpp"
+#include "knotstream/test/trial_check.hpp"
 #include "tool_runner.hpp"
 
 namespace {
@@ -156,15 +157,8 @@ TEST(Convert, Version1RecordingBecomesVersion2WithTheSameSamples) {
     const auto before = knotstream::formats::read_c3d(knotstream::test::read_bytes(source));
     const auto after = knotstream::formats::read_c3d(knotstream::test::read_bytes(c3d));
     ASSERT_TRUE(before.ok() && after.ok());
-    const auto& x = before->points.analog;
-    const auto& y = after->points.analog;
-    ASSERT_EQ(x.labels.size(), 16u);
-    EXPECT_EQ(y.labels, x.labels);
-    EXPECT_EQ(y.scale, x.scale);
-    EXPECT_EQ(y.offset, x.offset);
-    EXPECT_EQ(y.rate_hz, x.rate_hz);
-    ASSERT_EQ(y.stored.size(), x.stored.size());
-    EXPECT_EQ(std::memcmp(y.stored.data(), x.stored.data(), x.stored.size() * sizeof(float)), 0);
+    ASSERT_EQ(before->points.analog.labels.size(), 16u);
+    knotstream::test::expect_same_analog(before->points.analog, after->points.analog);
     ASSERT_NE(before->info.group("FORCE_PLATFORM"), nullptr);
     EXPECT_NE(after->info.group("FORCE_PLATFORM"), nullptr);
   }

@@ -13,7 +13,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <cstring>
 #include <fstream>
 #include <iterator>
 #include <memory>
@@ -244,11 +243,8 @@ void run_compress(const compress_args& a) {
   // in its own unit against its own bound, and the analog data and parameters kept exactly.
   auto decoded = read_recording_as_trajectory(a.output);
   const auto check = session::check_bounds(*t, decoded.trajectory, decoded.channels);
-  const auto& da = decoded.trajectory.analog;
-  const bool analog_kept = da.labels == t->analog.labels && da.scale == t->analog.scale &&
-                           da.offset == t->analog.offset && da.stored.size() == t->analog.stored.size() &&
-                           std::memcmp(da.stored.data(), t->analog.stored.data(), da.stored.size() * sizeof(float)) == 0;
-  const bool parameters_kept = decoded.trajectory.parameters.bytes == t->parameters.bytes;
+  const bool analog_kept = decoded.trajectory.analog.identical(t->analog);
+  const bool parameters_kept = decoded.trajectory.parameters == t->parameters;
   if (!a.quiet) {
     const auto ratio =
         session::measure_ratio(t->frames, t->marker_count(), file.size(), w.payload_bytes, t->analog.stored.size());

@@ -2,7 +2,6 @@
 #include <fmt/core.h>
 
 #include <cstdio>
-#include <cstring>
 #include <filesystem>
 #include <memory>
 #include <optional>
@@ -50,15 +49,7 @@ void convert_recording(const std::string& in, const std::string& out, int versio
     }
     // The trial beyond the samples: analog numbers bit for bit with how to read them, and the
     // source's parameter section byte for byte.
-    const auto& aa = ta.analog;
-    const auto& ab = tb.analog;
-    same = same && aa.labels == ab.labels && aa.descriptions == ab.descriptions && aa.units == ab.units &&
-           aa.scale == ab.scale && aa.offset == ab.offset && aa.general_scale == ab.general_scale &&
-           aa.rate_hz == ab.rate_hz && aa.samples_per_frame == ab.samples_per_frame &&
-           aa.stored.size() == ab.stored.size() &&
-           std::memcmp(aa.stored.data(), ab.stored.data(), aa.stored.size() * sizeof(float)) == 0 &&
-           ta.parameters.format == tb.parameters.format && ta.parameters.processor == tb.parameters.processor &&
-           ta.parameters.bytes == tb.parameters.bytes;
+    same = same && ta.analog.identical(tb.analog) && ta.parameters == tb.parameters;
     return same;
   };
   bool same = a.sessions.size() == b.sessions.size();

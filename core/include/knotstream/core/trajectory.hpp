@@ -34,6 +34,9 @@ struct analog_set {
   [[nodiscard]] std::size_t sample_count() const {
     return labels.empty() ? 0 : stored.size() / labels.size();
   }
+  /// The same channels, described the same, with the same stored numbers bit for bit (NaN
+  /// payloads and -0 included): what a lossless round trip gives back.
+  [[nodiscard]] bool identical(const analog_set& other) const;
   /// The value of sample s of channel c in units[c].
   [[nodiscard]] double value(std::size_t s, std::size_t c) const {
     return (double(stored[s * labels.size() + c]) - offset[c]) * scale[c] * general_scale;
@@ -50,6 +53,7 @@ struct source_parameters {
   std::uint8_t processor = 0;          ///< C3D processor byte (84 Intel, 85 DEC, 86 MIPS)
   std::vector<std::uint8_t> bytes;
   [[nodiscard]] bool empty() const { return format == 0 || bytes.empty(); }
+  friend bool operator==(const source_parameters&, const source_parameters&) = default;
 };
 
 /// Frames × channels × xyz, with a validity flag per sample. A channel is a marker (positions in
