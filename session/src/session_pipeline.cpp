@@ -144,7 +144,6 @@ struct session_pipeline::impl {
 
   bool started = false;
   bool finished = false;
-  bool sync_requested = false;
   std::uint64_t first_frame = 0;       // session frame number of codec frame index 0
   std::uint64_t next_frame = 0;        // session frame number expected next
   std::int64_t rebase = 0;             // session frame = device counter + rebase
@@ -256,7 +255,6 @@ struct session_pipeline::impl {
     s.state = encoder.sync_state();
     counters.syncs += 1;
     last_sync_frame = next_frame;
-    sync_requested = false;
     // A seek point once a seek interval has passed since the last (the session's first SYNC,
     // at its DESCRIPTOR, is where a fresh decoder starts: no state needed).
     const bool seek = !last_seek_frame || next_frame >= *last_seek_frame + seek_every;
@@ -397,7 +395,7 @@ void session_pipeline::push(const frame& f, std::int64_t utc_ns, std::vector<log
   }
   if (frame_no > s.next_frame) s.emit_drop(s.next_frame, frame_no, protocol::drop_reason::counter_jump, out);
 
-  if (s.sync_requested || frame_no - s.last_sync_frame >= s.sync_every) s.emit_sync(out);
+  if (frame_no - s.last_sync_frame >= s.sync_every) s.emit_sync(out);
   if (frame_no - s.last_time_frame >= s.time_every) s.emit_time(f, frame_no, utc_ns, out);
 
   const std::size_t n = f.marker_count();
@@ -464,7 +462,6 @@ void session_pipeline::push_analog(std::uint64_t frame_begin, std::uint64_t fram
 
 const std::vector<protocol::channel_info>& session_pipeline::channels() const noexcept { return impl_->channels; }
 
-void session_pipeline::request_sync() noexcept { impl_->sync_requested = true; }
 
 void session_pipeline::finish(protocol::end_reason reason, std::vector<logged_record>& out) {
   auto& s = *impl_;

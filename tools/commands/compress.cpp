@@ -294,7 +294,7 @@ void setup_compress(CLI::App& app) {
   auto* cmd = app.add_subcommand("compress", "Compress a C3D, TRC or CSV recording into a knotstream recording file");
   cmd->add_option("input", a->input, "C3D, TRC or CSV recording")->required();
   cmd->add_option("-o,--output", a->output, "knotstream recording file to write (.ksr)")->required();
-  cmd->add_option("--err", a->error_bound, "error bound ErrLim, with its unit (um, mm, cm or m): 0.5cm, 5mm")->capture_default_str();
+  cmd->add_option("--err", a->error_bound, "error bound ErrLim of the markers, with its unit (um, mm, cm or m): 0.5cm, 5mm")->capture_default_str();
   cmd->add_option("--mode", a->mode,
                   "stream (the live codec), offline (the paper's greedy) or sync (shared key frames); "
                   "offline and sync see the whole recording")
@@ -317,7 +317,7 @@ void setup_compress(CLI::App& app) {
       const channel_kind k = k_channel_kinds[i];
       if (defaults.of(k) == nullptr) continue;
       cmd->add_option("--err-" + std::string(to_string(k)), a->model_bounds[i],
-                      fmt::format("stream mode: bound of {} channels (model outputs), in {} (default {})",
+                      fmt::format("bound of {} channels (model outputs), in {} (default {})",
                                   to_string(k), bound_units(k), describe_quantity(*defaults.of(k))));
     }
   }

@@ -159,15 +159,13 @@ class session_pipeline {
   /// The device connected, disconnected or failed: a DEVICE_EVENT.
   void device_event(protocol::device_event_kind kind, const std::string& text,
                     std::vector<logged_record>& out);
-  /// The stored analog numbers of session frames [frame_begin, frame_end) (frame_end −
-  /// frame_begin) × samples_per_frame × channels of identity().analog, sample-major): an ANALOG
-  /// record. After the first push(); frames in increasing order, not overlapping.
+  /// The stored analog numbers of session frames [frame_begin, frame_end), sample-major:
+  /// (frame_end − frame_begin) × samples_per_frame × the channels of identity().analog. An
+  /// ANALOG record. After the first push(); frames in increasing order, not overlapping.
   void push_analog(std::uint64_t frame_begin, std::uint64_t frame_end, std::vector<float> stored,
                    std::vector<logged_record>& out);
   /// The channel table of the DESCRIPTOR (empty: every channel a marker in mm).
   [[nodiscard]] const std::vector<protocol::channel_info>& channels() const noexcept;
-  /// A SYNC as soon as possible (SYNC_REQUEST): emitted before the next frame's batch.
-  void request_sync() noexcept;
   /// Flush the encoder and emit END. Nothing may be pushed afterwards.
   void finish(protocol::end_reason reason, std::vector<logged_record>& out);
 
