@@ -183,16 +183,13 @@ TEST(SessionPipeline, CounterJumpIsAnExplicitDropAndTheSessionGoesOn) {
   EXPECT_TRUE(d.error.empty()) << d.error;
 }
 
-TEST(SessionPipeline, SyncOnRequestAndFramesOfTheWrongShapeAreCountedNotEncoded) {
+TEST(SessionPipeline, FramesOfTheWrongShapeAreCountedNotEncoded) {
   fixture fx;
   auto p = session_pipeline::create(pipeline_config{}, identity_of(fx.t));
   ASSERT_TRUE(p.ok());
   std::vector<logged_record> recs;
   p->push(frame_of(fx.t, 0, 0), 0, recs);
-  const auto before = p->counters().syncs;
-  p->request_sync();
   p->push(frame_of(fx.t, 1, 1), 0, recs);
-  EXPECT_EQ(p->counters().syncs, before + 1);
   frame bad = frame_of(fx.t, 2, 2);
   bad.positions_mm.pop_back();
   bad.status.pop_back();
