@@ -118,7 +118,9 @@ struct session_counters {
   std::uint64_t invalid_frames = 0;   ///< frames with the wrong marker count (ignored)
   double max_error_mm = 0;            ///< largest reconstruction error of any committed sample, mm
                                       ///< (the encoder's measurement with the decoder's arithmetic;
-                                      ///< never above pipeline_config::error_bound_mm)
+                                      ///< never above pipeline_config::error_bound_mm). A model
+                                      ///< output counts in its codec units (its error × 2^e, the
+                                      ///< channel table), which the same bound holds
 
   /// The payload ratio, raw_bytes / payload_bytes (0 before any payload).
   [[nodiscard]] double payload_ratio() const { return compression_ratio{raw_bytes, 0, payload_bytes}.payload(); }
